@@ -1,0 +1,53 @@
+"""Circuits: build-time network descriptions and their compiled (static structure, params) form."""
+
+from wormjax.circuit.circuit import (
+    DEFAULT_CM,
+    DEFAULT_GLEAK,
+    DEFAULT_MU_MV,
+    DEFAULT_SIGMA_PER_MV,
+    DEFAULT_VLEAK_MV,
+    E_EXCITATORY_MV,
+    E_INHIBITORY_MV,
+    NEURON_PARAMS,
+    SYNAPSE_PARAMS,
+    Circuit,
+    Neuron,
+    Role,
+    Synapse,
+    SynapseType,
+)
+from wormjax.circuit.compiled import (
+    CircuitParams,
+    CircuitStructure,
+    compile_circuit,
+    count_trainable,
+    params_to_circuit,
+    ravel_trainable,
+    trainable_mask,
+    unravel_trainable,
+)
+
+__all__ = [
+    "DEFAULT_CM",
+    "DEFAULT_GLEAK",
+    "DEFAULT_MU_MV",
+    "DEFAULT_SIGMA_PER_MV",
+    "DEFAULT_VLEAK_MV",
+    "E_EXCITATORY_MV",
+    "E_INHIBITORY_MV",
+    "NEURON_PARAMS",
+    "SYNAPSE_PARAMS",
+    "Circuit",
+    "Neuron",
+    "Role",
+    "Synapse",
+    "SynapseType",
+    "CircuitParams",
+    "CircuitStructure",
+    "compile_circuit",
+    "count_trainable",
+    "params_to_circuit",
+    "ravel_trainable",
+    "trainable_mask",
+    "unravel_trainable",
+]

@@ -1,0 +1,27 @@
+"""Pure-JAX dynamics of LTC circuits (Eq. 1 of the paper)."""
+
+from wormjax.dynamics.ltc import (
+    AGGREGATIONS,
+    SOLVERS,
+    Solver,
+    clamp_constants,
+    force_inputs,
+    ltc_step,
+    reset_potentials,
+    sigmoid_conductance,
+    simulate,
+    vector_field,
+)
+
+__all__ = [
+    "AGGREGATIONS",
+    "SOLVERS",
+    "Solver",
+    "clamp_constants",
+    "force_inputs",
+    "ltc_step",
+    "reset_potentials",
+    "sigmoid_conductance",
+    "simulate",
+    "vector_field",
+]
