@@ -1,0 +1,39 @@
+"""The authors' legacy parking task: kinematic rover, park binding, closed loop and Eq. 2 cost."""
+
+from wormjax.legacy.park import (
+    DT_S,
+    PARK_BINDING,
+    PARK_SENSOR_MAP,
+    TRAJECTORY_COLUMNS,
+    ParkBinding,
+    ParkCarry,
+    ParkSchedule,
+    bind_park,
+    park_binding_problems,
+    park_rollout,
+    park_schedule,
+)
+from wormjax.legacy.rover import ACCEL_V_MPS2, ACCEL_W_RADPS2, RoverState, rover_init, rover_step
+from wormjax.legacy.trace import ReferenceTrace, parse_trace, read_trace
+
+__all__ = [
+    "ACCEL_V_MPS2",
+    "ACCEL_W_RADPS2",
+    "DT_S",
+    "PARK_BINDING",
+    "PARK_SENSOR_MAP",
+    "TRAJECTORY_COLUMNS",
+    "ParkBinding",
+    "ParkCarry",
+    "ParkSchedule",
+    "ReferenceTrace",
+    "RoverState",
+    "bind_park",
+    "park_binding_problems",
+    "park_rollout",
+    "park_schedule",
+    "parse_trace",
+    "read_trace",
+    "rover_init",
+    "rover_step",
+]
