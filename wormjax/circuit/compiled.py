@@ -47,6 +47,10 @@ class CircuitStructure:
         motor: Motor neurons, in index order.
         names: Neuron names, length N.
         roles: Neuron roles (``Role.value`` strings), length N.
+        incoming: For each neuron, its incoming directed edges in circuit (insertion) order, as
+            positions in the combined edge list ``[chemical 0..S-1, gap a->b 0..G-1, gap b->a
+            0..G-1]``. Sums are accumulated in this order, as the authors' simulator does, so
+            float32 results match theirs to rounding.
     """
 
     n_neurons: int
@@ -59,6 +63,17 @@ class CircuitStructure:
     motor: tuple[int, ...]
     names: tuple[str, ...]
     roles: tuple[str, ...]
+    incoming: tuple[tuple[int, ...], ...]
+
+    @property
+    def edge_targets(self) -> tuple[int, ...]:
+        """Target neuron of each combined directed edge (see ``incoming``)."""
+        return self.syn_post + self.gap_b + self.gap_a
+
+    @property
+    def edge_sources(self) -> tuple[int, ...]:
+        """Source neuron of each combined directed edge (see ``incoming``)."""
+        return self.syn_pre + self.gap_a + self.gap_b
 
     @property
     def n_synapses(self) -> int:
@@ -122,6 +137,17 @@ def compile_circuit(circuit: Circuit) -> tuple[CircuitStructure, CircuitParams]:
     chem = [s for s in circuit.synapses if s.kind.is_chemical]
     gaps = [s for s in circuit.synapses if s.kind is SynapseType.GAP_JUNCTION]
     clamped = circuit.neurons_with_role(Role.CONSTANT)
+    n_chem, n_gap = len(chem), len(gaps)
+    incoming: list[list[int]] = [[] for _ in circuit.neurons]
+    chem_k = gap_k = 0
+    for s in circuit.synapses:
+        if s.kind.is_chemical:
+            incoming[s.post].append(chem_k)
+            chem_k += 1
+        else:  # both ends hear the junction, in the order the junction was added
+            incoming[s.post].append(n_chem + gap_k)
+            incoming[s.pre].append(n_chem + n_gap + gap_k)
+            gap_k += 1
     structure = CircuitStructure(
         n_neurons=circuit.n_neurons,
         syn_pre=tuple(s.pre for s in chem),
@@ -133,6 +159,7 @@ def compile_circuit(circuit: Circuit) -> tuple[CircuitStructure, CircuitParams]:
         motor=circuit.neurons_with_role(Role.MOTOR),
         names=tuple(n.name for n in circuit.neurons),
         roles=tuple(n.role.value for n in circuit.neurons),
+        incoming=tuple(tuple(g) for g in incoming),
     )
     params = CircuitParams(
         cm=_float_array([n.cm for n in circuit.neurons]),

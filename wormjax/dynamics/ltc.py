@@ -83,27 +83,24 @@ class Solver:
             )
 
 
-@functools.lru_cache(maxsize=256)
-def _incoming(targets: tuple[int, ...], n: int) -> tuple[tuple[int, ...], ...]:
-    """For each of n neurons, the positions of the edges that end there."""
-    groups: list[list[int]] = [[] for _ in range(n)]
-    for e, t in enumerate(targets):
-        groups[t].append(e)
-    return tuple(tuple(g) for g in groups)
+def _accumulate(
+    init: jax.Array, edge_values: jax.Array, structure: CircuitStructure, aggregation: str
+) -> jax.Array:
+    """out[i] = init[i] + sum of edge_values[e] over the edges e into neuron i; shape (neurons,).
 
-
-def _sum_into(values: jax.Array, targets: tuple[int, ...], n: int, aggregation: str) -> jax.Array:
-    """out[i] = sum of values[e] over the edges e with targets[e] == i; shape (n,)."""
-    if not targets:
-        return jnp.zeros((n,), values.dtype)
+    ``"unrolled"`` adds the terms one by one in ``structure.incoming`` order, starting from
+    ``init`` (the authors' order of float32 operations); ``"segment_sum"`` sums all edges first.
+    """
+    if edge_values.shape[0] == 0:
+        return init
     if aggregation == "segment_sum":
-        return jax.ops.segment_sum(values, np.asarray(targets, np.int32), num_segments=n)
-    zero = jnp.zeros((), values.dtype)
+        targets = np.asarray(structure.edge_targets, np.int32)
+        return init + jax.ops.segment_sum(edge_values, targets, num_segments=structure.n_neurons)
     rows = []
-    for group in _incoming(targets, n):
-        acc = zero
-        for e in group:
-            acc = acc + values[e]
+    for i, edges in enumerate(structure.incoming):
+        acc = init[i]
+        for e in edges:
+            acc = acc + edge_values[e]
         rows.append(acc)
     return jnp.stack(rows)
 
@@ -113,25 +110,37 @@ def sigmoid_conductance(v_pre_mv: jax.Array, mu_mv: jax.Array, sigma_per_mv: jax
     return 1.0 / (1.0 + jnp.exp(-sigma_per_mv * (v_pre_mv - mu_mv)))
 
 
+def _edge_terms(
+    structure: CircuitStructure, params: CircuitParams, v: jax.Array
+) -> tuple[jax.Array, jax.Array]:
+    """Per directed edge (combined list, see CircuitStructure.incoming): (conductance, drive).
+
+    Chemical: (w g(V_pre), w g(V_pre) E_rev); gap junction: (w, w V_other).
+    """
+    parts_cond, parts_drive = [], []
+    if structure.n_synapses:
+        pre = np.asarray(structure.syn_pre, np.int32)
+        wg = params.w * sigmoid_conductance(v[pre], params.mu_mv, params.sigma_per_mv)
+        parts_cond.append(wg)
+        parts_drive.append(wg * params.erev_mv)
+    if structure.n_gap_junctions:
+        w2 = jnp.concatenate([params.gap_w, params.gap_w])
+        src = np.asarray(structure.gap_a + structure.gap_b, np.int32)
+        parts_cond.append(w2)
+        parts_drive.append(w2 * v[src])
+    if not parts_cond:
+        empty = jnp.zeros((0,), v.dtype)
+        return empty, empty
+    return jnp.concatenate(parts_cond), jnp.concatenate(parts_drive)
+
+
 def _conductance_and_drive(
     structure: CircuitStructure, params: CircuitParams, v: jax.Array, aggregation: str
 ) -> tuple[jax.Array, jax.Array]:
     """(conductance, drive), each shape (neurons,), so that C_m dV/dt = drive - conductance * V."""
-    n = structure.n_neurons
-    conductance = params.gleak
-    drive = params.gleak * params.vleak_mv
-    if structure.n_synapses:
-        pre = np.asarray(structure.syn_pre, np.int32)
-        wg = params.w * sigmoid_conductance(v[pre], params.mu_mv, params.sigma_per_mv)
-        conductance = conductance + _sum_into(wg, structure.syn_post, n, aggregation)
-        drive = drive + _sum_into(wg * params.erev_mv, structure.syn_post, n, aggregation)
-    if structure.n_gap_junctions:
-        # A junction couples both ways: list it as two directed edges with the same weight.
-        src = structure.gap_a + structure.gap_b
-        dst = structure.gap_b + structure.gap_a
-        w2 = jnp.concatenate([params.gap_w, params.gap_w])
-        conductance = conductance + _sum_into(w2, dst, n, aggregation)
-        drive = drive + _sum_into(w2 * v[np.asarray(src, np.int32)], dst, n, aggregation)
+    cond_e, drive_e = _edge_terms(structure, params, v)
+    conductance = _accumulate(params.gleak, cond_e, structure, aggregation)
+    drive = _accumulate(params.gleak * params.vleak_mv, drive_e, structure, aggregation)
     return conductance, drive
 
 
@@ -168,14 +177,30 @@ def reset_potentials(structure: CircuitStructure, params: CircuitParams) -> jax.
     return clamp_constants(structure, params, params.vleak_mv)
 
 
+def _divide(x: jax.Array, h: jax.Array) -> jax.Array:
+    """x / h as a true IEEE division.
+
+    XLA rewrites a division by a broadcast scalar into a multiplication by its reciprocal, which
+    is off by one ulp in about a quarter of cases; the barrier keeps the division the authors' code
+    performs.
+    """
+    return x / jax.lax.optimization_barrier(jnp.broadcast_to(h, x.shape))
+
+
 def _substep(
     structure: CircuitStructure, params: CircuitParams, v: jax.Array, h: jax.Array, solver: Solver
 ) -> jax.Array:
     agg = solver.aggregation
     if solver.method == "semi_implicit":
-        conductance, drive = _conductance_and_drive(structure, params, v, agg)
-        cm_h = params.cm / h
-        v = (cm_h * v + drive) / (cm_h + conductance)
+        # Same float32 operation order as the authors' Neuron::ComputeV_next:
+        #   lhs = Cm/h + G_L (+ each edge's conductance); rhs = V Cm / h + G_L E_L (+ each drive).
+        cond_e, drive_e = _edge_terms(structure, params, v)
+        cm_h = _divide(params.cm, h)
+        lhs = _accumulate(cm_h + params.gleak, cond_e, structure, agg)
+        rhs = _accumulate(
+            _divide(v * params.cm, h) + params.gleak * params.vleak_mv, drive_e, structure, agg
+        )
+        v = rhs / lhs
     elif solver.method == "euler":
         v = v + h * vector_field(structure, params, v, agg)
     else:  # rk4

@@ -17,6 +17,7 @@ from dataclasses import dataclass
 
 import jax
 import jax.numpy as jnp
+import numpy as np
 
 __all__ = ["SensorMap", "MotorChannel", "MotorMap", "encode_sensors", "decode_motors"]
 
@@ -68,6 +69,27 @@ class MotorChannel:
     low: float
     high: float
     sign: float = 1.0
+
+    @classmethod
+    def bounded_affine(
+        cls,
+        neuron: int,
+        action: int,
+        v_low_mv: float,
+        v_high_mv: float,
+        out_low: float,
+        out_high: float,
+        sign: float = 1.0,
+    ) -> MotorChannel:
+        """The authors' ``bounded_affine``: ``v_low_mv -> out_low`` and ``v_high_mv -> out_high``.
+
+        Slope and intercept are formed in float32 exactly as their C++ does
+        (``k = (y1 - y0) / (x1 - x0)``, ``d = y0 - k x0``), so the read-out matches theirs bit for bit.
+        """
+        f32 = np.float32
+        k = f32(f32(out_high) - f32(out_low)) / f32(f32(v_high_mv) - f32(v_low_mv))
+        d = f32(f32(out_low) - f32(k * f32(v_low_mv)))
+        return cls(neuron, action, float(k), float(d), float(out_low), float(out_high), sign)
 
     def __post_init__(self) -> None:
         if self.low > self.high:

@@ -63,8 +63,15 @@ _SPEED_DELAY_S = 0.15
 _TURN_DELAY_S = 0.10
 _N_SLOTS = 4  # command ring: the delays (<= 0.15 s) span at most two syncs (0.11 s apart)
 
-PARK_SENSOR_MAP = SensorMap(gain_mv=(35.0, 35.0, 140.0 / np.pi), offset_mv=(-70.0, -70.0, -70.0))
-"""Held x (m), y (m), theta (rad) -> mV: Vx = 35 x - 70, Vy = 35 y - 70, Vtheta = (140/pi) theta - 70."""
+_F32 = np.float32
+PARK_SENSOR_MAP = SensorMap(
+    gain_mv=(35.0, 35.0, float(_F32(70.0) / _F32(np.pi / 2))),
+    offset_mv=(-70.0, -70.0, -70.0),
+)
+"""Held x (m), y (m), theta (rad) -> mV: Vx = 35 x - 70, Vy = 35 y - 70, Vtheta = 70/(pi/2) theta - 70.
+
+The authors map [0, 2 m] and [0, pi/2 rad] onto [-70, 0] mV; the theta gain is formed in float32 as
+their code does (44.56338 mV/rad)."""
 
 
 @dataclass(frozen=True)
@@ -90,12 +97,16 @@ class ParkBinding:
 
     @property
     def motor_map(self) -> MotorMap:
-        """v = clip(0.004 V_fwd + 0.24, 0, 0.16) m/s; w = clip(0.006 V+ + 0.36, 0, 0.18) - same(V-)."""
+        """v = clip(0.004 V_fwd + 0.24, 0, 0.16) m/s; w = clip(0.006 V+ + 0.36, 0, 0.18) - same(V-).
+
+        The authors' ``RobotInterface::Actuate``: -60 mV -> 0 and -20 mV -> 0.16 m/s for the speed,
+        -60 mV -> 0 and -30 mV -> 0.18 rad/s for each turn neuron.
+        """
         return MotorMap(
             channels=(
-                MotorChannel(self.forward, 0, 0.004, 0.24, 0.0, 0.16),
-                MotorChannel(self.turn_plus, 1, 0.006, 0.36, 0.0, 0.18, +1.0),
-                MotorChannel(self.turn_minus, 1, 0.006, 0.36, 0.0, 0.18, -1.0),
+                MotorChannel.bounded_affine(self.forward, 0, -60.0, -20.0, 0.0, 0.16),
+                MotorChannel.bounded_affine(self.turn_plus, 1, -60.0, -30.0, 0.0, 0.18, +1.0),
+                MotorChannel.bounded_affine(self.turn_minus, 1, -60.0, -30.0, 0.0, 0.18, -1.0),
             ),
             n_actions=2,
         )
