@@ -218,14 +218,16 @@ def unravel_trainable(
 ) -> CircuitParams:
     """``params`` with its trainable entries replaced from ``vector`` (inverse of ravel_trainable)."""
     leaves, treedef = jax.tree_util.tree_flatten(params)
+    indices = _leaf_indices(mask)
+    total = sum(idx.size for idx in indices)
+    if vector.shape != (total,):
+        raise ValueError(f"Vector has shape {vector.shape}; the mask selects {total} entries.")
     out, offset = [], 0
-    for leaf, idx in zip(leaves, _leaf_indices(mask), strict=True):
+    for leaf, idx in zip(leaves, indices, strict=True):
         if idx.size:
             leaf = leaf.at[idx].set(vector[offset : offset + idx.size].astype(leaf.dtype))
             offset += idx.size
         out.append(leaf)
-    if offset != vector.shape[-1]:
-        raise ValueError(f"Vector has {vector.shape[-1]} entries, the mask selects {offset}.")
     return jax.tree_util.tree_unflatten(treedef, out)
 
 

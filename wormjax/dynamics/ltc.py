@@ -53,6 +53,7 @@ __all__ = [
 
 SOLVERS = ("semi_implicit", "euler", "rk4")
 AGGREGATIONS = ("unrolled", "segment_sum")
+_MAX_UNROLLED_UNFOLDS = 8
 
 
 @dataclass(frozen=True)
@@ -178,13 +179,14 @@ def reset_potentials(structure: CircuitStructure, params: CircuitParams) -> jax.
 
 
 def _divide(x: jax.Array, h: jax.Array) -> jax.Array:
-    """x / h as a true IEEE division.
+    """x / h as a true IEEE division, elementwise, for a scalar h.
 
-    XLA rewrites a division by a broadcast scalar into a multiplication by its reciprocal, which
-    is off by one ulp in about a quarter of cases; the barrier keeps the division the authors' code
-    performs.
+    XLA rewrites a division by a broadcast value into a multiplication by its reciprocal, which is
+    off by one ulp in about a quarter of cases, and does so in some compiled contexts and not
+    others (e.g. under vmap). Dividing by ``0 * x + h``, an array XLA cannot prove constant, keeps
+    the division the authors' code performs, identically batched or not.
     """
-    return x / jax.lax.optimization_barrier(jnp.broadcast_to(h, x.shape))
+    return x / (0.0 * x + h)
 
 
 def _substep(
@@ -240,9 +242,13 @@ def ltc_step(
     """
     v = force_inputs(structure, v, inputs_mv)
     h = jnp.asarray(dt, v.dtype) / solver.unfolds
-    for _ in range(solver.unfolds):  # static, small: unrolled so the fused step stays one kernel
-        v = _substep(structure, params, v, h, solver)
-    return v
+    if solver.unfolds <= _MAX_UNROLLED_UNFOLDS:  # unrolled: the whole tick stays one fused kernel
+        for _ in range(solver.unfolds):
+            v = _substep(structure, params, v, h, solver)
+        return v
+    return jax.lax.fori_loop(
+        0, solver.unfolds, lambda _, x: _substep(structure, params, x, h, solver), v
+    )
 
 
 @functools.partial(jax.jit, static_argnames=("structure", "solver", "n_steps"))

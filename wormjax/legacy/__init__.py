@@ -12,6 +12,7 @@ from wormjax.legacy.park import (
     park_binding_problems,
     park_rollout,
     park_schedule,
+    park_table,
 )
 from wormjax.legacy.rover import ACCEL_V_MPS2, ACCEL_W_RADPS2, RoverState, rover_init, rover_step
 from wormjax.legacy.trace import ReferenceTrace, parse_trace, read_trace
@@ -32,6 +33,7 @@ __all__ = [
     "park_binding_problems",
     "park_rollout",
     "park_schedule",
+    "park_table",
     "parse_trace",
     "read_trace",
     "rover_init",

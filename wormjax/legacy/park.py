@@ -51,6 +51,7 @@ __all__ = [
     "ParkCarry",
     "park_rollout",
     "TRAJECTORY_COLUMNS",
+    "park_table",
 ]
 
 DT_S = 0.01
@@ -401,3 +402,28 @@ def park_rollout(
     if record:
         traj["t"] = schedule.t_after_s
     return final.cost, traj
+
+
+def park_table(
+    structure: CircuitStructure, params: CircuitParams, trajectory: dict[str, jax.Array]
+) -> tuple[tuple[str, ...], np.ndarray]:
+    """A recorded closed loop as a table like the oracle's ``closed_*_eval.csv``.
+
+    Args:
+        structure, params: The circuit that was run (for the reset row).
+        trajectory: The ``record=True`` output of :func:`park_rollout`.
+
+    Returns:
+        ``(header, rows)``: :data:`TRAJECTORY_COLUMNS` then ``v_0..v_{N-1}``; row 0 is the initial
+        state (forced inputs NaN, everything else 0, potentials at reset), row k is after step k.
+    """
+    n_steps = int(np.asarray(trajectory["t"]).shape[0])
+    header = TRAJECTORY_COLUMNS + tuple(f"v_{i}" for i in range(structure.n_neurons))
+    cols = [np.arange(1, n_steps + 1, dtype=np.float64)]
+    cols += [np.asarray(trajectory[c], np.float64) for c in TRAJECTORY_COLUMNS[1:]]
+    body = np.column_stack(cols + [np.asarray(trajectory["v"], np.float64)])
+    first = np.zeros((1, body.shape[1]))
+    for c in ("in_pulse_mV", "in_x_mV", "in_y_mV", "in_theta_mV"):
+        first[0, header.index(c)] = np.nan
+    first[0, len(TRAJECTORY_COLUMNS):] = np.asarray(reset_potentials(structure, params), np.float64)
+    return header, np.vstack([first, body])

@@ -1,0 +1,7 @@
+"""``python -m wormjax`` runs the command line."""
+
+import sys
+
+from wormjax.cli import main
+
+sys.exit(main())

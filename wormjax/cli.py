@@ -1,0 +1,219 @@
+"""The ``wormjax`` command line: a thin shell over the library.
+
+    wormjax bnn info FILE [--lenient]
+    wormjax bnn simulate FILE --steps N --out CSV [--lenient] [--solver M] [--unfolds K]
+    wormjax bnn park FILE --out CSV [--trace FILE] [--lenient]
+    wormjax bnn convert IN OUT [--lenient]
+
+FILE is a path or the name of a shipped network (``opt_1``, ``npark``, ...). Errors print one line on
+stderr and exit with status 2.
+
+The ``bnn simulate`` and ``bnn park`` commands reproduce the authors' float32 simulator. Their C++ is
+compiled without fused multiply-add, so on x86-64 these commands tell XLA not to use FMA
+(``--xla_cpu_max_isa=AVX``) unless ``XLA_FLAGS`` already sets ``xla_cpu_max_isa`` or ``--allow-fma``
+is given; with FMA the results differ from the authors' by float32 rounding (see README).
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import platform
+import signal
+import sys
+import warnings
+from collections.abc import Sequence
+from pathlib import Path
+
+__all__ = ["main", "AUTHORS_ARITHMETIC_XLA_FLAG"]
+
+AUTHORS_ARITHMETIC_XLA_FLAG = "--xla_cpu_max_isa=AVX"
+"""XLA flag that keeps the CPU backend from contracting a*b+c into FMA (the authors' arithmetic)."""
+
+
+class _CliError(Exception):
+    """An error reported as one line on stderr."""
+
+
+def _use_authors_arithmetic() -> None:
+    """Disable FMA contraction in XLA's CPU backend, before JAX is first used."""
+    flags = os.environ.get("XLA_FLAGS", "")
+    if "xla_cpu_max_isa" in flags or platform.machine().lower() not in ("x86_64", "amd64"):
+        return
+    os.environ["XLA_FLAGS"] = (flags + " " + AUTHORS_ARITHMETIC_XLA_FLAG).strip()
+
+
+def _load_network(spec: str, lenient: bool):
+    from wormjax.data import AUTHORS_NETWORKS, resolve_network
+    from wormjax.io import load_circuit
+
+    path = resolve_network(spec)
+    if not path.exists():
+        raise _CliError(
+            f"{spec}: no such file, and not a shipped network ({', '.join(AUTHORS_NETWORKS)})"
+        )
+    return load_circuit(path, lenient=lenient)
+
+
+def _load(args: argparse.Namespace):
+    return _load_network(args.file, args.lenient)
+
+
+def _cmd_info(args: argparse.Namespace) -> None:
+    from wormjax.circuit import Role, SynapseType, count_trainable, trainable_mask
+    from wormjax.legacy import park_binding_problems
+
+    circuit = _load(args)
+    print(f"network: {circuit.name or args.file}")
+    print(f"neurons: {circuit.n_neurons}")
+    for role in Role:
+        idx = circuit.neurons_with_role(role)
+        if idx:
+            print(f"  {role.value:<9} {len(idx):>3}  {' '.join(circuit.neurons[i].name for i in idx)}")
+    print(f"synapses: {circuit.n_synapses}")
+    for kind in SynapseType:
+        print(f"  {kind.value:<13} {len(circuit.synapses_of_type(kind)):>3}")
+    consts = [(i, n.clamp_mv) for i, n in enumerate(circuit.neurons) if n.role is Role.CONSTANT]
+    print("constants: " + (", ".join(f"{i}={v:g} mV" for i, v in consts) if consts else "none"))
+    cms = sorted({n.cm for n in circuit.neurons})
+    print("capacitance: " + ", ".join(f"{c:g}" for c in cms))
+    print(f"chemical sparsity: {circuit.sparsity():.3f} (1 - chemical synapses / neurons^2)")
+    print(f"trainable parameters: {count_trainable(trainable_mask(circuit))} (synaptic weights)")
+    problems = park_binding_problems(circuit)
+    print("park binding: " + ("yes" if not problems else "no (" + "; ".join(problems) + ")"))
+
+
+def _solver(args: argparse.Namespace):
+    from wormjax.dynamics import Solver
+
+    try:
+        return Solver(method=args.solver, unfolds=args.unfolds)
+    except ValueError as exc:
+        raise _CliError(str(exc)) from None
+
+
+def _cmd_simulate(args: argparse.Namespace) -> None:
+    import numpy as np
+
+    from wormjax.circuit import compile_circuit
+    from wormjax.dynamics import reset_potentials, simulate
+    from wormjax.io.tables import write_csv_table
+    from wormjax.legacy import DT_S
+
+    if args.steps < 0:
+        raise _CliError(f"--steps must be >= 0, got {args.steps}")
+    circuit = _load(args)
+    structure, params = compile_circuit(circuit)
+    solver = _solver(args)
+    v = simulate(structure, params, reset_potentials(structure, params), None, DT_S, solver,
+                 n_steps=args.steps)
+    v = np.asarray(v, np.float64)
+    header = ["step"] + [f"v_{i}" for i in range(structure.n_neurons)]
+    write_csv_table(args.out, header, np.column_stack([np.arange(v.shape[0]), v]))
+    print(f"wrote {args.out}: {args.steps} steps of {structure.n_neurons} neurons")
+
+
+def _cmd_park(args: argparse.Namespace) -> None:
+    from wormjax.circuit import compile_circuit
+    from wormjax.data import robot_trace_path
+    from wormjax.io.tables import write_csv_table
+    from wormjax.legacy import bind_park, park_rollout, park_schedule, park_table, read_trace
+
+    circuit = _load(args)
+    try:
+        circuit = bind_park(circuit)
+    except ValueError as exc:
+        raise _CliError(str(exc)) from None
+    trace = read_trace(args.trace or robot_trace_path())
+    structure, params = compile_circuit(circuit)
+    schedule = park_schedule(trace)
+    cost, trajectory = park_rollout(structure, params, schedule, solver=_solver(args), record=True)
+    header, rows = park_table(structure, params, trajectory)
+    write_csv_table(args.out, header, rows)
+    print(f"wrote {args.out}: {schedule.n_steps} steps, {trace.n_points} trace points")
+    print(f"cost={float(cost):.9g}")
+
+
+def _cmd_convert(args: argparse.Namespace) -> None:
+    from wormjax.io import save_circuit
+
+    circuit = _load_network(args.input, args.lenient)
+    try:
+        save_circuit(circuit, args.output)
+    except ValueError as exc:
+        raise _CliError(str(exc).replace("\n", " ")) from None
+    print(f"wrote {args.output}")
+
+
+def _parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="wormjax", description="Design, simulate and train worm-inspired LTC controllers."
+    )
+    commands = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+    bnn = commands.add_parser("bnn", help="inspect and run the authors' .bnn networks")
+    sub = bnn.add_subparsers(dest="bnn_command", required=True, metavar="ACTION")
+
+    def common(p: argparse.ArgumentParser, file_arg: bool = True) -> None:
+        if file_arg:
+            p.add_argument("file", metavar="FILE", help=".bnn/.json path or shipped network name")
+        p.add_argument("--lenient", action="store_true",
+                       help="skip bad lines with a warning, keep the first duplicate (authors' loader)")
+
+    def solver_args(p: argparse.ArgumentParser) -> None:
+        p.add_argument("--solver", default="semi_implicit",
+                       help="semi_implicit (authors', default), euler or rk4")
+        p.add_argument("--unfolds", type=int, default=1, help="solver sub-steps per 10 ms tick")
+        p.add_argument("--allow-fma", action="store_true",
+                       help="let XLA use fused multiply-add (faster, not the authors' rounding)")
+
+    p = sub.add_parser("info", help="neurons by role, synapses by type, trainable parameters")
+    common(p)
+    p.set_defaults(run=_cmd_info)
+    p = sub.add_parser("simulate", help="open loop from reset; CSV step,v_0..v_{N-1}")
+    common(p)
+    p.add_argument("--steps", type=int, required=True, help="number of 10 ms steps")
+    p.add_argument("--out", required=True, help="CSV file to write")
+    solver_args(p)
+    p.set_defaults(run=_cmd_simulate, authors_arithmetic=True)
+    p = sub.add_parser("park", help="closed loop in the authors' kinematic rover; prints cost=")
+    common(p)
+    p.add_argument("--out", required=True, help="CSV file to write")
+    p.add_argument("--trace", help="reference trajectory (default: the authors' robot_trace.dat)")
+    solver_args(p)
+    p.set_defaults(run=_cmd_park, authors_arithmetic=True)
+    p = sub.add_parser("convert", help="convert between .bnn and the native .json format")
+    p.add_argument("input", metavar="IN")
+    p.add_argument("output", metavar="OUT")
+    common(p, file_arg=False)
+    p.set_defaults(run=_cmd_convert)
+    return parser
+
+
+def _format_warning(message, category, filename, lineno, line=None) -> str:
+    return f"wormjax: warning: {message}\n"
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point of the ``wormjax`` console script; returns the exit status."""
+    if hasattr(signal, "SIGPIPE"):  # `wormjax bnn info FILE | head` ends quietly
+        signal.signal(signal.SIGPIPE, signal.SIG_DFL)
+    args = _parser().parse_args(argv)
+    if getattr(args, "authors_arithmetic", False) and not args.allow_fma:
+        _use_authors_arithmetic()
+    warnings.formatwarning = _format_warning
+    from wormjax.io.errors import CircuitFileError
+
+    try:
+        args.run(args)
+    except (_CliError, CircuitFileError) as exc:
+        print(f"wormjax: error: {exc}", file=sys.stderr)
+        return 2
+    except OSError as exc:
+        name = exc.filename if exc.filename else ""
+        print(f"wormjax: error: {name}: {exc.strerror or exc}", file=sys.stderr)
+        return 2
+    return 0
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())
