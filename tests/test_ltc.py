@@ -123,3 +123,24 @@ def test_float64_when_x64_enabled():
         assert p.w.dtype == jnp.float64
         v = ltc_step(st, p, reset_potentials(st, p), jnp.array([-10.0]), 0.01)
         assert v.dtype == jnp.float64
+
+
+@pytest.mark.parametrize("solver", SOLVERS + [Solver("semi_implicit", 1, "segment_sum")],
+                         ids=lambda s: f"{s.method}-{s.aggregation}")
+def test_particles_on_trailing_axis_equal_vmap_and_single(opt1, solver):
+    st, p = opt1
+    n = 6
+    keys = jax.random.split(jax.random.key(3), n)
+    w = jax.vmap(lambda k: p.w * jax.random.uniform(k, p.w.shape, minval=0.8, maxval=1.2))(keys)
+    v0 = reset_potentials(st, p)
+    # trailing layout: w (synapses, n), v (neurons, n)
+    trailing = type(p)(**{**p.__dict__, "w": w.T})
+    v_tr = reset_potentials(st, trailing)
+    assert v_tr.shape == (st.n_neurons, n)
+    out_tr = simulate(st, trailing, v_tr, None, 0.01, solver, n_steps=100)
+    assert out_tr.shape == (101, st.n_neurons, n)
+    one = lambda wi: simulate(st, type(p)(**{**p.__dict__, "w": wi}), v0, None, 0.01, solver,  # noqa: E731
+                              n_steps=100)
+    out_vm = jax.vmap(one)(w)
+    np.testing.assert_array_equal(np.moveaxis(np.asarray(out_tr), -1, 0), np.asarray(out_vm))
+    np.testing.assert_array_equal(np.asarray(out_vm[2]), np.asarray(one(w[2])))

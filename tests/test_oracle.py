@@ -89,7 +89,7 @@ def test_closed_loop_matches_oracle(net, schedule, schedule_30s, oracle):
     assert np.abs(rows[:, 2:4] - ref[:, 2:4]).max() < 1e-6
 
 
-def test_vmap_1024_perturbed_copies_equal_unbatched_runs(schedule):
+def test_1024_perturbed_copies_batched_equal_unbatched_runs(schedule):
     st, p = compiled("opt_1", park=True)
     n = 1024
     noise = jax.random.uniform(jax.random.key(7), (n,) + p.w.shape, minval=0.9, maxval=1.1)
@@ -104,6 +104,9 @@ def test_vmap_1024_perturbed_copies_equal_unbatched_runs(schedule):
     one_by_one = np.asarray(jax.jit(lambda b: jax.lax.map(run, b))(batch))
     assert np.unique(batched).size > n // 2  # the copies really differ
     np.testing.assert_array_equal(batched, one_by_one)
+    # the same population laid out on trailing axes (the fast layout)
+    trailing = type(p)(**{**p.__dict__, "w": batch.w.T, "gap_w": batch.gap_w.T})
+    np.testing.assert_array_equal(np.asarray(park_rollout(st, trailing, schedule)[0]), batched)
     # and the first copies against plain single calls
     for i in range(3):
         q = jax.tree_util.tree_map(lambda x: x[i], batch)

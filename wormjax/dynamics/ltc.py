@@ -11,8 +11,14 @@ Collecting terms, dV_i/dt = (drive_i - conductance_i * V_i) / C_m with
     drive_i       = G_L E_L + sum_j w_ij g_ij E_ij + sum_gap w_ij V_j
 
 The sums run over the static edge lists of a :class:`~wormjax.circuit.CircuitStructure`, so one step
-costs O(neurons + synapses); no N x N matrix is formed. Each function acts on ONE example; batch a
-population with ``jax.vmap`` over ``params`` and/or ``v``.
+costs O(neurons + synapses); no N x N matrix is formed.
+
+Batching. Every function acts on one example, ``v`` of shape (neurons,), and can be vmapped. It also
+accepts particles on TRAILING axes: ``v`` of shape (neurons, *batch), each parameter leaf either
+unbatched, e.g. ``w`` (synapses,), or per particle, ``w`` (synapses, *batch). Then every per-neuron
+and per-edge operation works on contiguous rows of particles, which XLA vectorises well: on a CPU
+this layout is about twice as fast as ``jax.vmap`` over a leading axis (see BENCHMARKS.md). Both
+give identical numbers.
 
 Solvers (``Solver.method``), each applied ``Solver.unfolds`` times per tick of length ``dt``:
 
@@ -84,10 +90,19 @@ class Solver:
             )
 
 
+def _rows(x: jax.Array, ndim: int) -> jax.Array:
+    """x with trailing singleton axes so that an (items, *b) array broadcasts against ndim dims."""
+    return x.reshape(x.shape + (1,) * (ndim - x.ndim))
+
+
 def _accumulate(
     init: jax.Array, edge_values: jax.Array, structure: CircuitStructure, aggregation: str
 ) -> jax.Array:
-    """out[i] = init[i] + sum of edge_values[e] over the edges e into neuron i; shape (neurons,).
+    """out[i] = init[i] + sum of edge_values[e] over the edges e into neuron i.
+
+    Args:
+        init: shape (neurons, *batch).
+        edge_values: shape (edges, *batch), edges in the combined order of ``structure.incoming``.
 
     ``"unrolled"`` adds the terms one by one in ``structure.incoming`` order, starting from
     ``init`` (the authors' order of float32 operations); ``"segment_sum"`` sums all edges first.
@@ -114,72 +129,92 @@ def sigmoid_conductance(v_pre_mv: jax.Array, mu_mv: jax.Array, sigma_per_mv: jax
 def _edge_terms(
     structure: CircuitStructure, params: CircuitParams, v: jax.Array
 ) -> tuple[jax.Array, jax.Array]:
-    """Per directed edge (combined list, see CircuitStructure.incoming): (conductance, drive).
+    """Per directed edge (combined list, see CircuitStructure.incoming): (conductance, drive),
+    each shape (edges, *batch).
 
     Chemical: (w g(V_pre), w g(V_pre) E_rev); gap junction: (w, w V_other).
     """
+    nd = v.ndim
+    full = (structure.n_synapses + 2 * structure.n_gap_junctions,) + v.shape[1:]
     parts_cond, parts_drive = [], []
     if structure.n_synapses:
         pre = np.asarray(structure.syn_pre, np.int32)
-        wg = params.w * sigmoid_conductance(v[pre], params.mu_mv, params.sigma_per_mv)
+        g = sigmoid_conductance(v[pre], _rows(params.mu_mv, nd), _rows(params.sigma_per_mv, nd))
+        wg = _rows(params.w, nd) * g
         parts_cond.append(wg)
-        parts_drive.append(wg * params.erev_mv)
+        parts_drive.append(wg * _rows(params.erev_mv, nd))
     if structure.n_gap_junctions:
-        w2 = jnp.concatenate([params.gap_w, params.gap_w])
+        w2 = _rows(jnp.concatenate([params.gap_w, params.gap_w]), nd)
         src = np.asarray(structure.gap_a + structure.gap_b, np.int32)
-        parts_cond.append(w2)
         parts_drive.append(w2 * v[src])
+        parts_cond.append(jnp.broadcast_to(w2, parts_drive[-1].shape))
     if not parts_cond:
-        empty = jnp.zeros((0,), v.dtype)
+        empty = jnp.zeros(full, v.dtype)
         return empty, empty
+    parts_cond = [jnp.broadcast_to(x, (x.shape[0],) + full[1:]) for x in parts_cond]
+    parts_drive = [jnp.broadcast_to(x, (x.shape[0],) + full[1:]) for x in parts_drive]
     return jnp.concatenate(parts_cond), jnp.concatenate(parts_drive)
 
 
 def _conductance_and_drive(
     structure: CircuitStructure, params: CircuitParams, v: jax.Array, aggregation: str
 ) -> tuple[jax.Array, jax.Array]:
-    """(conductance, drive), each shape (neurons,), so that C_m dV/dt = drive - conductance * V."""
+    """(conductance, drive), each shape (neurons, *batch): C_m dV/dt = drive - conductance * V."""
+    nd = v.ndim
     cond_e, drive_e = _edge_terms(structure, params, v)
-    conductance = _accumulate(params.gleak, cond_e, structure, aggregation)
-    drive = _accumulate(params.gleak * params.vleak_mv, drive_e, structure, aggregation)
+    gleak = jnp.broadcast_to(_rows(params.gleak, nd), v.shape)
+    leak_drive = jnp.broadcast_to(_rows(params.gleak * params.vleak_mv, nd), v.shape)
+    conductance = _accumulate(gleak, cond_e, structure, aggregation)
+    drive = _accumulate(leak_drive, drive_e, structure, aggregation)
     return conductance, drive
 
 
 def vector_field(
     structure: CircuitStructure, params: CircuitParams, v: jax.Array, aggregation: str = "unrolled"
 ) -> jax.Array:
-    """dV/dt of Eq. 1 in mV/s, shape (neurons,), for potentials ``v`` (mV, shape (neurons,))."""
+    """dV/dt of Eq. 1 in mV/s for potentials ``v`` (mV), shape (neurons, *batch) like ``v``."""
     conductance, drive = _conductance_and_drive(structure, params, v, aggregation)
-    return (drive - conductance * v) / params.cm
+    return _divide(drive - conductance * v, _rows(params.cm, v.ndim))
 
 
 def clamp_constants(structure: CircuitStructure, params: CircuitParams, v: jax.Array) -> jax.Array:
     """``v`` with every constant neuron set to its clamp potential."""
     if not structure.clamped:
         return v
-    return v.at[np.asarray(structure.clamped, np.int32)].set(params.clamp_mv.astype(v.dtype))
+    idx = np.asarray(structure.clamped, np.int32)
+    clamp = jnp.broadcast_to(_rows(params.clamp_mv, v.ndim), (len(idx),) + v.shape[1:])
+    return v.at[idx].set(clamp.astype(v.dtype))
 
 
 def force_inputs(structure: CircuitStructure, v: jax.Array, inputs_mv: jax.Array | None) -> jax.Array:
-    """``v`` with the input neurons (``structure.inputs``) set to ``inputs_mv`` (mV)."""
+    """``v`` with the input neurons (``structure.inputs``) set to ``inputs_mv`` (mV).
+
+    ``inputs_mv`` has shape (inputs,) or (inputs, *batch) (broadcast against ``v``'s batch axes).
+    """
     if inputs_mv is None or not structure.inputs:
         return v
     inputs_mv = jnp.asarray(inputs_mv, v.dtype)
-    if inputs_mv.shape != (structure.n_inputs,):
+    if inputs_mv.ndim == 0 or inputs_mv.shape[0] != structure.n_inputs:
         raise ValueError(
             f"inputs_mv has shape {inputs_mv.shape}; the circuit has {structure.n_inputs} input "
             f"neurons {structure.inputs} (sensory, then pulse)."
         )
+    inputs_mv = jnp.broadcast_to(_rows(inputs_mv, v.ndim), (structure.n_inputs,) + v.shape[1:])
     return v.at[np.asarray(structure.inputs, np.int32)].set(inputs_mv)
 
 
 def reset_potentials(structure: CircuitStructure, params: CircuitParams) -> jax.Array:
-    """The reset state: every neuron at its leak potential, then the constants clamped; (neurons,)."""
-    return clamp_constants(structure, params, params.vleak_mv)
+    """The reset state: every neuron at its leak potential, then the constants clamped.
+
+    Shape (neurons, *batch), where batch is the broadcast of the parameters' trailing axes.
+    """
+    batch = jnp.broadcast_shapes(*(leaf.shape[1:] for leaf in jax.tree_util.tree_leaves(params)))
+    v = jnp.broadcast_to(_rows(params.vleak_mv, 1 + len(batch)), (structure.n_neurons,) + batch)
+    return clamp_constants(structure, params, v)
 
 
 def _divide(x: jax.Array, h: jax.Array) -> jax.Array:
-    """x / h as a true IEEE division, elementwise, for a scalar h.
+    """x / h as a true IEEE division, elementwise, for an ``h`` that broadcasts against ``x``.
 
     XLA rewrites a division by a broadcast value into a multiplication by its reciprocal, which is
     off by one ulp in about a quarter of cases, and does so in some compiled contexts and not
@@ -196,13 +231,12 @@ def _substep(
     if solver.method == "semi_implicit":
         # Same float32 operation order as the authors' Neuron::ComputeV_next:
         #   lhs = Cm/h + G_L (+ each edge's conductance); rhs = V Cm / h + G_L E_L (+ each drive).
+        nd = v.ndim
         cond_e, drive_e = _edge_terms(structure, params, v)
-        cm_h = _divide(params.cm, h)
-        lhs = _accumulate(cm_h + params.gleak, cond_e, structure, agg)
-        rhs = _accumulate(
-            _divide(v * params.cm, h) + params.gleak * params.vleak_mv, drive_e, structure, agg
-        )
-        v = rhs / lhs
+        cm = _rows(params.cm, nd)
+        lhs0 = jnp.broadcast_to(_divide(cm, h) + _rows(params.gleak, nd), v.shape)
+        rhs0 = _divide(v * cm, h) + _rows(params.gleak * params.vleak_mv, nd)
+        v = _accumulate(rhs0, drive_e, structure, agg) / _accumulate(lhs0, cond_e, structure, agg)
     elif solver.method == "euler":
         v = v + h * vector_field(structure, params, v, agg)
     else:  # rk4
@@ -230,15 +264,15 @@ def ltc_step(
 
     Args:
         structure: Static wiring (hashable; a static argument under jit).
-        params: Parameters of one circuit.
-        v: Membrane potentials before the tick, mV, shape (neurons,).
-        inputs_mv: Potentials forced on ``structure.inputs`` before the tick, mV, shape (inputs,);
-            None forces nothing.
+        params: Parameters: leaves (items,) shared, or (items, *batch) per particle.
+        v: Membrane potentials before the tick, mV, shape (neurons,) or (neurons, *batch).
+        inputs_mv: Potentials forced on ``structure.inputs`` before the tick, mV, shape (inputs,)
+            or (inputs, *batch); None forces nothing.
         dt: Tick length, s (the authors use 0.01 s).
         solver: Method, sub-steps per tick and aggregation (static).
 
     Returns:
-        Potentials after the tick, mV, shape (neurons,), same dtype as ``v``.
+        Potentials after the tick, mV, same shape and dtype as ``v``.
     """
     v = force_inputs(structure, v, inputs_mv)
     h = jnp.asarray(dt, v.dtype) / solver.unfolds
@@ -265,13 +299,13 @@ def simulate(
 
     Args:
         structure, params, dt, solver: As for :func:`ltc_step`.
-        v0: Initial potentials, mV, shape (neurons,).
-        inputs_mv: Forced input potentials for each tick, mV, shape (time, inputs), or None for a
-            free run (then ``n_steps`` is required).
+        v0: Initial potentials, mV, shape (neurons,) or (neurons, *batch).
+        inputs_mv: Forced input potentials for each tick, mV, shape (time, inputs[, *batch]), or
+            None for a free run (then ``n_steps`` is required).
         n_steps: Number of ticks when ``inputs_mv`` is None.
 
     Returns:
-        Potentials, mV, shape (time + 1, neurons); row 0 is ``v0``.
+        Potentials, mV, shape (time + 1, neurons[, *batch]); row 0 is ``v0``.
     """
     if inputs_mv is None:
         if n_steps is None:

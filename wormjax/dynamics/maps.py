@@ -42,9 +42,10 @@ class SensorMap:
 
 
 def encode_sensors(sensor_map: SensorMap, values: jax.Array) -> jax.Array:
-    """Observation values, shape (sensors,), -> sensory potentials, mV, shape (sensors,)."""
-    gain = jnp.asarray(sensor_map.gain_mv, values.dtype)
-    offset = jnp.asarray(sensor_map.offset_mv, values.dtype)
+    """Observation values, shape (sensors, *batch), -> sensory potentials, mV, same shape."""
+    trailing = (1,) * (values.ndim - 1)
+    gain = jnp.asarray(sensor_map.gain_mv, values.dtype).reshape((-1,) + trailing)
+    offset = jnp.asarray(sensor_map.offset_mv, values.dtype).reshape((-1,) + trailing)
     return gain * values + offset
 
 
@@ -120,7 +121,7 @@ class MotorMap:
 
 
 def decode_motors(motor_map: MotorMap, v: jax.Array) -> jax.Array:
-    """Potentials of all neurons (mV, shape (neurons,)) -> actions, shape (n_actions,)."""
+    """Potentials of all neurons (mV, shape (neurons, *batch)) -> actions, (n_actions, *batch)."""
     actions = [jnp.zeros((), v.dtype)] * motor_map.n_actions
     for c in motor_map.channels:
         out = jnp.clip(c.gain * v[c.neuron] + c.offset, c.low, c.high)

@@ -34,7 +34,7 @@ from wormjax.circuit.circuit import Circuit, Role
 from wormjax.circuit.compiled import CircuitParams, CircuitStructure
 from wormjax.dynamics.ltc import Solver, ltc_step, reset_potentials
 from wormjax.dynamics.maps import MotorChannel, MotorMap, SensorMap, decode_motors, encode_sensors
-from wormjax.legacy.rover import RoverState, rover_init, rover_step
+from wormjax.legacy.rover import RoverState, rover_step
 from wormjax.legacy.trace import ReferenceTrace
 
 __all__ = [
@@ -306,14 +306,15 @@ TRAJECTORY_COLUMNS = (
 
 def _park_init(structure: CircuitStructure, params: CircuitParams, n_slots: int) -> ParkCarry:
     v0 = reset_potentials(structure, params)
-    dtype = v0.dtype
+    dtype, batch = v0.dtype, v0.shape[1:]
+    z = jnp.zeros(batch, dtype)
     return ParkCarry(
         v_mv=v0,
-        rover=rover_init(dtype),
-        held=jnp.zeros((3,), dtype),
-        queue_v=jnp.zeros((n_slots,), dtype),
-        queue_w=jnp.zeros((n_slots,), dtype),
-        cost=jnp.zeros((), dtype),
+        rover=RoverState(z, z, z, z, z, z, z),
+        held=jnp.zeros((3,) + batch, dtype),
+        queue_v=jnp.zeros((n_slots,) + batch, dtype),
+        queue_w=jnp.zeros((n_slots,) + batch, dtype),
+        cost=z,
     )
 
 
@@ -334,16 +335,17 @@ def park_rollout(
 
     Args:
         structure: Static wiring of a circuit compiled from :func:`bind_park`'s output.
-        params: Its parameters (one particle; vmap for a population).
+        params: Its parameters: one particle, or a population on trailing axes (leaves
+            (items, *batch), see :mod:`wormjax.dynamics.ltc`); ``jax.vmap`` works too.
         schedule: From :func:`park_schedule`.
         binding: Interface neurons (static).
         solver: Network solver (static); the authors' is ``Solver()``.
         record: Also return the per-step trajectory (memory grows with the horizon only then).
 
     Returns:
-        ``(cost, trajectory)``: the Eq. 2 cost (scalar) and, if ``record``, a dict of per-step
-        arrays keyed by :data:`TRAJECTORY_COLUMNS` (without ``step``) plus ``"v"``, shape
-        (time, neurons); else None.
+        ``(cost, trajectory)``: the Eq. 2 cost, shape (*batch,), and, if ``record``, a dict of
+        per-step arrays keyed by :data:`TRAJECTORY_COLUMNS` (without ``step``), each (time, *batch),
+        plus ``"v"``, shape (time, neurons, *batch); else None.
     """
     order = _input_order(structure, binding)
     motor_map = binding.motor_map
@@ -354,9 +356,11 @@ def park_rollout(
 
     def step(carry: ParkCarry, xs):
         pulse_mv, sync, sync_slot, apply_v, apply_w, point = xs
+        batch = carry.cost.shape
         sensed_mv = encode_sensors(PARK_SENSOR_MAP, carry.held)
-        forced = jnp.concatenate([sensed_mv, pulse_mv[None].astype(dtype)])
-        inputs = jnp.zeros((structure.n_inputs,), dtype).at[order].set(forced)
+        pulse = jnp.broadcast_to(pulse_mv.astype(dtype), (1,) + batch)
+        forced = jnp.concatenate([sensed_mv, pulse])
+        inputs = jnp.zeros((structure.n_inputs,) + batch, dtype).at[order].set(forced)
         v = ltc_step(structure, params, carry.v_mv, inputs, dt, solver)
         command = decode_motors(motor_map, v)  # (speed m/s, turn rad/s)
 
@@ -375,9 +379,10 @@ def park_rollout(
         queue_w = jnp.where(sync, carry.queue_w.at[slot].set(command[1]), carry.queue_w)
 
         p = jnp.maximum(point, 0)
-        err_xy = point_xy[p] - held[:2]
+        err_x = point_xy[p, 0] - held[0]
+        err_y = point_xy[p, 1] - held[1]
         err_theta = jnp.where(schedule.point_has_theta[p], point_theta[p] - held[2], 0.0)
-        cost_add = jnp.where(point >= 0, jnp.sum(err_xy * err_xy) + err_theta * err_theta, 0.0)
+        cost_add = jnp.where(point >= 0, err_x * err_x + err_y * err_y + err_theta * err_theta, 0.0)
         cost = carry.cost + cost_add
         new = ParkCarry(v, rover, held, queue_v, queue_w, cost)
         if not record:
