@@ -5,10 +5,12 @@ its own weights (``w`` and ``gap_w``, the trainable parameters); the other param
 Each measurement runs ``lax.scan`` over T ticks inside one jitted call and reports the best of
 several repeats. Compared in the same run:
 
-* ``unrolled``    - wormjax's default: per-neuron sums written out over the static edge list, vmapped;
-* ``segment_sum`` - the same step with ``jax.ops.segment_sum`` aggregation, vmapped;
-* ``minor_axis``  - the unrolled step vmapped with particles on the minor (last) axis;
-* ``dense``       - a dense N x N masked-matrix version of the same semi-implicit step.
+* ``trailing``    - wormjax's fast layout: particles on the trailing (minor) axis, per-neuron sums
+                    written out over the static edge list ("unrolled" aggregation);
+* ``vmap``        - the same single-example step under ``jax.vmap`` (particles on the leading axis);
+* ``segment_sum`` - trailing layout with ``jax.ops.segment_sum`` aggregation;
+* ``vmap_segment``- ``jax.vmap`` of the segment_sum step (the layout a quick probe found 5-9x slower);
+* ``dense``       - a dense N x N masked-matrix version of the same semi-implicit step, vmapped.
 
 Usage: python benchmarks/ltc_step.py [--batches 1 256 4096 65536] [--out benchmarks/results.jsonl]
 """
@@ -78,7 +80,8 @@ def time_call(fn, *args, repeats: int = 5) -> float:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--batches", type=int, nargs="+", default=[1, 256, 4096, 65536])
-    parser.add_argument("--variants", nargs="+", default=["unrolled", "segment_sum", "minor_axis", "dense"])
+    parser.add_argument("--variants", nargs="+",
+                        default=["trailing", "vmap", "segment_sum", "vmap_segment", "dense"])
     parser.add_argument("--out", default=str(Path(__file__).with_name("results.jsonl")))
     parser.add_argument("--label", default="", help="free text stored with the results (e.g. the card)")
     args = parser.parse_args()
@@ -95,7 +98,7 @@ def main() -> None:
           f"{st.n_gap_junctions} gap junctions), semi-implicit, 1 unfold, float32; {machine}")
     print(f"{'batch':>7} {'T':>5} " + " ".join(f"{v:>14}" for v in args.variants) + "   (particle-steps/s)")
 
-    def sparse_rollout(aggregation, minor):
+    def sparse_rollout(aggregation, trailing):
         solver = Solver("semi_implicit", 1, aggregation)
 
         def one(w, gap_w, v, T):
@@ -103,8 +106,9 @@ def main() -> None:
             body = lambda x, _: (ltc_step(st, q, x, u, dt, solver), None)  # noqa: E731
             return jax.lax.scan(body, v, None, length=T)[0]
 
-        axis = -1 if minor else 0
-        return jax.jit(jax.vmap(one, in_axes=(axis, axis, axis, None), out_axes=axis), static_argnums=3)
+        if trailing:  # the step itself handles (items, batch) arrays
+            return jax.jit(one, static_argnums=3)
+        return jax.jit(jax.vmap(one, in_axes=(0, 0, 0, None)), static_argnums=3)
 
     def dense_rollout():
         def one(w, gap_w, v, T):
@@ -115,9 +119,10 @@ def main() -> None:
         return jax.jit(jax.vmap(one, in_axes=(0, 0, 0, None)), static_argnums=3)
 
     fns = {
-        "unrolled": sparse_rollout("unrolled", False),
-        "segment_sum": sparse_rollout("segment_sum", False),
-        "minor_axis": sparse_rollout("unrolled", True),
+        "trailing": sparse_rollout("unrolled", True),
+        "vmap": sparse_rollout("unrolled", False),
+        "segment_sum": sparse_rollout("segment_sum", True),
+        "vmap_segment": sparse_rollout("segment_sum", False),
         "dense": dense_rollout(),
     }
     records = []
@@ -129,15 +134,16 @@ def main() -> None:
         v = jnp.broadcast_to(v0, (batch,) + v0.shape)
         rates = {}
         for name in args.variants:
-            minor = name == "minor_axis"
-            a = (w.T, gw.T, v.T) if minor else (w, gw, v)
+            trailing = name in ("trailing", "segment_sum")
+            a = (w.T, gw.T, v.T) if trailing else (w, gw, v)
             seconds = time_call(fns[name], *a, T)
             rates[name] = batch * T / seconds
             records.append({"bench": "ltc_step", "net": "opt_1", "variant": name, "batch": batch,
                             "ticks": T, "seconds": seconds, "particle_steps_per_s": rates[name],
                             "machine": machine, "label": args.label})
+        ratio = rates.get("trailing", np.nan) / rates.get("dense", np.nan)
         print(f"{batch:>7} {T:>5} " + " ".join(f"{rates[v]:>14.4g}" for v in args.variants)
-              + "   unrolled/dense = %.2fx" % (rates.get("unrolled", np.nan) / rates.get("dense", np.nan)))
+              + f"   trailing/dense = {ratio:.1f}x")
     with open(args.out, "a") as f:
         for r in records:
             f.write(json.dumps(r) + "\n")
