@@ -6,7 +6,7 @@ Each measurement runs ``lax.scan`` over T ticks inside one jitted call and repor
 several repeats. Compared in the same run:
 
 * ``trailing``    - wormjax's fast layout: particles on the trailing (minor) axis, per-neuron sums
-                    written out over the static edge list ("unrolled" aggregation);
+                    added in insertion order over the static edge list ("ordered" aggregation);
 * ``vmap``        - the same single-example step under ``jax.vmap`` (particles on the leading axis);
 * ``segment_sum`` - trailing layout with ``jax.ops.segment_sum`` aggregation;
 * ``vmap_segment``- ``jax.vmap`` of the segment_sum step (the layout a quick probe found 5-9x slower);
@@ -119,8 +119,8 @@ def main() -> None:
         return jax.jit(jax.vmap(one, in_axes=(0, 0, 0, None)), static_argnums=3)
 
     fns = {
-        "trailing": sparse_rollout("unrolled", True),
-        "vmap": sparse_rollout("unrolled", False),
+        "trailing": sparse_rollout("ordered", True),
+        "vmap": sparse_rollout("ordered", False),
         "segment_sum": sparse_rollout("segment_sum", True),
         "vmap_segment": sparse_rollout("segment_sum", False),
         "dense": dense_rollout(),

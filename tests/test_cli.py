@@ -3,6 +3,7 @@
 import os
 import subprocess
 import sys
+import tempfile
 
 import numpy as np
 import pytest
@@ -11,7 +12,10 @@ from conftest import load_oracle
 
 
 def wormjax(*args, cwd=None):
+    """Run the installed package from a neutral folder (so package data must be installed)."""
     env = dict(os.environ)
+    if cwd is None:
+        cwd = tempfile.gettempdir()
     return subprocess.run(
         [sys.executable, "-m", "wormjax", *map(str, args)],
         capture_output=True, text=True, cwd=cwd, env=env, timeout=300,

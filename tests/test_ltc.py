@@ -105,11 +105,11 @@ def test_jit_equals_eager_and_vmap_equals_stack(opt1):
     np.testing.assert_allclose(eager, simulate(st, p, v0, None, 0.01, n_steps=5), atol=1e-4)
 
 
-def test_segment_sum_aggregation_matches_unrolled(opt1):
+def test_segment_sum_aggregation_matches_ordered(opt1):
     st, p = opt1
     v0 = reset_potentials(st, p)
     for method in ("semi_implicit", "rk4"):
-        a = simulate(st, p, v0, None, 0.01, Solver(method, 2, "unrolled"), n_steps=300)
+        a = simulate(st, p, v0, None, 0.01, Solver(method, 2, "ordered"), n_steps=300)
         b = simulate(st, p, v0, None, 0.01, Solver(method, 2, "segment_sum"), n_steps=300)
         np.testing.assert_allclose(a, b, atol=1e-3)
 

@@ -58,7 +58,7 @@ __all__ = [
 ]
 
 SOLVERS = ("semi_implicit", "euler", "rk4")
-AGGREGATIONS = ("unrolled", "segment_sum")
+AGGREGATIONS = ("ordered", "segment_sum")
 _MAX_UNROLLED_UNFOLDS = 8
 
 
@@ -69,15 +69,16 @@ class Solver:
     Attributes:
         method: One of :data:`SOLVERS`.
         unfolds: Sub-steps per tick (the authors use 1, ncps 6).
-        aggregation: How per-synapse terms are summed per neuron: ``"unrolled"`` (a sum over the
-            static incoming-edge list of each neuron, written out at trace time; fastest for the
-            circuits of the paper, see BENCHMARKS.md) or ``"segment_sum"`` (``jax.ops.segment_sum``;
-            compiles in constant time for very large circuits).
+        aggregation: How per-edge terms are summed per neuron: ``"ordered"`` (each neuron's
+            incoming edges added one by one in insertion order, as the authors' simulator does, laid
+            out as ELL slots so every add is a whole-array operation; the default, fastest for the
+            circuits of the paper, see BENCHMARKS.md) or ``"segment_sum"``
+            (``jax.ops.segment_sum``, which sums in an unspecified order).
     """
 
     method: str = "semi_implicit"
     unfolds: int = 1
-    aggregation: str = "unrolled"
+    aggregation: str = "ordered"
 
     def __post_init__(self) -> None:
         if self.method not in SOLVERS:
@@ -98,13 +99,13 @@ def _rows(x: jax.Array, ndim: int) -> jax.Array:
 def _accumulate(
     init: jax.Array, edge_values: jax.Array, structure: CircuitStructure, aggregation: str
 ) -> jax.Array:
-    """out[i] = init[i] + sum of edge_values[e] over the edges e into neuron i.
+    """out[i] = init[i] + the sum of edge_values[e] over the edges e into neuron i.
 
     Args:
         init: shape (neurons, *batch).
-        edge_values: shape (edges, *batch), edges in the combined order of ``structure.incoming``.
+        edge_values: shape (edges, *batch), in the combined edge order of ``structure.incoming``.
 
-    ``"unrolled"`` adds the terms one by one in ``structure.incoming`` order, starting from
+    ``"ordered"`` adds the terms one by one in ``structure.incoming`` order, starting from
     ``init`` (the authors' order of float32 operations); ``"segment_sum"`` sums all edges first.
     """
     if edge_values.shape[0] == 0:
@@ -112,13 +113,23 @@ def _accumulate(
     if aggregation == "segment_sum":
         targets = np.asarray(structure.edge_targets, np.int32)
         return init + jax.ops.segment_sum(edge_values, targets, num_segments=structure.n_neurons)
-    rows = []
-    for i, edges in enumerate(structure.incoming):
-        acc = init[i]
-        for e in edges:
-            acc = acc + edge_values[e]
-        rows.append(acc)
-    return jnp.stack(rows)
+    # ELL layout: slot k of every neuron holds its k-th incoming edge, or a row of zeros. Adding
+    # slot by slot keeps each neuron's insertion order (x + 0.0 == x), and every add is a whole
+    # (neurons, *batch) array, which vectorises (about 3x faster on a CPU than one sum per neuron).
+    padded = jnp.concatenate([edge_values, jnp.zeros((1,) + edge_values.shape[1:], init.dtype)])
+    acc = init
+    for slot in _ell_slots(structure.incoming, edge_values.shape[0]):
+        acc = acc + padded[np.asarray(slot, np.int32)]
+    return acc
+
+
+@functools.lru_cache(maxsize=256)
+def _ell_slots(incoming: tuple[tuple[int, ...], ...], n_edges: int) -> tuple[tuple[int, ...], ...]:
+    """Slot k: the k-th incoming edge of every neuron, or ``n_edges`` (the zero row) if it has none."""
+    depth = max((len(edges) for edges in incoming), default=0)
+    return tuple(
+        tuple(edges[k] if k < len(edges) else n_edges for edges in incoming) for k in range(depth)
+    )
 
 
 def sigmoid_conductance(v_pre_mv: jax.Array, mu_mv: jax.Array, sigma_per_mv: jax.Array) -> jax.Array:
@@ -129,31 +140,19 @@ def sigmoid_conductance(v_pre_mv: jax.Array, mu_mv: jax.Array, sigma_per_mv: jax
 def _edge_terms(
     structure: CircuitStructure, params: CircuitParams, v: jax.Array
 ) -> tuple[jax.Array, jax.Array]:
-    """Per directed edge (combined list, see CircuitStructure.incoming): (conductance, drive),
-    each shape (edges, *batch).
-
-    Chemical: (w g(V_pre), w g(V_pre) E_rev); gap junction: (w, w V_other).
-    """
-    nd = v.ndim
-    full = (structure.n_synapses + 2 * structure.n_gap_junctions,) + v.shape[1:]
-    parts_cond, parts_drive = [], []
-    if structure.n_synapses:
-        pre = np.asarray(structure.syn_pre, np.int32)
-        g = sigmoid_conductance(v[pre], _rows(params.mu_mv, nd), _rows(params.sigma_per_mv, nd))
-        wg = _rows(params.w, nd) * g
-        parts_cond.append(wg)
-        parts_drive.append(wg * _rows(params.erev_mv, nd))
-    if structure.n_gap_junctions:
-        w2 = _rows(jnp.concatenate([params.gap_w, params.gap_w]), nd)
-        src = np.asarray(structure.gap_a + structure.gap_b, np.int32)
-        parts_drive.append(w2 * v[src])
-        parts_cond.append(jnp.broadcast_to(w2, parts_drive[-1].shape))
-    if not parts_cond:
-        empty = jnp.zeros(full, v.dtype)
-        return empty, empty
-    parts_cond = [jnp.broadcast_to(x, (x.shape[0],) + full[1:]) for x in parts_cond]
-    parts_drive = [jnp.broadcast_to(x, (x.shape[0],) + full[1:]) for x in parts_drive]
-    return jnp.concatenate(parts_cond), jnp.concatenate(parts_drive)
+    """(conductance, drive) of every directed edge, each shape (edges, *batch), in the combined
+    edge order of ``structure.incoming``: chemical synapses (w g(V_pre), w g(V_pre) E_rev), then
+    both directions of each gap junction (w, w V_other)."""
+    nd, batch = v.ndim, v.shape[1:]
+    pre = np.asarray(structure.syn_pre, np.int32)
+    g = sigmoid_conductance(v[pre], _rows(params.mu_mv, nd), _rows(params.sigma_per_mv, nd))
+    wg = jnp.broadcast_to(_rows(params.w, nd) * g, (structure.n_synapses,) + batch)
+    w2 = _rows(jnp.concatenate([params.gap_w, params.gap_w]), nd)
+    src = np.asarray(structure.gap_a + structure.gap_b, np.int32)
+    gap_drive = jnp.broadcast_to(w2 * v[src], (len(src),) + batch)
+    conductance = jnp.concatenate([wg, jnp.broadcast_to(w2, gap_drive.shape)])
+    drive = jnp.concatenate([wg * _rows(params.erev_mv, nd), gap_drive])
+    return conductance, drive
 
 
 def _conductance_and_drive(
@@ -170,7 +169,7 @@ def _conductance_and_drive(
 
 
 def vector_field(
-    structure: CircuitStructure, params: CircuitParams, v: jax.Array, aggregation: str = "unrolled"
+    structure: CircuitStructure, params: CircuitParams, v: jax.Array, aggregation: str = "ordered"
 ) -> jax.Array:
     """dV/dt of Eq. 1 in mV/s for potentials ``v`` (mV), shape (neurons, *batch) like ``v``."""
     conductance, drive = _conductance_and_drive(structure, params, v, aggregation)
