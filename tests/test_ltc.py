@@ -144,3 +144,9 @@ def test_particles_on_trailing_axis_equal_vmap_and_single(opt1, solver):
     out_vm = jax.vmap(one)(w)
     np.testing.assert_array_equal(np.moveaxis(np.asarray(out_tr), -1, 0), np.asarray(out_vm))
     np.testing.assert_array_equal(np.asarray(out_vm[2]), np.asarray(one(w[2])))
+
+
+def test_wrong_state_shape_is_a_clear_error(opt1):
+    st, p = opt1
+    with pytest.raises(ValueError, match="28 neurons"):
+        ltc_step(st, p, jnp.zeros(27), None, 0.01)

@@ -125,6 +125,14 @@ def _float_array(values) -> jax.Array:
     return jnp.asarray(np.asarray(values, dtype=np.float64), dtype=jax.dtypes.canonicalize_dtype(np.float64))
 
 
+def _synapse_positions(circuit: Circuit) -> tuple[list[int], list[int]]:
+    """Positions in ``circuit.synapses`` of the chemical synapses and of the gap junctions: the
+    order of ``CircuitParams.w`` (and mu, sigma, erev) and of ``CircuitParams.gap_w``."""
+    chem = [k for k, s in enumerate(circuit.synapses) if s.kind.is_chemical]
+    gaps = [k for k, s in enumerate(circuit.synapses) if s.kind is SynapseType.GAP_JUNCTION]
+    return chem, gaps
+
+
 def compile_circuit(circuit: Circuit) -> tuple[CircuitStructure, CircuitParams]:
     """Split a circuit into its static structure and its parameter pytree.
 
@@ -134,8 +142,9 @@ def compile_circuit(circuit: Circuit) -> tuple[CircuitStructure, CircuitParams]:
     Returns:
         ``(structure, params)``. Arrays are float32 by default, float64 when ``jax_enable_x64`` is on.
     """
-    chem = [s for s in circuit.synapses if s.kind.is_chemical]
-    gaps = [s for s in circuit.synapses if s.kind is SynapseType.GAP_JUNCTION]
+    chem_pos, gap_pos = _synapse_positions(circuit)
+    chem = [circuit.synapses[k] for k in chem_pos]
+    gaps = [circuit.synapses[k] for k in gap_pos]
     clamped = circuit.neurons_with_role(Role.CONSTANT)
     n_chem, n_gap = len(chem), len(gaps)
     incoming: list[list[int]] = [[] for _ in circuit.neurons]
@@ -180,8 +189,9 @@ def trainable_mask(circuit: Circuit) -> CircuitParams:
 
     Taken from each neuron's and synapse's ``trainable`` set; clamp potentials are never trainable.
     """
-    chem = [s for s in circuit.synapses if s.kind.is_chemical]
-    gaps = [s for s in circuit.synapses if s.kind is SynapseType.GAP_JUNCTION]
+    chem_pos, gap_pos = _synapse_positions(circuit)
+    chem = [circuit.synapses[k] for k in chem_pos]
+    gaps = [circuit.synapses[k] for k in gap_pos]
     fields: dict[str, np.ndarray] = {}
     for short, name in _NEURON_FIELDS.items():
         fields[name] = np.array([short in n.trainable for n in circuit.neurons], dtype=bool)
@@ -234,8 +244,7 @@ def unravel_trainable(
 def params_to_circuit(circuit: Circuit, params: CircuitParams) -> Circuit:
     """Write an (unbatched) parameter pytree back into a copy of ``circuit`` (e.g. after training)."""
     p = jax.tree_util.tree_map(lambda a: np.asarray(a, dtype=np.float64), params)
-    chem_pos = [k for k, s in enumerate(circuit.synapses) if s.kind.is_chemical]
-    gap_pos = [k for k, s in enumerate(circuit.synapses) if s.kind is SynapseType.GAP_JUNCTION]
+    chem_pos, gap_pos = _synapse_positions(circuit)
     clamped = circuit.neurons_with_role(Role.CONSTANT)
     neurons = list(circuit.neurons)
     for i, n in enumerate(neurons):

@@ -273,6 +273,11 @@ def ltc_step(
     Returns:
         Potentials after the tick, mV, same shape and dtype as ``v``.
     """
+    if v.ndim == 0 or v.shape[0] != structure.n_neurons:
+        raise ValueError(
+            f"v has shape {v.shape}; the circuit has {structure.n_neurons} neurons, so v must be "
+            "(neurons,) or (neurons, *batch)."
+        )
     v = force_inputs(structure, v, inputs_mv)
     h = jnp.asarray(dt, v.dtype) / solver.unfolds
     if solver.unfolds <= _MAX_UNROLLED_UNFOLDS:  # unrolled: the whole tick stays one fused kernel

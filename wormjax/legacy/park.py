@@ -217,9 +217,12 @@ def park_schedule(trace: ReferenceTrace, n_steps: int | None = None) -> ParkSche
     Returns:
         The schedule (NumPy arrays, moved to the device on first use).
     """
+    if n_steps is not None and n_steps < 1:
+        raise ValueError(f"park_schedule: n_steps must be >= 1, got {n_steps}.")
     f32 = np.float32
     dt = f32(DT_S)
-    limit = n_steps if n_steps is not None else 10**7
+    # Default: until the last point is scored (float32 drift is far below the 100-step margin).
+    limit = n_steps if n_steps is not None else int(max(trace.t_s[-1], 0.0) / DT_S) + 100
     t = f32(0.0)  # loop time at the start of a step
     counter = f32(0.0)  # sync counter
     clock = f32(0.0)  # the rover's own clock
