@@ -80,10 +80,15 @@ def time_call(fn, *args, repeats: int = 5) -> float:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--batches", type=int, nargs="+", default=[1, 256, 4096, 65536])
-    parser.add_argument("--variants", nargs="+",
-                        default=["trailing", "vmap", "segment_sum", "vmap_segment", "dense"])
+    parser.add_argument(
+        "--variants",
+        nargs="+",
+        default=["trailing", "vmap", "segment_sum", "vmap_segment", "dense"],
+    )
     parser.add_argument("--out", default=str(Path(__file__).with_name("results.jsonl")))
-    parser.add_argument("--label", default="", help="free text stored with the results (e.g. the card)")
+    parser.add_argument(
+        "--label", default="", help="free text stored with the results (e.g. the card)"
+    )
     args = parser.parse_args()
 
     circuit = bind_park(read_bnn(authors_file("opt_1.bnn")))
@@ -93,10 +98,18 @@ def main() -> None:
     dt = 0.01
     to_dense, dense_step = dense_step_factory(st, p)
     device = jax.devices()[0]
-    machine = f"{device.platform}:{getattr(device, 'device_kind', '')} ({platform.processor() or platform.machine()}, {jax.local_device_count()} device(s), jax {jax.__version__})"
-    print(f"LTC step, opt_1 ({st.n_neurons} neurons, {st.n_synapses} chemical synapses, "
-          f"{st.n_gap_junctions} gap junctions), semi-implicit, 1 unfold, float32; {machine}")
-    print(f"{'batch':>7} {'T':>5} " + " ".join(f"{v:>14}" for v in args.variants) + "   (particle-steps/s)")
+    cpu = platform.processor() or platform.machine()
+    kind = getattr(device, "device_kind", "")
+    machine = f"{device.platform}:{kind} ({cpu}, {jax.local_device_count()} device(s), jax {jax.__version__})"
+    print(
+        f"LTC step, opt_1 ({st.n_neurons} neurons, {st.n_synapses} chemical synapses, "
+        f"{st.n_gap_junctions} gap junctions), semi-implicit, 1 unfold, float32; {machine}"
+    )
+    print(
+        f"{'batch':>7} {'T':>5} "
+        + " ".join(f"{v:>14}" for v in args.variants)
+        + "   (particle-steps/s)"
+    )
 
     def sparse_rollout(aggregation, trailing):
         solver = Solver("semi_implicit", 1, aggregation)
@@ -138,12 +151,25 @@ def main() -> None:
             a = (w.T, gw.T, v.T) if trailing else (w, gw, v)
             seconds = time_call(fns[name], *a, T)
             rates[name] = batch * T / seconds
-            records.append({"bench": "ltc_step", "net": "opt_1", "variant": name, "batch": batch,
-                            "ticks": T, "seconds": seconds, "particle_steps_per_s": rates[name],
-                            "machine": machine, "label": args.label})
+            records.append(
+                {
+                    "bench": "ltc_step",
+                    "net": "opt_1",
+                    "variant": name,
+                    "batch": batch,
+                    "ticks": T,
+                    "seconds": seconds,
+                    "particle_steps_per_s": rates[name],
+                    "machine": machine,
+                    "label": args.label,
+                }
+            )
         ratio = rates.get("trailing", np.nan) / rates.get("dense", np.nan)
-        print(f"{batch:>7} {T:>5} " + " ".join(f"{rates[v]:>14.4g}" for v in args.variants)
-              + f"   trailing/dense = {ratio:.1f}x")
+        print(
+            f"{batch:>7} {T:>5} "
+            + " ".join(f"{rates[v]:>14.4g}" for v in args.variants)
+            + f"   trailing/dense = {ratio:.1f}x"
+        )
     with open(args.out, "a") as f:
         for r in records:
             f.write(json.dumps(r) + "\n")

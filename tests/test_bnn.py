@@ -34,7 +34,10 @@ def test_parse_good_file():
     assert c.neurons[1].cm == 0.1 and c.neurons[2].cm == 0.05
     assert c.neurons[3].role is Role.CONSTANT and c.neurons[3].clamp_mv == -20.0
     assert [s.kind for s in c.synapses] == [
-        SynapseType.EXCITATORY, SynapseType.INHIBITORY, SynapseType.GAP_JUNCTION]
+        SynapseType.EXCITATORY,
+        SynapseType.INHIBITORY,
+        SynapseType.GAP_JUNCTION,
+    ]
     assert c.synapses[1].erev_mv == -90.0
     assert c.why(0, 1, "excitatory") == "tiny.bnn:6"
 
@@ -91,9 +94,14 @@ def test_gap_junction_listed_both_ways_is_one_junction():
 
 @pytest.mark.parametrize(
     "content, match",
-    [(b"", "empty"), (b"  \n\n", "empty"), (b"size 3\x00\x01\x02", "binary"),
-     (b"\xff\xfe\x00s", "binary"), (b"# only a comment\n", "no 'size N'"),
-     (b"size 3\n\xe9x 0 1 1\n", "not UTF-8")],
+    [
+        (b"", "empty"),
+        (b"  \n\n", "empty"),
+        (b"size 3\x00\x01\x02", "binary"),
+        (b"\xff\xfe\x00s", "binary"),
+        (b"# only a comment\n", "no 'size N'"),
+        (b"size 3\n\xe9x 0 1 1\n", "not UTF-8"),
+    ],
 )
 def test_empty_binary_truncated_files(tmp_path, content, match):
     path = tmp_path / "x.bnn"
@@ -137,8 +145,14 @@ def test_bnn_writer_refuses_circuits_outside_the_format():
 def test_native_round_trip_is_lossless(tmp_path):
     c = read_bnn(authors_file("opt_1.bnn"))
     c = c.replace_neuron(1, name="sense_x", role=Role.SENSORY, gleak=0.7, trainable={"cm"})
-    c = c.replace_synapse(3, mu_mv=-35.5, sigma_per_mv=0.25, erev_mv=-80.0,
-                          trainable={"w", "sigma"}, origin="sequencing (rule 1)")
+    c = c.replace_synapse(
+        3,
+        mu_mv=-35.5,
+        sigma_per_mv=0.25,
+        erev_mv=-80.0,
+        trainable={"w", "sigma"},
+        origin="sequencing (rule 1)",
+    )
     path = tmp_path / "c.json"
     write_circuit_json(c, path)
     assert read_circuit_json(path) == c
@@ -151,18 +165,30 @@ def test_native_round_trip_is_lossless(tmp_path):
 @pytest.mark.parametrize(
     "text, match",
     [
-        ('{"format": "wormjax-circuit", "version": 1, "neurons": [], "synapses": [], "x": 1}',
-         r"unknown key\(s\) \['x'\]"),
-        ('{"format": "wormjax-circuit", "version": 1, "neurons": [{"name": "a", "colour": 1}],'
-         ' "synapses": []}', r"neurons\[0\]: unknown key"),
-        ('{"format": "wormjax-circuit", "version": 1, "neurons": [{"name": "a"}], "synapses":'
-         ' [{"pre": "a", "post": "b", "kind": "excitatory", "w": 1}]}',
-         r"synapses\[0\]: post names unknown neuron 'b'"),
-        ('{"format": "wormjax-circuit", "version": 1, "neurons": [{"name": "a"}, {"name": "b"}],'
-         ' "synapses": [{"pre": "a", "post": "b", "kind": "electric", "w": 1}]}',
-         r"synapses\[0\]: 'electric'"),
+        (
+            '{"format": "wormjax-circuit", "version": 1, "neurons": [], "synapses": [], "x": 1}',
+            r"unknown key\(s\) \['x'\]",
+        ),
+        (
+            '{"format": "wormjax-circuit", "version": 1, "neurons": [{"name": "a", "colour": 1}],'
+            ' "synapses": []}',
+            r"neurons\[0\]: unknown key",
+        ),
+        (
+            '{"format": "wormjax-circuit", "version": 1, "neurons": [{"name": "a"}], "synapses":'
+            ' [{"pre": "a", "post": "b", "kind": "excitatory", "w": 1}]}',
+            r"synapses\[0\]: post names unknown neuron 'b'",
+        ),
+        (
+            '{"format": "wormjax-circuit", "version": 1, "neurons": [{"name": "a"}, {"name": "b"}],'
+            ' "synapses": [{"pre": "a", "post": "b", "kind": "electric", "w": 1}]}',
+            r"synapses\[0\]: 'electric'",
+        ),
         ('{"format": "other", "version": 1, "neurons": [], "synapses": []}', "expected 'wormjax"),
-        ('{"format": "wormjax-circuit",\n "version": 1,\n "neurons": [}', r"c.json:3: invalid JSON"),
+        (
+            '{"format": "wormjax-circuit",\n "version": 1,\n "neurons": [}',
+            r"c.json:3: invalid JSON",
+        ),
     ],
 )
 def test_native_errors_name_the_entry(tmp_path, text, match):

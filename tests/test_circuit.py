@@ -63,7 +63,11 @@ def test_invalid_edits_raise(edit, match):
 
 
 def test_inhibitory_and_gap_junction_between_same_pair_are_distinct():
-    c = small_circuit().add_synapse("a", "b", "inhibitory", 0.1).add_synapse("a", "b", "gap_junction", 0.1)
+    c = (
+        small_circuit()
+        .add_synapse("a", "b", "inhibitory", 0.1)
+        .add_synapse("a", "b", "gap_junction", 0.1)
+    )
     assert c.n_synapses == 6
 
 

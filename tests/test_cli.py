@@ -7,7 +7,6 @@ import tempfile
 
 import numpy as np
 import pytest
-
 from conftest import load_oracle
 
 
@@ -18,7 +17,11 @@ def wormjax(*args, cwd=None):
         cwd = tempfile.gettempdir()
     return subprocess.run(
         [sys.executable, "-m", "wormjax", *map(str, args)],
-        capture_output=True, text=True, cwd=cwd, env=env, timeout=300,
+        capture_output=True,
+        text=True,
+        cwd=cwd,
+        env=env,
+        timeout=300,
     )
 
 
@@ -85,11 +88,26 @@ def test_convert_round_trip(tmp_path):
         (None, ["bnn", "info", "does_not_exist.bnn"], "no such file"),
         ("size 3\nex 0 5 1\n", ["bnn", "info", "{f}"], "{f}:2: neuron index 5 out of range"),
         ("", ["bnn", "simulate", "{f}", "--steps", "3", "--out", "x.csv"], "empty"),
-        ("size 3\nex 0 1 1\n", ["bnn", "park", "{f}", "--out", "x.csv"], "does not have the park binding"),
-        ("size 3\n", ["bnn", "simulate", "{f}", "--steps", "-1", "--out", "x.csv"], "--steps must be"),
-        ("size 3\n", ["bnn", "simulate", "{f}", "--steps", "2", "--out", "x.csv", "--solver", "x"],
-         "Unknown solver"),
-        ("size 3\n", ["bnn", "park", "opt_1", "--out", "x.csv", "--trace", "{f}"], "{f}:1: a trace point"),
+        (
+            "size 3\nex 0 1 1\n",
+            ["bnn", "park", "{f}", "--out", "x.csv"],
+            "does not have the park binding",
+        ),
+        (
+            "size 3\n",
+            ["bnn", "simulate", "{f}", "--steps", "-1", "--out", "x.csv"],
+            "--steps must be",
+        ),
+        (
+            "size 3\n",
+            ["bnn", "simulate", "{f}", "--steps", "2", "--out", "x.csv", "--solver", "x"],
+            "Unknown solver",
+        ),
+        (
+            "size 3\n",
+            ["bnn", "park", "opt_1", "--out", "x.csv", "--trace", "{f}"],
+            "{f}:1: a trace point",
+        ),
     ],
 )
 def test_errors_are_one_line_and_nonzero(tmp_path, make, args, match):

@@ -51,8 +51,13 @@ def default_fp():
     flags = " ".join(f for f in env.get("XLA_FLAGS", "").split() if "xla_cpu_max_isa" not in f)
     env["XLA_FLAGS"] = flags
     oracle = Path(__file__).parent / "data" / "oracle"
-    r = subprocess.run([sys.executable, "-c", SCRIPT, str(oracle)], capture_output=True, text=True,
-                       env=env, timeout=600)
+    r = subprocess.run(
+        [sys.executable, "-c", SCRIPT, str(oracle)],
+        capture_output=True,
+        text=True,
+        env=env,
+        timeout=600,
+    )
     assert r.returncode == 0, r.stderr
     return json.loads(r.stdout.strip().splitlines()[-1])
 

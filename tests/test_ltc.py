@@ -4,6 +4,7 @@ import numpy as np
 import pytest
 
 from wormjax.circuit import Circuit, Role, compile_circuit
+from wormjax.data import authors_file
 from wormjax.dynamics import (
     Solver,
     ltc_step,
@@ -12,14 +13,18 @@ from wormjax.dynamics import (
     vector_field,
 )
 from wormjax.io import read_bnn
-from wormjax.data import authors_file
 
 SOLVERS = [Solver("semi_implicit"), Solver("euler", 4), Solver("rk4", 2)]
 
 
 def chain(w: float = 1.0) -> Circuit:
     c = Circuit(name="chain")
-    for name, role in [("s", Role.SENSORY), ("a", Role.INTER), ("b", Role.COMMAND), ("m", Role.MOTOR)]:
+    for name, role in [
+        ("s", Role.SENSORY),
+        ("a", Role.INTER),
+        ("b", Role.COMMAND),
+        ("m", Role.MOTOR),
+    ]:
         c = c.add_neuron(name, role)
     c = c.add_neuron("k", Role.CONSTANT, clamp_mv=-20.0)
     c = c.add_synapse("s", "a", "gap_junction", w)
@@ -92,8 +97,9 @@ def test_forced_inputs_and_shape_errors():
 def test_jit_equals_eager_and_vmap_equals_stack(opt1):
     st, p = opt1
     keys = jax.random.split(jax.random.key(0), 8)
-    ps = jax.vmap(lambda k: jax.tree_util.tree_map(
-        lambda x: x * (1 + 0.1 * jax.random.normal(k, x.shape)), p))(keys)
+    ps = jax.vmap(
+        lambda k: jax.tree_util.tree_map(lambda x: x * (1 + 0.1 * jax.random.normal(k, x.shape)), p)
+    )(keys)
     v0 = reset_potentials(st, p)
     batched = jax.vmap(lambda q: simulate(st, q, v0, None, 0.01, n_steps=50))(ps)
     for i in range(8):
@@ -125,8 +131,11 @@ def test_float64_when_x64_enabled():
         assert v.dtype == jnp.float64
 
 
-@pytest.mark.parametrize("solver", SOLVERS + [Solver("semi_implicit", 1, "segment_sum")],
-                         ids=lambda s: f"{s.method}-{s.aggregation}")
+@pytest.mark.parametrize(
+    "solver",
+    SOLVERS + [Solver("semi_implicit", 1, "segment_sum")],
+    ids=lambda s: f"{s.method}-{s.aggregation}",
+)
 def test_particles_on_trailing_axis_equal_vmap_and_single(opt1, solver):
     st, p = opt1
     n = 6
@@ -139,8 +148,15 @@ def test_particles_on_trailing_axis_equal_vmap_and_single(opt1, solver):
     assert v_tr.shape == (st.n_neurons, n)
     out_tr = simulate(st, trailing, v_tr, None, 0.01, solver, n_steps=100)
     assert out_tr.shape == (101, st.n_neurons, n)
-    one = lambda wi: simulate(st, type(p)(**{**p.__dict__, "w": wi}), v0, None, 0.01, solver,  # noqa: E731
-                              n_steps=100)
+    one = lambda wi: simulate(
+        st,
+        type(p)(**{**p.__dict__, "w": wi}),
+        v0,
+        None,
+        0.01,
+        solver,  # noqa: E731
+        n_steps=100,
+    )
     out_vm = jax.vmap(one)(w)
     np.testing.assert_array_equal(np.moveaxis(np.asarray(out_tr), -1, 0), np.asarray(out_vm))
     np.testing.assert_array_equal(np.asarray(out_vm[2]), np.asarray(one(w[2])))

@@ -23,7 +23,6 @@ import signal
 import sys
 import warnings
 from collections.abc import Sequence
-from pathlib import Path
 
 __all__ = ["main", "AUTHORS_ARITHMETIC_XLA_FLAG"]
 
@@ -69,7 +68,9 @@ def _cmd_info(args: argparse.Namespace) -> None:
     for role in Role:
         idx = circuit.neurons_with_role(role)
         if idx:
-            print(f"  {role.value:<9} {len(idx):>3}  {' '.join(circuit.neurons[i].name for i in idx)}")
+            print(
+                f"  {role.value:<9} {len(idx):>3}  {' '.join(circuit.neurons[i].name for i in idx)}"
+            )
     print(f"synapses: {circuit.n_synapses}")
     for kind in SynapseType:
         print(f"  {kind.value:<13} {len(circuit.synapses_of_type(kind)):>3}")
@@ -105,8 +106,15 @@ def _cmd_simulate(args: argparse.Namespace) -> None:
     circuit = _load(args)
     structure, params = compile_circuit(circuit)
     solver = _solver(args)
-    v = simulate(structure, params, reset_potentials(structure, params), None, DT_S, solver,
-                 n_steps=args.steps)
+    v = simulate(
+        structure,
+        params,
+        reset_potentials(structure, params),
+        None,
+        DT_S,
+        solver,
+        n_steps=args.steps,
+    )
     v = np.asarray(v, np.float64)
     header = ["step"] + [f"v_{i}" for i in range(structure.n_neurons)]
     write_csv_table(args.out, header, np.column_stack([np.arange(v.shape[0]), v]))
@@ -156,15 +164,24 @@ def _parser() -> argparse.ArgumentParser:
     def common(p: argparse.ArgumentParser, file_arg: bool = True) -> None:
         if file_arg:
             p.add_argument("file", metavar="FILE", help=".bnn/.json path or shipped network name")
-        p.add_argument("--lenient", action="store_true",
-                       help="skip bad lines with a warning, keep the first duplicate (authors' loader)")
+        p.add_argument(
+            "--lenient",
+            action="store_true",
+            help="skip bad lines with a warning, keep the first duplicate (authors' loader)",
+        )
 
     def solver_args(p: argparse.ArgumentParser) -> None:
-        p.add_argument("--solver", default="semi_implicit",
-                       help="semi_implicit (authors', default), euler or rk4")
+        p.add_argument(
+            "--solver",
+            default="semi_implicit",
+            help="semi_implicit (authors', default), euler or rk4",
+        )
         p.add_argument("--unfolds", type=int, default=1, help="solver sub-steps per 10 ms tick")
-        p.add_argument("--allow-fma", action="store_true",
-                       help="let XLA use fused multiply-add (faster, not the authors' rounding)")
+        p.add_argument(
+            "--allow-fma",
+            action="store_true",
+            help="let XLA use fused multiply-add (faster, not the authors' rounding)",
+        )
 
     p = sub.add_parser("info", help="neurons by role, synapses by type, trainable parameters")
     common(p)

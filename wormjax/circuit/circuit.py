@@ -132,7 +132,9 @@ class Neuron:
     def __post_init__(self) -> None:
         object.__setattr__(self, "role", Role(self.role))
         object.__setattr__(
-            self, "trainable", _check_trainable(self.trainable, NEURON_PARAMS, f"neuron {self.name!r}")
+            self,
+            "trainable",
+            _check_trainable(self.trainable, NEURON_PARAMS, f"neuron {self.name!r}"),
         )
         if not self.name:
             raise ValueError("A neuron needs a non-empty name.")
@@ -225,7 +227,9 @@ class Circuit:
     neurons: tuple[Neuron, ...] = ()
     synapses: tuple[Synapse, ...] = ()
     name: str = ""
-    _index: Mapping[str, int] = field(default=None, init=False, repr=False, compare=False, hash=False)  # type: ignore[assignment]
+    _index: Mapping[str, int] = field(
+        default=None, init=False, repr=False, compare=False, hash=False
+    )  # type: ignore[assignment]
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "neurons", tuple(self.neurons))
@@ -287,9 +291,7 @@ class Circuit:
         kind = SynapseType(kind)
         return tuple(s for s in self.synapses if s.kind is kind)
 
-    def find_synapse(
-        self, pre: str | int, post: str | int, kind: SynapseType | str
-    ) -> int | None:
+    def find_synapse(self, pre: str | int, post: str | int, kind: SynapseType | str) -> int | None:
         """Position of the synapse (pre, post, type) in :attr:`synapses`, or None."""
         kind = SynapseType(kind)
         a, b = self.index(pre), self.index(post)
@@ -309,7 +311,9 @@ class Circuit:
     # ---- edits (each returns a new circuit) -------------------------------------------------------
     def add_neuron(self, name: str, role: Role | str = Role.HIDDEN, **params) -> Circuit:
         """A copy with one more neuron (see :class:`Neuron` for ``params``)."""
-        return dataclasses.replace(self, neurons=self.neurons + (Neuron(name, Role(role), **params),))
+        return dataclasses.replace(
+            self, neurons=self.neurons + (Neuron(name, Role(role), **params),)
+        )
 
     def add_synapse(
         self, pre: str | int, post: str | int, kind: SynapseType | str, w: float, **params

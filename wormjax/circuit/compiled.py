@@ -122,7 +122,9 @@ _SYNAPSE_FIELDS = {"w": "w", "mu": "mu_mv", "sigma": "sigma_per_mv", "erev": "er
 
 def _float_array(values) -> jax.Array:
     # float32 unless jax x64 is on (then float64): jnp's default float dtype.
-    return jnp.asarray(np.asarray(values, dtype=np.float64), dtype=jax.dtypes.canonicalize_dtype(np.float64))
+    return jnp.asarray(
+        np.asarray(values, dtype=np.float64), dtype=jax.dtypes.canonicalize_dtype(np.float64)
+    )
 
 
 def _synapse_positions(circuit: Circuit) -> tuple[list[int], list[int]]:

@@ -6,10 +6,23 @@ from __future__ import annotations
 from importlib import resources
 from pathlib import Path
 
-__all__ = ["AUTHORS_NETWORKS", "PARK_NETWORKS", "authors_file", "robot_trace_path", "resolve_network"]
+__all__ = [
+    "AUTHORS_NETWORKS",
+    "PARK_NETWORKS",
+    "authors_file",
+    "robot_trace_path",
+    "resolve_network",
+]
 
 AUTHORS_NETWORKS = (
-    "opt_1", "npark", "npark_opt", "noopt", "modelred1", "modelred2", "modelred3", "modelred4",
+    "opt_1",
+    "npark",
+    "npark_opt",
+    "noopt",
+    "modelred1",
+    "modelred2",
+    "modelred3",
+    "modelred4",
     "narm_release_8",
 )
 """Names of the shipped ``.bnn`` networks."""

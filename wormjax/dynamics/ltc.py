@@ -132,7 +132,9 @@ def _ell_slots(incoming: tuple[tuple[int, ...], ...], n_edges: int) -> tuple[tup
     )
 
 
-def sigmoid_conductance(v_pre_mv: jax.Array, mu_mv: jax.Array, sigma_per_mv: jax.Array) -> jax.Array:
+def sigmoid_conductance(
+    v_pre_mv: jax.Array, mu_mv: jax.Array, sigma_per_mv: jax.Array
+) -> jax.Array:
     """Synaptic activation g = 1 / (1 + exp(-sigma (V_pre - mu))), in [0, 1]."""
     return 1.0 / (1.0 + jnp.exp(-sigma_per_mv * (v_pre_mv - mu_mv)))
 
@@ -185,7 +187,9 @@ def clamp_constants(structure: CircuitStructure, params: CircuitParams, v: jax.A
     return v.at[idx].set(clamp.astype(v.dtype))
 
 
-def force_inputs(structure: CircuitStructure, v: jax.Array, inputs_mv: jax.Array | None) -> jax.Array:
+def force_inputs(
+    structure: CircuitStructure, v: jax.Array, inputs_mv: jax.Array | None
+) -> jax.Array:
     """``v`` with the input neurons (``structure.inputs``) set to ``inputs_mv`` (mV).
 
     ``inputs_mv`` has shape (inputs,) or (inputs, *batch) (broadcast against ``v``'s batch axes).
@@ -239,6 +243,7 @@ def _substep(
     elif solver.method == "euler":
         v = v + h * vector_field(structure, params, v, agg)
     else:  # rk4
+
         def f(x):
             return vector_field(structure, params, x, agg)
 

@@ -94,7 +94,9 @@ class MotorChannel:
 
     def __post_init__(self) -> None:
         if self.low > self.high:
-            raise ValueError(f"MotorChannel for neuron {self.neuron}: low {self.low} > high {self.high}.")
+            raise ValueError(
+                f"MotorChannel for neuron {self.neuron}: low {self.low} > high {self.high}."
+            )
         if self.sign not in (1.0, -1.0):
             raise ValueError(f"MotorChannel sign must be +1 or -1, got {self.sign}.")
 

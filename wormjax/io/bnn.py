@@ -154,7 +154,11 @@ def parse_bnn(text: str, source: str | Path = "<string>", lenient: bool = False)
                     raise _Skip(f"synapse weight must be >= 0, got {w}")
                 if kind is SynapseType.GAP_JUNCTION and a == b:
                     raise _Skip(f"gap junction from neuron {a} to itself")
-                key = (min(a, b), max(a, b), kind) if kind is SynapseType.GAP_JUNCTION else (a, b, kind)
+                key = (
+                    (min(a, b), max(a, b), kind)
+                    if kind is SynapseType.GAP_JUNCTION
+                    else (a, b, kind)
+                )
                 if key in seen:
                     first_line, first_w, first_ends, paired = seen[key]
                     if first_ends == (b, a) and w == first_w and not paired:
@@ -166,9 +170,7 @@ def parse_bnn(text: str, source: str | Path = "<string>", lenient: bool = False)
                         f"w={first_w:g}); the first is kept in lenient mode"
                     )
                 seen[key] = (lineno, w, (a, b), False)
-                synapses.append(
-                    Synapse(a, b, kind, w, origin=f"{Path(source).name}:{lineno}")
-                )
+                synapses.append(Synapse(a, b, kind, w, origin=f"{Path(source).name}:{lineno}"))
         except _Skip as problem:
             if not lenient:
                 raise CircuitFileError(source, str(problem), lineno) from None
@@ -204,7 +206,9 @@ def bnn_incompatibilities(circuit: Circuit) -> list[str]:
     problems = []
     for i, n in enumerate(circuit.neurons):
         if n.gleak != DEFAULT_GLEAK:
-            problems.append(f"neuron {i} ({n.name}) has gleak={n.gleak}, .bnn fixes {DEFAULT_GLEAK}")
+            problems.append(
+                f"neuron {i} ({n.name}) has gleak={n.gleak}, .bnn fixes {DEFAULT_GLEAK}"
+            )
         if n.vleak_mv != DEFAULT_VLEAK_MV:
             problems.append(
                 f"neuron {i} ({n.name}) has vleak_mv={n.vleak_mv}, .bnn fixes {DEFAULT_VLEAK_MV}"

@@ -40,7 +40,9 @@ def read_text_file(path: str | Path, what: str) -> str:
     if not raw.strip():
         raise CircuitFileError(path, f"file is empty; a {what} file needs at least one statement")
     if b"\x00" in raw:
-        raise CircuitFileError(path, f"looks like a binary file (NUL bytes), not a {what} text file")
+        raise CircuitFileError(
+            path, f"looks like a binary file (NUL bytes), not a {what} text file"
+        )
     try:
         return raw.decode("utf-8")
     except UnicodeDecodeError as exc:

@@ -41,7 +41,15 @@ FORMAT_VERSION = 1
 
 _NEURON_KEYS = ("name", "role", "cm", "gleak", "vleak_mv", "clamp_mv", "trainable", "origin")
 _SYNAPSE_KEYS = (
-    "pre", "post", "kind", "w", "mu_mv", "sigma_per_mv", "erev_mv", "trainable", "origin",
+    "pre",
+    "post",
+    "kind",
+    "w",
+    "mu_mv",
+    "sigma_per_mv",
+    "erev_mv",
+    "trainable",
+    "origin",
 )
 
 
@@ -82,7 +90,9 @@ def circuit_to_dict(circuit: Circuit) -> dict[str, Any]:
     }
 
 
-def _check_keys(entry: Any, allowed: tuple[str, ...], required: tuple[str, ...], where: str) -> None:
+def _check_keys(
+    entry: Any, allowed: tuple[str, ...], required: tuple[str, ...], where: str
+) -> None:
     if not isinstance(entry, dict):
         raise ValueError(f"{where}: expected an object, got {type(entry).__name__}")
     unknown = sorted(set(entry) - set(allowed))
@@ -100,12 +110,18 @@ def circuit_from_dict(data: Any, source: str = "<dict>") -> Circuit:
         CircuitFileError: Naming ``source`` and the entry at fault (e.g. ``synapses[3].kind``).
     """
     try:
-        _check_keys(data, ("format", "version", "name", "neurons", "synapses"),
-                    ("format", "version", "neurons", "synapses"), "top level")
+        _check_keys(
+            data,
+            ("format", "version", "name", "neurons", "synapses"),
+            ("format", "version", "neurons", "synapses"),
+            "top level",
+        )
         if data["format"] != FORMAT_NAME:
             raise ValueError(f"'format' is {data['format']!r}, expected {FORMAT_NAME!r}")
         if data["version"] != FORMAT_VERSION:
-            raise ValueError(f"'version' is {data['version']!r}; this wormjax reads {FORMAT_VERSION}")
+            raise ValueError(
+                f"'version' is {data['version']!r}; this wormjax reads {FORMAT_VERSION}"
+            )
         neurons = []
         for i, entry in enumerate(data["neurons"]):
             where = f"neurons[{i}]"
@@ -146,7 +162,9 @@ def read_circuit_json(path: str | Path) -> Circuit:
     try:
         data = json.loads(text)
     except json.JSONDecodeError as exc:
-        raise CircuitFileError(path, f"invalid JSON: {exc.msg} (column {exc.colno})", exc.lineno) from None
+        raise CircuitFileError(
+            path, f"invalid JSON: {exc.msg} (column {exc.colno})", exc.lineno
+        ) from None
     return circuit_from_dict(data, source=str(path))
 
 

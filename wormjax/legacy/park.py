@@ -162,7 +162,10 @@ def _input_order(structure: CircuitStructure, binding: ParkBinding) -> np.ndarra
     """Positions in ``structure.inputs`` of x, y, theta, pulse."""
     try:
         return np.array(
-            [structure.inputs.index(i) for i in (binding.x, binding.y, binding.theta, binding.pulse)]
+            [
+                structure.inputs.index(i)
+                for i in (binding.x, binding.y, binding.theta, binding.pulse)
+            ]
         )
     except ValueError:
         raise ValueError(
@@ -300,9 +303,27 @@ class ParkCarry:
 
 
 TRAJECTORY_COLUMNS = (
-    "step", "t", "x", "y", "theta", "v_want", "w_want", "v_is", "w_is", "sense_x", "sense_y",
-    "sense_theta", "in_pulse_mV", "in_x_mV", "in_y_mV", "in_theta_mV", "motor_v", "motor_w", "sync",
-    "cost_add", "cost_cum",
+    "step",
+    "t",
+    "x",
+    "y",
+    "theta",
+    "v_want",
+    "w_want",
+    "v_is",
+    "w_is",
+    "sense_x",
+    "sense_y",
+    "sense_theta",
+    "in_pulse_mV",
+    "in_x_mV",
+    "in_y_mV",
+    "in_theta_mV",
+    "motor_v",
+    "motor_w",
+    "sync",
+    "cost_add",
+    "cost_cum",
 )
 """Columns of a recorded closed-loop trajectory, before ``v_0..v_{N-1}`` (as the oracle files)."""
 
@@ -369,7 +390,11 @@ def park_rollout(
 
         rover = carry.rover
         rover = RoverState(
-            rover.x_m, rover.y_m, rover.theta_rad, rover.v_mps, rover.w_radps,
+            rover.x_m,
+            rover.y_m,
+            rover.theta_rad,
+            rover.v_mps,
+            rover.w_radps,
             _take_slot(carry.queue_v, apply_v, rover.v_want_mps),
             _take_slot(carry.queue_w, apply_w, rover.w_want_radps),
         )
@@ -391,19 +416,36 @@ def park_rollout(
         if not record:
             return new, None
         out = {
-            "x": rover.x_m, "y": rover.y_m, "theta": rover.theta_rad,
-            "v_want": rover.v_want_mps, "w_want": rover.w_want_radps,
-            "v_is": rover.v_mps, "w_is": rover.w_radps,
-            "sense_x": held[0], "sense_y": held[1], "sense_theta": held[2],
-            "in_pulse_mV": forced[3], "in_x_mV": forced[0], "in_y_mV": forced[1],
-            "in_theta_mV": forced[2], "motor_v": command[0], "motor_w": command[1],
-            "sync": sync, "cost_add": cost_add, "cost_cum": cost, "v": v,
+            "x": rover.x_m,
+            "y": rover.y_m,
+            "theta": rover.theta_rad,
+            "v_want": rover.v_want_mps,
+            "w_want": rover.w_want_radps,
+            "v_is": rover.v_mps,
+            "w_is": rover.w_radps,
+            "sense_x": held[0],
+            "sense_y": held[1],
+            "sense_theta": held[2],
+            "in_pulse_mV": forced[3],
+            "in_x_mV": forced[0],
+            "in_y_mV": forced[1],
+            "in_theta_mV": forced[2],
+            "motor_v": command[0],
+            "motor_w": command[1],
+            "sync": sync,
+            "cost_add": cost_add,
+            "cost_cum": cost,
+            "v": v,
         }
         return new, out
 
     xs = (
-        schedule.pulse_mv, schedule.sync, schedule.sync_slot,
-        schedule.apply_v_slot, schedule.apply_w_slot, schedule.point,
+        schedule.pulse_mv,
+        schedule.sync,
+        schedule.sync_slot,
+        schedule.apply_v_slot,
+        schedule.apply_w_slot,
+        schedule.point,
     )
     carry0 = _park_init(structure, params, schedule.n_slots)
     final, traj = jax.lax.scan(step, carry0, xs)
@@ -433,5 +475,7 @@ def park_table(
     first = np.zeros((1, body.shape[1]))
     for c in ("in_pulse_mV", "in_x_mV", "in_y_mV", "in_theta_mV"):
         first[0, header.index(c)] = np.nan
-    first[0, len(TRAJECTORY_COLUMNS):] = np.asarray(reset_potentials(structure, params), np.float64)
+    first[0, len(TRAJECTORY_COLUMNS) :] = np.asarray(
+        reset_potentials(structure, params), np.float64
+    )
     return header, np.vstack([first, body])

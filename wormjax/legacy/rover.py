@@ -18,7 +18,14 @@ from dataclasses import dataclass
 import jax
 import jax.numpy as jnp
 
-__all__ = ["ACCEL_V_MPS2", "ACCEL_W_RADPS2", "RoverState", "rover_init", "ramp_toward", "rover_step"]
+__all__ = [
+    "ACCEL_V_MPS2",
+    "ACCEL_W_RADPS2",
+    "RoverState",
+    "rover_init",
+    "ramp_toward",
+    "rover_step",
+]
 
 ACCEL_V_MPS2 = 0.31
 """Linear acceleration limit of the authors' rover model, m/s^2."""

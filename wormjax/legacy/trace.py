@@ -48,7 +48,9 @@ def parse_trace(text: str, source: str | Path = "<string>") -> ReferenceTrace:
         tokens = line.split()
         if len(tokens) not in (3, 4):
             raise CircuitFileError(
-                source, f"a trace point is 't x y' or 't x y theta', got {len(tokens)} values", lineno
+                source,
+                f"a trace point is 't x y' or 't x y theta', got {len(tokens)} values",
+                lineno,
             )
         try:
             values = [float(tok) for tok in tokens]
@@ -57,7 +59,9 @@ def parse_trace(text: str, source: str | Path = "<string>") -> ReferenceTrace:
         if not all(math.isfinite(x) for x in values):
             raise CircuitFileError(source, f"non-finite value in {line!r}", lineno)
         if rows and values[0] < rows[-1][0]:
-            raise CircuitFileError(source, f"time {values[0]} is before the previous point's", lineno)
+            raise CircuitFileError(
+                source, f"time {values[0]} is before the previous point's", lineno
+            )
         theta = values[3] if len(values) == 4 else 0.0
         rows.append((values[0], values[1], values[2], theta, len(values) == 4))
     if not rows:
