@@ -164,11 +164,13 @@ def main() -> None:
                     "label": args.label,
                 }
             )
-        ratio = rates.get("trailing", np.nan) / rates.get("dense", np.nan)
+        ratio = ""
+        if "trailing" in rates and "dense" in rates:
+            ratio = f"   trailing/dense = {rates['trailing'] / rates['dense']:.1f}x"
         print(
             f"{batch:>7} {T:>5} "
             + " ".join(f"{rates[v]:>14.4g}" for v in args.variants)
-            + f"   trailing/dense = {ratio:.1f}x"
+            + ratio
         )
     with open(args.out, "a") as f:
         for r in records:
