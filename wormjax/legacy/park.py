@@ -34,7 +34,7 @@ from wormjax.circuit.circuit import Circuit, Role
 from wormjax.circuit.compiled import CircuitParams, CircuitStructure
 from wormjax.dynamics.ltc import Solver, ltc_step, reset_potentials
 from wormjax.dynamics.maps import MotorChannel, MotorMap, SensorMap, decode_motors, encode_sensors
-from wormjax.legacy.rover import RoverState, rover_step
+from wormjax.legacy.rover import RoverState, rover_init, rover_step
 from wormjax.legacy.trace import ReferenceTrace
 
 __all__ = [
@@ -331,14 +331,13 @@ TRAJECTORY_COLUMNS = (
 def _park_init(structure: CircuitStructure, params: CircuitParams, n_slots: int) -> ParkCarry:
     v0 = reset_potentials(structure, params)
     dtype, batch = v0.dtype, v0.shape[1:]
-    z = jnp.zeros(batch, dtype)
     return ParkCarry(
         v_mv=v0,
-        rover=RoverState(z, z, z, z, z, z, z),
+        rover=rover_init(batch, dtype),
         held=jnp.zeros((3,) + batch, dtype),
         queue_v=jnp.zeros((n_slots,) + batch, dtype),
         queue_w=jnp.zeros((n_slots,) + batch, dtype),
-        cost=z,
+        cost=jnp.zeros(batch, dtype),
     )
 
 

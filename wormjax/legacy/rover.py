@@ -56,9 +56,9 @@ class RoverState:
     w_want_radps: jax.Array
 
 
-def rover_init(dtype=None) -> RoverState:
-    """The rover at rest at the origin, heading 0."""
-    z = jnp.zeros((), dtype or jax.dtypes.canonicalize_dtype(jnp.float64))
+def rover_init(batch_shape: tuple[int, ...] = (), dtype=None) -> RoverState:
+    """The rover at rest at the origin, heading 0 (each field of shape ``batch_shape``)."""
+    z = jnp.zeros(batch_shape, dtype or jax.dtypes.canonicalize_dtype(jnp.float64))
     return RoverState(z, z, z, z, z, z, z)
 
 
