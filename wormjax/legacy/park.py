@@ -23,6 +23,7 @@ single ``lax.scan`` with no Python loop over time, vmap-able over parameters.
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 from dataclasses import dataclass, field
 
@@ -388,14 +389,10 @@ def park_rollout(
         command = decode_motors(motor_map, v)  # (speed m/s, turn rad/s)
 
         rover = carry.rover
-        rover = RoverState(
-            rover.x_m,
-            rover.y_m,
-            rover.theta_rad,
-            rover.v_mps,
-            rover.w_radps,
-            _take_slot(carry.queue_v, apply_v, rover.v_want_mps),
-            _take_slot(carry.queue_w, apply_w, rover.w_want_radps),
+        rover = dataclasses.replace(
+            rover,
+            v_want_mps=_take_slot(carry.queue_v, apply_v, rover.v_want_mps),
+            w_want_radps=_take_slot(carry.queue_w, apply_w, rover.w_want_radps),
         )
         rover = rover_step(rover, dt)
 
