@@ -105,6 +105,11 @@ def _check_trainable(names: Iterable[str], allowed: tuple[str, ...], what: str) 
     return names
 
 
+def _check_rule(rule: int | None, what: str) -> None:
+    if rule is not None and rule not in (1, 2, 3, 4, 5):
+        raise ValueError(f"{what}: design rule must be 1..5 or None, got {rule!r}.")
+
+
 @dataclass(frozen=True)
 class Neuron:
     """One neuron of a circuit.
@@ -118,6 +123,7 @@ class Neuron:
         clamp_mv: Potential a ``CONSTANT`` neuron is clamped to, mV; None for every other role.
         trainable: Names from :data:`NEURON_PARAMS` that an optimizer may change.
         origin: Free text: why this neuron exists (design rule, file and line, ...).
+        rule: The design rule (1-5, paper Sec. V) that added the neuron, or None.
     """
 
     name: str
@@ -128,9 +134,11 @@ class Neuron:
     clamp_mv: float | None = None
     trainable: frozenset[str] = frozenset()
     origin: str = ""
+    rule: int | None = None
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "role", Role(self.role))
+        _check_rule(self.rule, f"neuron {self.name!r}")
         object.__setattr__(
             self,
             "trainable",
@@ -165,8 +173,10 @@ class Synapse:
         sigma_per_mv: Sigmoid slope, 1/mV (chemical only).
         erev_mv: Reversal potential E_R, mV (chemical only; defaults from the type).
         trainable: Names from :data:`SYNAPSE_PARAMS` that an optimizer may change (default: ``w``).
-        origin: Why this synapse exists: the design operator and rule that made it, or the file and
-            line it was read from.
+        origin: Why this synapse exists, in words (the reason given to the design operator, or the
+            file and line it was read from).
+        operator: The design operator that made it (e.g. ``"sequencing"``), or ``""``.
+        rule: The design rule (1-5, paper Sec. V) that asked for the operator, or None.
     """
 
     pre: int
@@ -178,6 +188,8 @@ class Synapse:
     erev_mv: float | None = None
     trainable: frozenset[str] = frozenset({"w"})
     origin: str = ""
+    operator: str = ""
+    rule: int | None = None
 
     def __post_init__(self) -> None:
         kind = SynapseType(self.kind)
@@ -198,6 +210,7 @@ class Synapse:
                 raise ValueError(f"{where}: a gap junction needs two different neurons.")
             allowed = ("w",)
         object.__setattr__(self, "trainable", _check_trainable(self.trainable, allowed, where))
+        _check_rule(self.rule, where)
         if not self.w >= 0:
             raise ValueError(f"{where}: weight w must be >= 0, got {self.w}.")
 
@@ -302,11 +315,15 @@ class Circuit:
         return None
 
     def why(self, pre: str | int, post: str | int, kind: SynapseType | str) -> str:
-        """Why does this synapse exist? Returns its recorded origin."""
+        """Why does this synapse exist? Its operator, design rule and recorded reason, in words."""
         k = self.find_synapse(pre, post, kind)
         if k is None:
             raise KeyError(f"No {SynapseType(kind).value} synapse {pre}->{post} in {self.name!r}.")
-        return self.synapses[k].origin
+        s = self.synapses[k]
+        if not s.operator:
+            return s.origin
+        rule = f" (rule {s.rule})" if s.rule is not None else ""
+        return f"{s.operator} operator{rule}: {s.origin}" if s.origin else f"{s.operator} operator{rule}"
 
     # ---- edits (each returns a new circuit) -------------------------------------------------------
     def add_neuron(self, name: str, role: Role | str = Role.HIDDEN, **params) -> Circuit:

@@ -39,18 +39,13 @@ __all__ = [
 FORMAT_NAME = "wormjax-circuit"
 FORMAT_VERSION = 1
 
-_NEURON_KEYS = ("name", "role", "cm", "gleak", "vleak_mv", "clamp_mv", "trainable", "origin")
+_NEURON_KEYS = (
+    "name", "role", "cm", "gleak", "vleak_mv", "clamp_mv", "trainable", "origin", "rule",
+)  # fmt: skip
 _SYNAPSE_KEYS = (
-    "pre",
-    "post",
-    "kind",
-    "w",
-    "mu_mv",
-    "sigma_per_mv",
-    "erev_mv",
-    "trainable",
-    "origin",
-)
+    "pre", "post", "kind", "w", "mu_mv", "sigma_per_mv", "erev_mv", "trainable", "origin",
+    "operator", "rule",
+)  # fmt: skip
 
 
 def circuit_to_dict(circuit: Circuit) -> dict[str, Any]:
@@ -70,6 +65,7 @@ def circuit_to_dict(circuit: Circuit) -> dict[str, Any]:
                 "clamp_mv": n.clamp_mv,
                 "trainable": sorted(n.trainable),
                 "origin": n.origin,
+                "rule": n.rule,
             }
             for n in circuit.neurons
         ],
@@ -84,6 +80,8 @@ def circuit_to_dict(circuit: Circuit) -> dict[str, Any]:
                 "erev_mv": s.erev_mv,
                 "trainable": sorted(s.trainable),
                 "origin": s.origin,
+                "operator": s.operator,
+                "rule": s.rule,
             }
             for s in circuit.synapses
         ],
