@@ -167,11 +167,7 @@ def main() -> None:
         ratio = ""
         if "trailing" in rates and "dense" in rates:
             ratio = f"   trailing/dense = {rates['trailing'] / rates['dense']:.1f}x"
-        print(
-            f"{batch:>7} {T:>5} "
-            + " ".join(f"{rates[v]:>14.4g}" for v in args.variants)
-            + ratio
-        )
+        print(f"{batch:>7} {T:>5} " + " ".join(f"{rates[v]:>14.4g}" for v in args.variants) + ratio)
     with open(args.out, "a") as f:
         for r in records:
             f.write(json.dumps(r) + "\n")

@@ -4,8 +4,16 @@
     wormjax bnn simulate FILE --steps N --out CSV [--lenient] [--solver M] [--unfolds K]
     wormjax bnn park FILE --out CSV [--trace FILE] [--lenient]
     wormjax bnn convert IN OUT [--lenient]
+    wormjax design build TASK.toml --out CIRCUIT.json [--plot FIG.png]
+    wormjax plot circuit FILE --out FIG.png|svg [--park] [--lenient] [--no-labels]
+    wormjax plot traces FILE --out FIG.png [--steps N] [--park] [--lenient]
+    wormjax analyze operators [--out FIG.png] [--json] [--seed S] [--steps N] [--trials K]
+    wormjax analyze bifurcation [--out FIG.png] [--json] [--weights W ...]
+    wormjax analyze pathways FILE [--park] [--lateral] [--lenient]
 
-FILE is a path or the name of a shipped network (``opt_1``, ``npark``, ...). Errors print one line on
+FILE is a path (``.bnn``, ``.json``, or a task ``.toml`` built by the design rules) or the name of a
+shipped network (``opt_1``, ``npark``, ...); ``--park`` labels a parking network's interface neurons
+with the authors' park binding. Errors print one line on
 stderr and exit with status 2.
 
 The ``bnn simulate`` and ``bnn park`` commands reproduce the authors' float32 simulator. Their C++ is
@@ -153,6 +161,203 @@ def _cmd_convert(args: argparse.Namespace) -> None:
     print(f"wrote {args.output}")
 
 
+def _load_any(spec: str, lenient: bool = False, park: bool = False):
+    """A circuit from a network file, a shipped name, or a task description (.toml)."""
+    if spec.lower().endswith(".toml"):
+        from wormjax.design import TaskError, build_circuit, load_task
+
+        try:
+            circuit = build_circuit(load_task(spec))
+        except TaskError as exc:
+            raise _CliError(str(exc)) from None
+    else:
+        circuit = _load_network(spec, lenient)
+    if park:
+        from wormjax.legacy import bind_park
+
+        try:
+            circuit = bind_park(circuit)
+        except ValueError as exc:
+            raise _CliError(str(exc)) from None
+    return circuit
+
+
+def _print_sparsity(circuit) -> None:
+    from wormjax.circuit import count_trainable, trainable_mask
+    from wormjax.design import design_sparsity
+
+    sp = design_sparsity(circuit)
+    print(
+        f"{circuit.name}: {sp['neurons']} neurons, {sp['synapses']} synapses, "
+        f"{count_trainable(trainable_mask(circuit))} trainable parameters"
+    )
+    print(
+        f"sparsity: layered {sp['layered']:.3f}, all pairs {sp['all_pairs']:.3f} "
+        f"({sp['definition']})"
+    )
+
+
+def _cmd_design_build(args: argparse.Namespace) -> None:
+    from wormjax.io import save_circuit
+    from wormjax.viz import draw_circuit
+
+    circuit = _load_any(args.task)
+    try:
+        save_circuit(circuit, args.out)
+    except ValueError as exc:
+        raise _CliError(str(exc).replace("\n", " ")) from None
+    _print_sparsity(circuit)
+    print(f"wrote {args.out}")
+    if args.plot:
+        draw_circuit(circuit, args.plot)
+        print(f"wrote {args.plot}")
+
+
+def _cmd_plot_circuit(args: argparse.Namespace) -> None:
+    from wormjax.viz import draw_circuit
+
+    circuit = _load_any(args.file, args.lenient, args.park)
+    _figure(lambda: draw_circuit(circuit, args.out, operator_labels=not args.no_labels))
+    print(f"wrote {args.out}")
+
+
+def _cmd_plot_traces(args: argparse.Namespace) -> None:
+    import numpy as np
+
+    from wormjax.circuit import compile_circuit
+    from wormjax.dynamics import reset_potentials, simulate
+    from wormjax.legacy import DT_S
+    from wormjax.viz import plot_traces
+
+    circuit = _load_any(args.file, args.lenient, args.park)
+    structure, params = compile_circuit(circuit)
+    if args.park:
+        from wormjax.data import robot_trace_path
+        from wormjax.legacy import park_rollout, park_schedule, read_trace
+
+        schedule = park_schedule(read_trace(robot_trace_path()), n_steps=args.steps)
+        cost, traj = park_rollout(structure, params, schedule, record=True)
+        v0 = np.asarray(reset_potentials(structure, params))[None]
+        v = np.concatenate([v0, np.asarray(traj["v"])])
+        title = f"{circuit.name}: legacy parking closed loop (cost {float(cost):.4g})"
+    else:
+        if structure.n_inputs:
+            raise _CliError(
+                f"{args.file} has input neurons ({structure.n_inputs}); plot its closed loop "
+                "with --park, or remove their roles"
+            )
+        v = np.asarray(
+            simulate(
+                structure,
+                params,
+                reset_potentials(structure, params),
+                None,
+                DT_S,
+                n_steps=args.steps,
+            )
+        )
+        title = f"{circuit.name}: open loop from reset"
+    _figure(lambda: plot_traces(circuit, v, DT_S, args.out, title=title))
+    print(f"wrote {args.out}")
+
+
+def _figure(make) -> None:
+    try:
+        make()
+    except ValueError as exc:
+        raise _CliError(str(exc)) from None
+
+
+def _cmd_analyze_operators(args: argparse.Namespace) -> None:
+    import json
+
+    import jax
+
+    from wormjax.analysis.operators import analyze_operators
+    from wormjax.viz import plot_operator_analysis
+
+    results = analyze_operators(jax.random.key(args.seed), n_steps=args.steps, n_trials=args.trials)
+    summary = {}
+    for name, r in results.items():
+        pos_lag, pos = r.peak(+1.0, (0.0, float(r.lags_s[-1])))
+        neg_lag, neg = r.peak(-1.0, (float(r.lags_s[0]), 0.0))
+        summary[name] = {
+            "corr_at_0": r.at(0.0),
+            "corr_at_1s": r.at(1.0),
+            "max": pos,
+            "max_lag_s": pos_lag,
+            "min": neg,
+            "min_lag_s": neg_lag,
+        }
+    if args.out:
+        _figure(lambda: plot_operator_analysis(results, args.out))
+    if args.json:
+        print(
+            json.dumps(
+                {
+                    "seed": args.seed,
+                    "steps": args.steps,
+                    "trials": args.trials,
+                    "operators": summary,
+                }
+            )
+        )
+        return
+    print(f"{'operator':<18} {'c(0)':>6} {'c(1 s)':>7} {'max (lag s)':>14} {'min (lag s)':>14}")
+    for name, x in summary.items():
+        print(
+            f"{name:<18} {x['corr_at_0']:>6.2f} {x['corr_at_1s']:>7.2f} "
+            f"{x['max']:>6.2f} ({x['max_lag_s']:+.2f}) {x['min']:>6.2f} ({x['min_lag_s']:+.2f})"
+        )
+    if args.out:
+        print(f"wrote {args.out}")
+
+
+def _cmd_analyze_bifurcation(args: argparse.Namespace) -> None:
+    import json
+
+    import numpy as np
+
+    from wormjax.analysis.fixed_points import bifurcation_sweep
+    from wormjax.viz import plot_bifurcation
+
+    weights = np.asarray(args.weights if args.weights else np.linspace(0.25, 5.0, 20), float)
+    if np.any(weights < 0):
+        raise _CliError("--weights must be >= 0")
+    sweep = bifurcation_sweep(weights)
+    if args.out:
+        _figure(lambda: plot_bifurcation(path=args.out))
+    if args.json:
+        print(json.dumps(sweep))
+        return
+    print(
+        f"self-conservation bifurcation at w* = {sweep['bifurcation_weight']:.6g} "
+        f"(V = {sweep['bifurcation_v_mV']:.3f} mV); above w = "
+        f"{sweep['upper_bifurcation_weight']:.6g} only the active state is left"
+    )
+    for row in sweep["self_conservation"]:
+        fps = ", ".join(
+            f"{fp['v_mV']:.2f} mV {'stable' if fp['stable'] else 'unstable'}"
+            for fp in row["fixed_points"]
+        )
+        print(f"  w = {row['weight']:<8.4g} {fps}")
+    if args.out:
+        print(f"wrote {args.out}")
+
+
+def _cmd_analyze_pathways(args: argparse.Namespace) -> None:
+    from wormjax.analysis.pathways import sensory_motor_pathways
+
+    circuit = _load_any(args.file, args.lenient, args.park)
+    try:
+        paths = sensory_motor_pathways(circuit, lateral=args.lateral, max_length=args.max_length)
+    except ValueError as exc:
+        raise _CliError(str(exc)) from None
+    for path in paths:
+        print(path)
+    print(f"{len(paths)} sensory -> motor pathway(s)")
+
+
 def _parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="wormjax", description="Design, simulate and train worm-inspired LTC controllers."
@@ -203,6 +408,56 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("output", metavar="OUT")
     common(p, file_arg=False)
     p.set_defaults(run=_cmd_convert)
+
+    design = commands.add_parser("design", help="build circuits from task descriptions")
+    dsub = design.add_subparsers(dest="design_command", required=True, metavar="ACTION")
+    p = dsub.add_parser("build", help="apply the five design rules to a task description (.toml)")
+    p.add_argument("task", metavar="TASK.toml")
+    p.add_argument("--out", required=True, help="circuit file to write (.json, or .bnn if it fits)")
+    p.add_argument("--plot", help="also draw the circuit (.png or .svg)")
+    p.set_defaults(run=_cmd_design_build)
+
+    plot = commands.add_parser("plot", help="draw circuits and activity traces")
+    psub = plot.add_subparsers(dest="plot_command", required=True, metavar="WHAT")
+    p = psub.add_parser("circuit", help="layered drawing of a circuit")
+    common(p)
+    p.add_argument("--out", required=True, help="figure file (.png or .svg)")
+    p.add_argument("--park", action="store_true", help="label the authors' park binding")
+    p.add_argument("--no-labels", action="store_true", help="no design-operator labels")
+    p.set_defaults(run=_cmd_plot_circuit)
+    p = psub.add_parser("traces", help="neuron potentials grouped by role")
+    common(p)
+    p.add_argument("--out", required=True, help="figure file (.png or .svg)")
+    p.add_argument("--steps", type=int, default=2200, help="10 ms steps (default 2200)")
+    p.add_argument(
+        "--park",
+        action="store_true",
+        help="run the legacy parking closed loop instead of an open loop",
+    )
+    p.set_defaults(run=_cmd_plot_traces, authors_arithmetic=True, allow_fma=False)
+
+    analyze = commands.add_parser("analyze", help="the analyses of paper Fig. 2 and pathways")
+    asub = analyze.add_subparsers(dest="analyze_command", required=True, metavar="WHAT")
+    p = asub.add_parser("operators", help="random-pulse cross-correlation of each design operator")
+    p.add_argument("--out", help="figure file (.png or .svg)")
+    p.add_argument("--json", action="store_true", help="print one JSON object instead of a table")
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--steps", type=int, default=6000, help="10 ms ticks per trial")
+    p.add_argument("--trials", type=int, default=16)
+    p.set_defaults(run=_cmd_analyze_operators)
+    p = asub.add_parser("bifurcation", help="fixed points of self-conservation against the weight")
+    p.add_argument("--out", help="figure file (.png or .svg)")
+    p.add_argument("--json", action="store_true", help="print one JSON object, nothing else")
+    p.add_argument(
+        "--weights", type=float, nargs="+", help="self-synapse weights (default: 20 from 0.25 to 5)"
+    )
+    p.set_defaults(run=_cmd_analyze_bifurcation)
+    p = asub.add_parser("pathways", help="list every sensory -> motor pathway")
+    common(p)
+    p.add_argument("--park", action="store_true", help="label the authors' park binding")
+    p.add_argument("--lateral", action="store_true", help="allow moves within a layer")
+    p.add_argument("--max-length", type=int, default=8, help="most synapses on a pathway")
+    p.set_defaults(run=_cmd_analyze_pathways)
     return parser
 
 

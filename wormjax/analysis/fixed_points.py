@@ -119,7 +119,9 @@ def _pair_circuit(w: float, k: NeuronConstants) -> Circuit:
 
 def _with_constants(circuit: Circuit, k: NeuronConstants) -> Circuit:
     synapses = [
-        s.__class__(**{**s.__dict__, "mu_mv": k.mu_mv, "sigma_per_mv": k.sigma_per_mv, "erev_mv": k.erev_mv})
+        s.__class__(
+            **{**s.__dict__, "mu_mv": k.mu_mv, "sigma_per_mv": k.sigma_per_mv, "erev_mv": k.erev_mv}
+        )
         for s in circuit.synapses
     ]
     return circuit.with_synapses(synapses)
@@ -150,7 +152,9 @@ def self_conservation_fixed_points(
     return out
 
 
-def self_conservation_bifurcations(constants: NeuronConstants = NeuronConstants()) -> dict[str, float]:
+def self_conservation_bifurcations(
+    constants: NeuronConstants = NeuronConstants(),
+) -> dict[str, float]:
     """The saddle-node weights of self-conservation: where W(V) (module docstring) has its local
     maximum (``w_upper``: above it only the active state is left) and local minimum (``w_lower``, the
     bifurcation: above it a strong self-synapse gives three fixed points), with the potentials.
@@ -174,7 +178,9 @@ def self_conservation_bifurcations(constants: NeuronConstants = NeuronConstants(
     eps = 1e-6
     crit = _roots(dnum, k.vleak_mv + eps, k.erev_mv - eps, n=200001)
     if len(crit) != 2:
-        raise ValueError(f"Expected a local maximum and minimum of W(V), found {len(crit)} extrema.")
+        raise ValueError(
+            f"Expected a local maximum and minimum of W(V), found {len(crit)} extrema."
+        )
     v_max, v_min = crit
     return {
         "w_lower": float(weight(v_min)),

@@ -63,9 +63,7 @@ def sensory_motor_pathways(
     def walk(path: list[int], kinds: list[str]) -> None:
         node = path[-1]
         if node in motors:
-            found.append(
-                Pathway(tuple(circuit.neurons[i].name for i in path), tuple(kinds))
-            )
+            found.append(Pathway(tuple(circuit.neurons[i].name for i in path), tuple(kinds)))
             if len(found) > limit:
                 raise ValueError(f"More than {limit} pathways; pass a larger limit.")
             return

@@ -323,7 +323,11 @@ class Circuit:
         if not s.operator:
             return s.origin
         rule = f" (rule {s.rule})" if s.rule is not None else ""
-        return f"{s.operator} operator{rule}: {s.origin}" if s.origin else f"{s.operator} operator{rule}"
+        return (
+            f"{s.operator} operator{rule}: {s.origin}"
+            if s.origin
+            else f"{s.operator} operator{rule}"
+        )
 
     # ---- edits (each returns a new circuit) -------------------------------------------------------
     def add_neuron(self, name: str, role: Role | str = Role.HIDDEN, **params) -> Circuit:

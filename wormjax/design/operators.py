@@ -68,7 +68,13 @@ def coupling(circuit: Circuit, x, y, w: float = 1.0, *, rule=None, reason: str =
 
 
 def sequencing(
-    circuit: Circuit, x, y, w: float = 1.0, w_back: float | None = None, *, rule=None,
+    circuit: Circuit,
+    x,
+    y,
+    w: float = 1.0,
+    w_back: float | None = None,
+    *,
+    rule=None,
     reason: str = "",
 ) -> Circuit:
     """X excites Y and Y inhibits X (weight ``w_back``, default ``w``): X's activity hands over to Y."""
@@ -89,7 +95,9 @@ def selection(circuit: Circuit, x, y, w: float = 1.0, *, rule=None, reason: str 
     return _add(c, y, x, SynapseType.INHIBITORY, w, "selection", rule, reason)
 
 
-def self_conservation(circuit: Circuit, x, w: float = 1.0, *, rule=None, reason: str = "") -> Circuit:
+def self_conservation(
+    circuit: Circuit, x, w: float = 1.0, *, rule=None, reason: str = ""
+) -> Circuit:
     """X excites itself: with a strong weight the neuron has two stable states (memory)."""
     return _add(circuit, x, x, SynapseType.EXCITATORY, w, "self_conservation", rule, reason)
 

@@ -51,15 +51,26 @@ def build_circuit(task: TaskDescription) -> Circuit:
     validate_task(task)
     c = Circuit(name=task.name)
     for o in task.observations:
-        c = c.add_neuron(o.name, Role.SENSORY, rule=4, origin=o.description or "observation variable")
+        c = c.add_neuron(
+            o.name, Role.SENSORY, rule=4, origin=o.description or "observation variable"
+        )
     for p in task.parameters:
-        c = c.add_neuron(p.name, Role.CONSTANT, clamp_mv=p.potential_mv, rule=3,
-                         origin=f"parameter neuron at {p.potential_mv:g} mV")
+        c = c.add_neuron(
+            p.name,
+            Role.CONSTANT,
+            clamp_mv=p.potential_mv,
+            rule=3,
+            origin=f"parameter neuron at {p.potential_mv:g} mV",
+        )
     for p in task.pulses:
         c = c.add_neuron(p.name, Role.PULSE, rule=3, origin="signal from another circuit module")
     for t in task.triggers:
-        c = c.add_neuron(t.name, Role.INTER, rule=2,
-                         origin=t.description or f"trigger condition of {t.primitive!r}")
+        c = c.add_neuron(
+            t.name,
+            Role.INTER,
+            rule=2,
+            origin=t.description or f"trigger condition of {t.primitive!r}",
+        )
     for p in primitive_order(task):
         c = c.add_neuron(p, Role.COMMAND, rule=1, origin=f"command neuron of primitive {p!r}")
     for a in task.actions:
@@ -78,24 +89,46 @@ def build_circuit(task: TaskDescription) -> Circuit:
         c = self_conservation(c, p, rule=1, reason=f"{p!r} persists once started")
     # Rule 2: each trigger excites its command neuron.
     for t in task.triggers:
-        c = excitation(c, t.name, t.primitive, t.weight, rule=2,
-                       reason=f"trigger {t.name!r} starts {t.primitive!r}")
+        c = excitation(
+            c,
+            t.name,
+            t.primitive,
+            t.weight,
+            rule=2,
+            reason=f"trigger {t.name!r} starts {t.primitive!r}",
+        )
     # Rule 3: triggers listen to their signals.
     for t in task.triggers:
         for s in t.signals:
-            c = coupling(c, s, t.name, t.weight, rule=3, reason=f"{t.name!r} is conditioned on {s!r}")
+            c = coupling(
+                c, s, t.name, t.weight, rule=3, reason=f"{t.name!r} is conditioned on {s!r}"
+            )
     # Rule 4: sensors couple only to the triggers of their pathways.
     for o in task.observations:
         for t in o.pathways:
-            c = coupling(c, o.name, t, o.weight, rule=4, reason=f"{o.name!r} feeds the pathway of {t!r}")
+            c = coupling(
+                c, o.name, t, o.weight, rule=4, reason=f"{o.name!r} feeds the pathway of {t!r}"
+            )
     # Rule 5: commands drive the motors.
     for a in task.actions:
         for p in a.excited_by:
-            c = excitation(c, p, a.name, a.weight, rule=5,
-                           reason=f"{p!r} correlates positively with {a.name!r}")
+            c = excitation(
+                c,
+                p,
+                a.name,
+                a.weight,
+                rule=5,
+                reason=f"{p!r} correlates positively with {a.name!r}",
+            )
         for p in a.inhibited_by:
-            c = inhibition(c, p, a.name, a.weight, rule=5,
-                           reason=f"{p!r} correlates negatively with {a.name!r}")
+            c = inhibition(
+                c,
+                p,
+                a.name,
+                a.weight,
+                rule=5,
+                reason=f"{p!r} correlates negatively with {a.name!r}",
+            )
     return c
 
 

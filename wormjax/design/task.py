@@ -171,7 +171,9 @@ def primitive_order(task: TaskDescription) -> tuple[str, ...]:
             if r.kind == "temporal" and r.first in stuck and r.second in stuck
         ]
         raise TaskError(
-            _where(task, "temporal relations form a cycle that cannot be ordered: " + ", ".join(cycle))
+            _where(
+                task, "temporal relations form a cycle that cannot be ordered: " + ", ".join(cycle)
+            )
         )
     return tuple(order)
 
@@ -195,9 +197,12 @@ def validate_task(task: TaskDescription) -> None:
                 raise TaskError(_where(task, f"{entry}: a name must be a non-empty string"))
             if name in seen:
                 raise TaskError(
-                    _where(task, f"{entry}: name {name!r} is already used by {seen[name]}; every "
-                           "primitive, parameter, pulse, trigger, observation and action needs its "
-                           "own name")
+                    _where(
+                        task,
+                        f"{entry}: name {name!r} is already used by {seen[name]}; every "
+                        "primitive, parameter, pulse, trigger, observation and action needs its "
+                        "own name",
+                    )
                 )
             seen[name] = entry
 
@@ -214,7 +219,9 @@ def validate_task(task: TaskDescription) -> None:
     for k, r in enumerate(task.relations):
         if r.kind not in RELATION_KINDS:
             raise TaskError(
-                _where(task, f"relations[{k}].kind: {r.kind!r} is not one of {sorted(RELATION_KINDS)}")
+                _where(
+                    task, f"relations[{k}].kind: {r.kind!r} is not one of {sorted(RELATION_KINDS)}"
+                )
             )
         check(r.first, prims, f"relations[{k}].first", "primitive")
         check(r.second, prims, f"relations[{k}].second", "primitive")
@@ -229,8 +236,11 @@ def validate_task(task: TaskDescription) -> None:
     for k, o in enumerate(task.observations):
         if not o.pathways:
             raise TaskError(
-                _where(task, f"observations[{k}] ({o.name!r}): a sensor with no pathway; Rule 4 "
-                       "couples each sensory neuron to the triggers of its pathways")
+                _where(
+                    task,
+                    f"observations[{k}] ({o.name!r}): a sensor with no pathway; Rule 4 "
+                    "couples each sensory neuron to the triggers of its pathways",
+                )
             )
         for j, t in enumerate(o.pathways):
             check(t, triggers, f"observations[{k}].pathways[{j}]", "trigger")
@@ -247,8 +257,11 @@ def validate_task(task: TaskDescription) -> None:
     untriggered = [p for p in task.primitives if p not in {t.primitive for t in task.triggers}]
     if task.triggers and untriggered:
         raise TaskError(
-            _where(task, f"triggers: primitive(s) {untriggered} have no trigger (Rule 2 gives each "
-                   "primitive the upper interneuron of its trigger condition)")
+            _where(
+                task,
+                f"triggers: primitive(s) {untriggered} have no trigger (Rule 2 gives each "
+                "primitive the upper interneuron of its trigger condition)",
+            )
         )
     primitive_order(task)
 
@@ -266,7 +279,11 @@ _SCHEMA: dict[str, tuple[type, tuple[str, ...], tuple[str, ...]]] = {
 def _unknown_key(key: str, allowed: list[str], where: str, source: str) -> TaskError:
     near = difflib.get_close_matches(key, allowed, n=1)
     hint = f" Did you mean {near[0]!r}?" if near else f" Valid keys: {allowed}."
-    return TaskError(f"{source}: {where}{key}: unknown key.{hint}" if source else f"{where}{key}: unknown key.{hint}")
+    return TaskError(
+        f"{source}: {where}{key}: unknown key.{hint}"
+        if source
+        else f"{where}{key}: unknown key.{hint}"
+    )
 
 
 def task_from_dict(raw: dict[str, Any], source: str = "") -> TaskDescription:
