@@ -121,3 +121,54 @@ def test_errors_are_one_line_and_nonzero(tmp_path, make, args, match):
     assert len(lines) == 1, r.stderr
     assert lines[0].startswith("wormjax: error: ")
     assert match.replace("{f}", str(f)) in lines[0]
+
+
+PARKING = os.path.join(os.path.dirname(__file__), "..", "experiments", "parking_trajectory.toml")
+
+
+def test_design_build_and_plots(tmp_path):
+    r = wormjax(
+        "design", "build", PARKING, "--out", tmp_path / "p.json", "--plot", tmp_path / "p.png"
+    )
+    assert r.returncode == 0, r.stderr
+    assert "25 neurons, 48 synapses" in r.stdout and "layered 0.680" in r.stdout
+    assert (tmp_path / "p.png").stat().st_size > 10_000
+    r = wormjax("plot", "circuit", tmp_path / "p.json", "--out", tmp_path / "c.svg")
+    assert r.returncode == 0, r.stderr
+    r = wormjax("plot", "traces", "opt_1", "--park", "--steps", "300", "--out", tmp_path / "t.png")
+    assert r.returncode == 0, r.stderr
+    r = wormjax("analyze", "pathways", PARKING)
+    assert r.returncode == 0 and r.stdout.strip().endswith("18 sensory -> motor pathway(s)")
+
+
+def test_analyze_operators_json(tmp_path):
+    r = wormjax(
+        "analyze",
+        "operators",
+        "--json",
+        "--steps",
+        "1500",
+        "--trials",
+        "4",
+        "--out",
+        tmp_path / "o.png",
+    )
+    assert r.returncode == 0, r.stderr
+    import json
+
+    d = json.loads(r.stdout)
+    assert set(d["operators"]) >= {"excitation", "sequencing", "conservation_weak"}
+    assert d["operators"]["excitation"]["corr_at_0"] > 0.2
+
+
+def test_bad_task_is_one_line(tmp_path):
+    bad = tmp_path / "bad.toml"
+    bad.write_text(
+        'name = "t"\nprimitives = ["a", "b"]\n[[relations]]\nkind = "temporal"\n'
+        'first = "a"\nsecond = "c"\n'
+    )
+    r = wormjax("design", "build", bad, "--out", tmp_path / "x.json")
+    assert r.returncode == 2
+    assert r.stderr.strip() == (
+        f"wormjax: error: {bad}: relations[0].second: unknown primitive 'c'; known: ['a', 'b']"
+    )
