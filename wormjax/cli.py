@@ -10,6 +10,8 @@
     wormjax analyze operators [--out FIG.png] [--json] [--seed S] [--steps N] [--trials K]
     wormjax analyze bifurcation [--out FIG.png] [--json] [--weights W ...]
     wormjax analyze pathways FILE [--park] [--lateral] [--lenient]
+    wormjax run CONFIG.toml [--set section.key=value ...] [--out RUN_DIR]
+    wormjax run --resume RUN_DIR
 
 FILE is a path (``.bnn``, ``.json``, or a task ``.toml`` built by the design rules) or the name of a
 shipped network (``opt_1``, ``npark``, ...); ``--park`` labels a parking network's interface neurons
@@ -358,6 +360,43 @@ def _cmd_analyze_pathways(args: argparse.Namespace) -> None:
     print(f"{len(paths)} sensory -> motor pathway(s)")
 
 
+def _cmd_run(args: argparse.Namespace) -> None:
+    import time
+
+    from wormjax.experiments.config import ConfigError, load_config
+
+    started = time.perf_counter()
+    try:
+        if args.resume:
+            from wormjax.experiments.runner import resume_experiment
+
+            if args.config or args.set:
+                raise _CliError(
+                    "--resume RUN_DIR takes the run's own config.toml; give no CONFIG or --set"
+                )
+            result = resume_experiment(args.resume)
+        else:
+            if not args.config:
+                raise _CliError("give an experiment CONFIG.toml (or --resume RUN_DIR)")
+            from wormjax.experiments.runner import make_run_dir, run_experiment
+
+            config = load_config(args.config, args.set)
+            run_dir = make_run_dir(config, args.out)
+            print(f"run folder: {run_dir}")
+            result = run_experiment(config, run_dir, started=started)
+    except ConfigError as exc:
+        raise _CliError(str(exc)) from None
+    except (FileExistsError, FileNotFoundError) as exc:
+        raise _CliError(str(exc)) from None
+    s = result.summary
+    print(
+        f"best cost {result.best_cost:.6g} after {s['rounds']} rounds, {s['evaluations']} "
+        f"evaluations, {s['gradient_steps']} gradient steps; compile {s['compile_s']:.2f} s, "
+        f"search {s['search_s']:.2f} s, to best.bnn {s['to_best_bnn_s']:.2f} s"
+    )
+    print(f"wrote {result.run_dir}")
+
+
 def _parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="wormjax", description="Design, simulate and train worm-inspired LTC controllers."
@@ -458,6 +497,19 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--lateral", action="store_true", help="allow moves within a layer")
     p.add_argument("--max-length", type=int, default=8, help="most synapses on a pathway")
     p.set_defaults(run=_cmd_analyze_pathways)
+
+    p = commands.add_parser("run", help="run a TOML experiment (train a circuit)")
+    p.add_argument("config", nargs="?", metavar="CONFIG.toml")
+    p.add_argument(
+        "--set",
+        action="append",
+        default=[],
+        metavar="SECTION.KEY=VALUE",
+        help="override a config value (repeatable)",
+    )
+    p.add_argument("--out", help="run folder (default: runs_dir/<name>-s<seed>-<time>)")
+    p.add_argument("--resume", metavar="RUN_DIR", help="continue a run from its latest checkpoint")
+    p.set_defaults(run=_cmd_run)
     return parser
 
 

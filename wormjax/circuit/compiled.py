@@ -228,15 +228,24 @@ def ravel_trainable(params: CircuitParams, mask: CircuitParams) -> jax.Array:
 def unravel_trainable(
     vector: jax.Array, params: CircuitParams, mask: CircuitParams
 ) -> CircuitParams:
-    """``params`` with its trainable entries replaced from ``vector`` (inverse of ravel_trainable)."""
+    """``params`` with its trainable entries replaced from ``vector`` (inverse of ravel_trainable).
+
+    ``vector`` has shape (n_trainable,), or (n_trainable, *batch) for a population on trailing axes
+    (see :mod:`wormjax.dynamics.ltc`): then each leaf with trainable entries becomes
+    (items, *batch) and the others stay shared.
+    """
     leaves, treedef = jax.tree_util.tree_flatten(params)
     indices = _leaf_indices(mask)
     total = sum(idx.size for idx in indices)
-    if vector.shape != (total,):
+    if vector.ndim == 0 or vector.shape[0] != total:
         raise ValueError(f"Vector has shape {vector.shape}; the mask selects {total} entries.")
+    batch = vector.shape[1:]
     out, offset = [], 0
     for leaf, idx in zip(leaves, indices, strict=True):
         if idx.size:
+            leaf = jnp.broadcast_to(
+                leaf.reshape(leaf.shape + (1,) * len(batch)), leaf.shape + batch
+            )
             leaf = leaf.at[idx].set(vector[offset : offset + idx.size].astype(leaf.dtype))
             offset += idx.size
         out.append(leaf)
@@ -245,7 +254,15 @@ def unravel_trainable(
 
 def params_to_circuit(circuit: Circuit, params: CircuitParams) -> Circuit:
     """Write an (unbatched) parameter pytree back into a copy of ``circuit`` (e.g. after training)."""
-    p = jax.tree_util.tree_map(lambda a: np.asarray(a, dtype=np.float64), params)
+
+    def exact(a):
+        # float32 values become the shortest decimal that reads back to them (0.05, not 0.0500000007)
+        a = np.asarray(a)
+        if a.dtype == np.float32:
+            return np.array([float(str(x)) for x in a.ravel()], np.float64).reshape(a.shape)
+        return a.astype(np.float64)
+
+    p = jax.tree_util.tree_map(exact, params)
     chem_pos, gap_pos = _synapse_positions(circuit)
     clamped = circuit.neurons_with_role(Role.CONSTANT)
     neurons = list(circuit.neurons)

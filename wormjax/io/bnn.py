@@ -229,18 +229,22 @@ def bnn_incompatibilities(circuit: Circuit) -> list[str]:
     return problems
 
 
-def _fmt(x: float) -> str:
+def _fmt(x: float, digits: int | None = None) -> str:
+    if digits is not None:
+        return f"{float(x):.{digits}g}"
     text = repr(float(x))
     return text[:-2] if text.endswith(".0") else text
 
 
-def format_bnn(circuit: Circuit, gap_junctions: str = "once") -> str:
+def format_bnn(circuit: Circuit, gap_junctions: str = "once", digits: int | None = None) -> str:
     """The ``.bnn`` text of a circuit.
 
     Args:
         circuit: Must use the authors' constants (see :func:`bnn_incompatibilities`).
         gap_junctions: ``"once"`` lists each junction once; ``"both"`` lists it in both directions
             like the authors' writer.
+        digits: Significant digits of the numbers (``%.{digits}g``); None writes the shortest text
+            that reads back exactly.
 
     Raises:
         ValueError: If the circuit does not fit the format; the message lists every reason.
@@ -254,24 +258,26 @@ def format_bnn(circuit: Circuit, gap_junctions: str = "once") -> str:
             + "\n  ".join(problems)
         )
     lines = [f"size {circuit.n_neurons}"]
-    lines += [f"cm {i} {_fmt(n.cm)}" for i, n in enumerate(circuit.neurons)]
+    lines += [f"cm {i} {_fmt(n.cm, digits)}" for i, n in enumerate(circuit.neurons)]
     lines += [
-        f"const {i} {_fmt(n.clamp_mv)}"
+        f"const {i} {_fmt(n.clamp_mv, digits)}"
         for i, n in enumerate(circuit.neurons)
         if n.role is Role.CONSTANT
     ]
     keyword = {v: k for k, v in _SYNAPSE_KEYWORDS.items()}
     for s in circuit.synapses:
-        lines.append(f"{keyword[s.kind]} {s.pre} {s.post} {_fmt(s.w)}")
+        lines.append(f"{keyword[s.kind]} {s.pre} {s.post} {_fmt(s.w, digits)}")
         if s.kind is SynapseType.GAP_JUNCTION and gap_junctions == "both":
-            lines.append(f"gj {s.post} {s.pre} {_fmt(s.w)}")
+            lines.append(f"gj {s.post} {s.pre} {_fmt(s.w, digits)}")
     return "\n".join(lines) + "\n"
 
 
-def write_bnn(circuit: Circuit, path: str | Path, gap_junctions: str = "once") -> None:
+def write_bnn(
+    circuit: Circuit, path: str | Path, gap_junctions: str = "once", digits: int | None = None
+) -> None:
     """Write ``circuit`` to ``path`` as ``.bnn`` (see :func:`format_bnn`); atomic replace."""
     path = Path(path)
-    text = format_bnn(circuit, gap_junctions)
+    text = format_bnn(circuit, gap_junctions, digits)
     tmp = path.with_name(path.name + ".tmp")
     tmp.write_text(text, encoding="utf-8")
     tmp.replace(path)

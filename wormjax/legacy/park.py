@@ -346,7 +346,9 @@ def _take_slot(queue: jax.Array, slot: jax.Array, current: jax.Array) -> jax.Arr
     return jnp.where(slot >= 0, queue[jnp.maximum(slot, 0)], current)
 
 
-@functools.partial(jax.jit, static_argnames=("structure", "binding", "solver", "record"))
+@functools.partial(
+    jax.jit, static_argnames=("structure", "binding", "solver", "record", "truncate_every")
+)
 def park_rollout(
     structure: CircuitStructure,
     params: CircuitParams,
@@ -354,6 +356,7 @@ def park_rollout(
     binding: ParkBinding = PARK_BINDING,
     solver: Solver = Solver(),
     record: bool = False,
+    truncate_every: int = 0,
 ) -> tuple[jax.Array, dict[str, jax.Array] | None]:
     """Run the legacy parking closed loop for ``schedule.n_steps`` steps.
 
@@ -365,6 +368,9 @@ def park_rollout(
         binding: Interface neurons (static).
         solver: Network solver (static); the authors' is ``Solver()``.
         record: Also return the per-step trajectory (memory grows with the horizon only then).
+        truncate_every: For gradients: stop back-propagation through the network state every this
+            many steps (truncated BPTT); 0 back-propagates through the whole rollout. The forward
+            result is unchanged.
 
     Returns:
         ``(cost, trajectory)``: the Eq. 2 cost, shape (*batch,), and, if ``record``, a dict of
@@ -379,7 +385,12 @@ def park_rollout(
     point_theta = jnp.asarray(schedule.point_theta_rad, dtype)
 
     def step(carry: ParkCarry, xs):
-        pulse_mv, sync, sync_slot, apply_v, apply_w, point = xs
+        pulse_mv, sync, sync_slot, apply_v, apply_w, point, k = xs
+        if truncate_every:
+            cut = k % truncate_every == 0
+            carry = dataclasses.replace(
+                carry, v_mv=jnp.where(cut, jax.lax.stop_gradient(carry.v_mv), carry.v_mv)
+            )
         batch = carry.cost.shape
         sensed_mv = encode_sensors(PARK_SENSOR_MAP, carry.held)
         pulse = jnp.broadcast_to(pulse_mv.astype(dtype), (1,) + batch)
@@ -435,6 +446,7 @@ def park_rollout(
         }
         return new, out
 
+    steps = jnp.arange(schedule.t_after_s.shape[0], dtype=jnp.int32)
     xs = (
         schedule.pulse_mv,
         schedule.sync,
@@ -442,6 +454,7 @@ def park_rollout(
         schedule.apply_v_slot,
         schedule.apply_w_slot,
         schedule.point,
+        steps,
     )
     carry0 = _park_init(structure, params, schedule.n_slots)
     final, traj = jax.lax.scan(step, carry0, xs)

@@ -1,0 +1,1 @@
+"""Experiments: TOML configs, tasks (cost functions of parameter vectors), the runner, checkpoints."""

@@ -1,0 +1,255 @@
+"""Experiment configs: frozen dataclasses, read from TOML, overridden with ``--set section.key=value``.
+
+Unknown or mistyped keys are errors that name the key and list the valid ones (with a "did you mean");
+values are type-checked against the field types. :func:`config_to_toml` writes the resolved config that
+every run folder keeps.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import difflib
+import tomllib
+import typing
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from wormjax.optim.memetic import MemeticConfig
+
+__all__ = [
+    "ConfigError",
+    "ExperimentSection",
+    "TaskSection",
+    "MemeticSection",
+    "GradientSection",
+    "CheckpointSection",
+    "OutputSection",
+    "ExperimentConfig",
+    "MODES",
+    "load_config",
+    "config_from_dict",
+    "apply_overrides",
+    "config_to_toml",
+]
+
+MODES = ("memetic", "gradient", "memetic+gradient")
+
+
+class ConfigError(ValueError):
+    """An invalid experiment config; the message names the file and key."""
+
+
+@dataclass(frozen=True)
+class ExperimentSection:
+    """What to run. ``max_seconds`` and ``target_cost`` stop the search early (0 / -1: never)."""
+
+    name: str = "experiment"
+    seed: int = 0
+    mode: str = "memetic"
+    max_seconds: float = 0.0
+    target_cost: float = -1.0
+
+
+@dataclass(frozen=True)
+class TaskSection:
+    """The task. ``init``: ``random`` (every particle uniform in [init_low, init_high]),
+    ``random_start`` (one uniform draw, copied with +-init_noise, as the authors' optimiser),
+    ``network`` (the network file's own weights, copied with +-init_noise)."""
+
+    kind: str = "legacy_parking"
+    network: str = "opt_1"
+    trace: str = ""
+    init: str = "random"
+    init_low: float = 0.0
+    init_high: float = 2.0
+
+
+@dataclass(frozen=True)
+class MemeticSection:
+    """The memetic optimiser (see :class:`wormjax.optim.memetic.MemeticConfig`) and its round budget."""
+
+    pop_size: int = 128
+    local_steps: int = 60
+    max_changed: int = 5
+    step_size: float = 0.2
+    elite_fraction: float = 0.2
+    init_noise: float = 0.1
+    resample_noise: float = 0.1
+    lower: float = 0.0
+    upper: float = 2.0
+    patience: int = 50
+    adapt_step: bool = False
+    min_step_size: float = 0.005
+    log_uniform_step: bool = False
+    max_rounds: int = 1000
+
+    def optimizer_config(self) -> MemeticConfig:
+        names = {f.name for f in dataclasses.fields(MemeticConfig)}
+        return MemeticConfig(**{k: v for k, v in dataclasses.asdict(self).items() if k in names})
+
+
+@dataclass(frozen=True)
+class GradientSection:
+    """Gradient fine-tuning with optax: Adam on the rollout cost, global-norm clipping, and truncated
+    back-propagation every ``truncate_steps`` ticks (0: through the whole rollout)."""
+
+    optimizer: str = "adam"
+    learning_rate: float = 0.003
+    steps: int = 200
+    clip_norm: float = 1.0
+    truncate_steps: int = 0
+    lower: float = 0.0
+    upper: float = 2.0
+
+
+@dataclass(frozen=True)
+class CheckpointSection:
+    """Checkpoint every ``every_rounds`` rounds (or gradient steps); keep the newest ``keep``."""
+
+    every_rounds: int = 10
+    keep: int = 3
+
+
+@dataclass(frozen=True)
+class OutputSection:
+    """Where run folders go, and whether to draw figures."""
+
+    runs_dir: str = "runs"
+    plots: bool = True
+    progress: bool = True
+
+
+@dataclass(frozen=True)
+class ExperimentConfig:
+    experiment: ExperimentSection = field(default_factory=ExperimentSection)
+    task: TaskSection = field(default_factory=TaskSection)
+    memetic: MemeticSection = field(default_factory=MemeticSection)
+    gradient: GradientSection = field(default_factory=GradientSection)
+    checkpoint: CheckpointSection = field(default_factory=CheckpointSection)
+    output: OutputSection = field(default_factory=OutputSection)
+
+
+def _type_ok(value: Any, annotation: Any) -> bool:
+    kind = {"str": str, "int": int, "float": float, "bool": bool}.get(annotation, annotation)
+    if kind is float:
+        return isinstance(value, (int, float)) and not isinstance(value, bool)
+    if kind is int:
+        return isinstance(value, int) and not isinstance(value, bool)
+    return isinstance(value, kind) if isinstance(kind, type) else True
+
+
+def _unknown(key: str, valid: list[str], where: str, source: str) -> ConfigError:
+    near = difflib.get_close_matches(key, valid, n=1)
+    hint = f" Did you mean '{where}{near[0]}'?" if near else ""
+    return ConfigError(
+        f"{source}: unknown config key '{where}{key}'.{hint} Valid keys: "
+        + ", ".join(f"{where}{v}" for v in valid)
+    )
+
+
+def config_from_dict(raw: dict[str, Any], source: str = "<config>") -> ExperimentConfig:
+    """Build a config from nested dicts (parsed TOML); raises :class:`ConfigError`."""
+    sections = {f.name: f for f in dataclasses.fields(ExperimentConfig)}
+    built = {}
+    for name, value in raw.items():
+        if name not in sections:
+            raise _unknown(name, list(sections), "", source)
+        if not isinstance(value, dict):
+            raise ConfigError(f"{source}: '{name}' must be a table ([{name}])")
+        cls = sections[name].default_factory  # type: ignore[misc]
+        hints = typing.get_type_hints(cls)
+        fields = [f.name for f in dataclasses.fields(cls)]
+        for key, v in value.items():
+            if key not in fields:
+                raise _unknown(key, fields, f"{name}.", source)
+            if not _type_ok(v, hints[key]):
+                raise ConfigError(
+                    f"{source}: '{name}.{key}' must be {getattr(hints[key], '__name__', hints[key])}, "
+                    f"got {v!r}"
+                )
+        try:
+            built[name] = cls(
+                **{k: (float(v) if hints[k] is float else v) for k, v in value.items()}
+            )
+        except (TypeError, ValueError) as exc:
+            raise ConfigError(f"{source}: [{name}] {exc}") from None
+    config = ExperimentConfig(**built)
+    _validate(config, source)
+    return config
+
+
+def _validate(config: ExperimentConfig, source: str) -> None:
+    e, t = config.experiment, config.task
+    if e.mode not in MODES:
+        raise ConfigError(f"{source}: 'experiment.mode' is {e.mode!r}; choose one of {MODES}")
+    if t.kind != "legacy_parking":
+        raise ConfigError(f"{source}: 'task.kind' is {t.kind!r}; available: ['legacy_parking']")
+    if t.init not in ("random", "random_start", "network"):
+        raise ConfigError(
+            f"{source}: 'task.init' is {t.init!r}; choose random, random_start or network"
+        )
+    if config.checkpoint.every_rounds < 1 or config.checkpoint.keep < 1:
+        raise ConfigError(f"{source}: checkpoint.every_rounds and checkpoint.keep must be >= 1")
+    if config.gradient.optimizer not in ("adam", "sgd"):
+        raise ConfigError(
+            f"{source}: 'gradient.optimizer' is {config.gradient.optimizer!r}; adam or sgd"
+        )
+    try:
+        config.memetic.optimizer_config()
+    except ValueError as exc:
+        raise ConfigError(f"{source}: [memetic] {exc}") from None
+
+
+def apply_overrides(
+    raw: dict[str, Any], overrides: list[str], source: str = "--set"
+) -> dict[str, Any]:
+    """``raw`` with ``section.key=value`` overrides (values in TOML syntax; bare words are strings)."""
+    raw = {k: dict(v) if isinstance(v, dict) else v for k, v in raw.items()}
+    for item in overrides:
+        if "=" not in item or "." not in item.split("=", 1)[0]:
+            raise ConfigError(f"{source} {item!r}: expected section.key=value")
+        path, text = item.split("=", 1)
+        section, key = path.strip().split(".", 1)
+        try:
+            value = tomllib.loads(f"v = {text}")["v"]
+        except tomllib.TOMLDecodeError:
+            value = text
+        raw.setdefault(section, {})
+        if not isinstance(raw[section], dict):
+            raise ConfigError(f"{source} {item!r}: '{section}' is not a table")
+        raw[section][key] = value
+    return raw
+
+
+def load_config(path: str | Path, overrides: list[str] | None = None) -> ExperimentConfig:
+    """Read a TOML experiment config, apply ``overrides``, validate."""
+    path = Path(path)
+    try:
+        raw = tomllib.loads(path.read_text(encoding="utf-8"))
+    except FileNotFoundError:
+        raise ConfigError(f"{path}: no such config file") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise ConfigError(f"{path}: invalid TOML: {exc}") from None
+    return config_from_dict(apply_overrides(raw, overrides or []), source=str(path))
+
+
+def _toml_value(v: Any) -> str:
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    if isinstance(v, (int, float)):
+        return repr(v)
+    if isinstance(v, str):
+        return '"' + v.replace("\\", "\\\\").replace('"', '\\"') + '"'
+    raise TypeError(f"cannot write {type(v).__name__} to TOML")  # pragma: no cover
+
+
+def config_to_toml(config: ExperimentConfig) -> str:
+    """The resolved config as TOML text (reads back to an equal config)."""
+    lines = []
+    for section in dataclasses.fields(config):
+        lines.append(f"[{section.name}]")
+        for key, value in dataclasses.asdict(getattr(config, section.name)).items():
+            lines.append(f"{key} = {_toml_value(value)}")
+        lines.append("")
+    return "\n".join(lines)

@@ -1,0 +1,318 @@
+"""The experiment runner behind ``wormjax run``: search, metrics, checkpoints, outputs.
+
+A run folder holds ``config.toml`` (resolved), ``environment.json`` (package versions, device, seed,
+command), ``metrics.jsonl`` (one line a round or gradient step), ``checkpoints/`` (orbax, atomic),
+``best.json`` (native circuit), ``best.bnn`` (where the circuit fits the authors' format),
+``summary.json`` (costs, evaluations, compile and search times) and figures. ``--resume`` restores the
+latest checkpoint and continues; with the same config and seed the result equals an uninterrupted run
+(bit for bit on the CPU) as long as the run stops on round counts (``max_seconds`` and ``target_cost``
+depend on wall time only through when they stop).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import datetime as _dt
+import json
+import os
+import platform
+import sys
+import time
+from dataclasses import dataclass
+from importlib import metadata
+from pathlib import Path
+from typing import Any
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+from wormjax.experiments.checkpoint import Checkpoints
+from wormjax.experiments.config import ExperimentConfig, config_to_toml, load_config
+from wormjax.experiments.tasks import LegacyParkingTask
+from wormjax.optim import gradient as grad_lib
+from wormjax.optim import memetic
+
+__all__ = ["RunResult", "make_run_dir", "build_task", "run_experiment", "resume_experiment"]
+
+
+@dataclass(frozen=True)
+class RunResult:
+    """What a run produced (also written to ``summary.json``)."""
+
+    run_dir: Path
+    best_cost: float
+    best_vector: np.ndarray
+    summary: dict[str, Any]
+
+
+def _versions() -> dict[str, str]:
+    out = {}
+    for name in ("wormjax", "jax", "jaxlib", "numpy", "optax", "orbax-checkpoint", "matplotlib"):
+        try:
+            out[name] = metadata.version(name)
+        except metadata.PackageNotFoundError:
+            out[name] = "not installed"
+    return out
+
+
+def make_run_dir(config: ExperimentConfig, out: str | Path | None = None) -> Path:
+    """Create the run folder (``runs_dir/<name>-s<seed>-<time>`` unless ``out`` is given) and write
+    the resolved config and the environment record."""
+    if out is None:
+        stamp = _dt.datetime.now().strftime("%Y%m%d-%H%M%S")
+        out = (
+            Path(config.output.runs_dir)
+            / f"{config.experiment.name}-s{config.experiment.seed}-{stamp}"
+        )
+    run_dir = Path(out)
+    if (run_dir / "config.toml").exists():
+        raise FileExistsError(
+            f"{run_dir} already holds a run; use --resume {run_dir} to continue it"
+        )
+    run_dir.mkdir(parents=True, exist_ok=True)
+    (run_dir / "config.toml").write_text(config_to_toml(config), encoding="utf-8")
+    device = jax.devices()[0]
+    env = {
+        "versions": _versions(),
+        "python": sys.version.split()[0],
+        "platform": platform.platform(),
+        "machine": platform.machine(),
+        "cpu_count": os.cpu_count(),
+        "device": f"{device.platform}:{getattr(device, 'device_kind', '')}",
+        "device_count": jax.device_count(),
+        "seed": config.experiment.seed,
+        "command": sys.argv,
+        "xla_flags": os.environ.get("XLA_FLAGS", ""),
+        "started": _dt.datetime.now().isoformat(timespec="seconds"),
+    }
+    (run_dir / "environment.json").write_text(json.dumps(env, indent=1) + "\n", encoding="utf-8")
+    return run_dir
+
+
+def build_task(config: ExperimentConfig) -> LegacyParkingTask:
+    """The task a config names."""
+    from wormjax.data import resolve_network, robot_trace_path
+    from wormjax.io import load_circuit
+    from wormjax.legacy import read_trace
+
+    circuit = load_circuit(resolve_network(config.task.network))
+    trace = read_trace(config.task.trace or robot_trace_path())
+    return LegacyParkingTask.build(circuit, trace)
+
+
+def _initial_state(task: LegacyParkingTask, config: ExperimentConfig) -> memetic.MemeticState:
+    mc = config.memetic.optimizer_config()
+    key = jax.random.key(config.experiment.seed)
+    key_init, key_state = jax.random.split(key)
+    t = config.task
+    dtype = task.params.w.dtype
+    if t.init == "random":
+        pop = jax.random.uniform(key_init, (mc.pop_size, task.dim), dtype, t.init_low, t.init_high)
+        return memetic.init_from_population(key_state, pop, mc)
+    if t.init == "random_start":
+        start = jax.random.uniform(key_init, (task.dim,), dtype, t.init_low, t.init_high)
+    else:
+        start = task.initial_vector()
+    return memetic.init(key_state, start, mc)
+
+
+class _Metrics:
+    def __init__(self, path: Path) -> None:
+        self._file = open(path, "a", encoding="utf-8")
+
+    def write(self, row: dict[str, Any]) -> None:
+        self._file.write(json.dumps(row) + "\n")
+        self._file.flush()
+
+    def close(self) -> None:
+        self._file.close()
+
+
+def _progress(total: int, enabled: bool, desc: str):
+    if not enabled:
+        return None
+    from tqdm import tqdm
+
+    return tqdm(total=total, desc=desc, unit="round", file=sys.stderr, dynamic_ncols=True)
+
+
+def _checkpoint_tree(
+    phase: int, state: memetic.MemeticState, g: grad_lib.GradientState, elapsed: float
+) -> dict[str, Any]:
+    return {
+        "phase": jnp.int32(phase),
+        "memetic": state,
+        "gradient": g,
+        "elapsed_s": jnp.float64(elapsed) if jax.config.jax_enable_x64 else jnp.float32(elapsed),
+    }
+
+
+def run_experiment(
+    config: ExperimentConfig, run_dir: Path, resume: bool = False, started: float | None = None
+) -> RunResult:
+    """Run (or, with ``resume``, continue) the experiment of ``config`` in ``run_dir``."""
+    started = time.perf_counter() if started is None else started
+    task = build_task(config)
+    mc = config.memetic.optimizer_config()
+    gc = config.gradient
+    state = _initial_state(task, config)
+    optimizer = grad_lib.make_optimizer(gc)
+    gstate = grad_lib.init(state.best, optimizer)
+    ckpt = Checkpoints(run_dir / "checkpoints", keep=config.checkpoint.keep)
+    phase, elapsed_before = 0, 0.0
+    if resume:
+        tree = ckpt.restore(_checkpoint_tree(0, state, gstate, 0.0))
+        phase, state, gstate = int(tree["phase"]), tree["memetic"], tree["gradient"]
+        elapsed_before = float(tree["elapsed_s"])
+    metrics = _Metrics(run_dir / "metrics.jsonl")
+    e = config.experiment
+    target = e.target_cost if e.target_cost >= 0 else -np.inf
+    deadline = e.max_seconds if e.max_seconds > 0 else np.inf
+    t_search = time.perf_counter()
+
+    def elapsed() -> float:
+        return elapsed_before + time.perf_counter() - t_search
+
+    times = {"compile_s": 0.0}
+    # ---- memetic phase --------------------------------------------------------------------------
+    if e.mode in ("memetic", "memetic+gradient") and phase == 0:
+        t0 = time.perf_counter()
+        round_fn = (
+            jax.jit(lambda s: memetic.run_round(s, task.population_cost, mc)).lower(state).compile()
+        )
+        times["compile_s"] += time.perf_counter() - t0
+        t_search = time.perf_counter()
+        bar = _progress(config.memetic.max_rounds, config.output.progress, "memetic")
+        if bar is not None:
+            bar.update(int(state.round))
+        while (
+            int(state.round) < config.memetic.max_rounds
+            and int(state.stale_rounds) < mc.patience
+            and float(state.best_cost) > target
+            and elapsed() < deadline
+        ):
+            t_round = time.perf_counter()
+            evals_before = int(state.n_evaluations)
+            state = round_fn(state)
+            best = float(state.best_cost)
+            dt = time.perf_counter() - t_round
+            evals = int(state.n_evaluations) - evals_before
+            finite = np.asarray(state.cost)[np.isfinite(np.asarray(state.cost))]
+            row = {
+                "phase": "memetic",
+                "round": int(state.round),
+                "best_cost": best,
+                "mean_cost": float(finite.mean()) if finite.size else None,
+                "evaluations": int(state.n_evaluations),
+                "evals_per_s": evals / dt,
+                "nan_costs": int(state.n_nan),
+                "step_size": float(state.step_size),
+                "elapsed_s": elapsed(),
+            }
+            metrics.write(row)
+            if bar is not None:
+                bar.update(1)
+                bar.set_postfix(best=f"{best:.4g}", evals_s=f"{evals / dt:.0f}")
+            if int(state.round) % config.checkpoint.every_rounds == 0:
+                ckpt.save(int(state.round), _checkpoint_tree(0, state, gstate, elapsed()))
+        if bar is not None:
+            bar.close()
+        ckpt.save(int(state.round), _checkpoint_tree(0, state, gstate, elapsed()))
+        gstate = grad_lib.init(state.best, optimizer)
+        phase = 1 if e.mode == "memetic+gradient" else 2
+    elif e.mode == "gradient" and phase == 0:
+        start = state.population[0] if config.task.init != "network" else task.initial_vector()
+        gstate = grad_lib.init(start, optimizer)
+        phase = 1
+    # ---- gradient phase -------------------------------------------------------------------------
+    if phase == 1:
+        t0 = time.perf_counter()
+        step_fn = (
+            jax.jit(
+                lambda g: grad_lib.step(g, lambda x: task.cost(x, gc.truncate_steps), optimizer, gc)
+            )
+            .lower(gstate)
+            .compile()
+        )
+        times["compile_s"] += time.perf_counter() - t0
+        bar = _progress(gc.steps, config.output.progress, "gradient")
+        if bar is not None:
+            bar.update(int(gstate.step))
+        base = int(state.round)
+        while (
+            int(gstate.step) < gc.steps
+            and float(gstate.best_cost) > target
+            and elapsed() < deadline
+        ):
+            gstate, info = step_fn(gstate)
+            row = {
+                "phase": "gradient",
+                "step": int(gstate.step),
+                "cost": float(info["cost"]),
+                "best_cost": float(gstate.best_cost),
+                "grad_norm": float(info["grad_norm"]),
+                "nan_grads": int(gstate.n_nan),
+                "elapsed_s": elapsed(),
+            }
+            metrics.write(row)
+            if bar is not None:
+                bar.update(1)
+                bar.set_postfix(best=f"{float(gstate.best_cost):.4g}")
+            if int(gstate.step) % config.checkpoint.every_rounds == 0:
+                ckpt.save(base + int(gstate.step), _checkpoint_tree(1, state, gstate, elapsed()))
+        if bar is not None:
+            bar.close()
+        ckpt.save(base + int(gstate.step) + 1, _checkpoint_tree(2, state, gstate, elapsed()))
+    metrics.close()
+    ckpt.close()
+    times["search_s"] = elapsed()
+    # ---- outputs --------------------------------------------------------------------------------
+    candidates = [(float(state.best_cost), np.asarray(state.best))]
+    if e.mode != "memetic":
+        candidates.append((float(gstate.best_cost), np.asarray(gstate.best)))
+    best_cost, best = min(candidates, key=lambda c: c[0])
+    summary = _write_outputs(task, config, run_dir, best, best_cost, state, gstate, times, started)
+    return RunResult(run_dir, best_cost, best, summary)
+
+
+def _write_outputs(task, config, run_dir, best, best_cost, state, gstate, times, started):
+    from wormjax.io import bnn_incompatibilities, write_bnn, write_circuit_json
+
+    circuit = task.to_circuit(best)
+    circuit = dataclasses.replace(circuit, name=f"{config.experiment.name}_best")
+    write_circuit_json(circuit, run_dir / "best.json")
+    wrote_bnn = not bnn_incompatibilities(circuit)
+    if wrote_bnn:
+        write_bnn(circuit, run_dir / "best.bnn", digits=9)
+    times["to_best_bnn_s"] = time.perf_counter() - started
+    summary = {
+        "best_cost": best_cost,
+        "rounds": int(state.round),
+        "evaluations": int(state.n_evaluations),
+        "nan_costs": int(state.n_nan),
+        "gradient_steps": int(gstate.step),
+        "nan_gradients": int(gstate.n_nan),
+        "best_bnn": wrote_bnn,
+        **times,
+    }
+    if config.output.plots:
+        from wormjax.viz.training import plot_trajectory, plot_training
+
+        cost, traj = task.trajectory(best)
+        plot_trajectory(
+            traj,
+            task.trace,
+            run_dir / "trajectory.png",
+            title=f"{config.experiment.name}: best cost {cost:.4g}",
+        )
+        plot_training(run_dir / "metrics.jsonl", run_dir / "cost.png")
+    (run_dir / "summary.json").write_text(json.dumps(summary, indent=1) + "\n", encoding="utf-8")
+    return summary
+
+
+def resume_experiment(run_dir: str | Path) -> RunResult:
+    """Continue the run in ``run_dir`` from its latest checkpoint, with its saved config."""
+    run_dir = Path(run_dir)
+    config = load_config(run_dir / "config.toml")
+    return run_experiment(config, run_dir, resume=True)

@@ -1,0 +1,104 @@
+"""Tasks: a circuit, its trainable parameters as one vector, and cost functions of that vector.
+
+This is the only module that joins the dynamics, the environment and the optimisers: the optimisers
+see flat vectors and cost vectors only.
+"""
+
+from __future__ import annotations
+
+import functools
+from dataclasses import dataclass
+from typing import Any
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+from wormjax.circuit.circuit import Circuit
+from wormjax.circuit.compiled import (
+    CircuitParams,
+    CircuitStructure,
+    compile_circuit,
+    params_to_circuit,
+    ravel_trainable,
+    trainable_mask,
+    unravel_trainable,
+)
+from wormjax.legacy.park import ParkSchedule, bind_park, park_rollout, park_schedule
+from wormjax.legacy.trace import ReferenceTrace
+
+__all__ = ["LegacyParkingTask", "trajectory_cost"]
+
+
+def trajectory_cost(cost: jax.Array) -> jax.Array:
+    """The paper's Eq. 2 as the optimisers use it: the summed squared pose error of a rollout, with
+    NaN (a diverged rollout) mapped to +inf so it can never be chosen."""
+    return jnp.where(jnp.isnan(cost), jnp.inf, cost)
+
+
+@dataclass(frozen=True, eq=False)
+class LegacyParkingTask:
+    """The authors' parking task in their kinematic rover (Eq. 2 cost against a reference trace).
+
+    Attributes:
+        circuit: The network with the park binding.
+        structure, params: Its compiled form (params: the non-trainable values and a template).
+        mask: Trainable mask (the synaptic weights).
+        schedule: The closed loop's timing.
+        trace: The reference trajectory.
+    """
+
+    circuit: Circuit
+    structure: CircuitStructure
+    params: CircuitParams
+    mask: CircuitParams
+    schedule: ParkSchedule
+    trace: ReferenceTrace
+
+    @classmethod
+    def build(cls, circuit: Circuit, trace: ReferenceTrace) -> LegacyParkingTask:
+        circuit = bind_park(circuit)
+        structure, params = compile_circuit(circuit)
+        return cls(circuit, structure, params, trainable_mask(circuit), park_schedule(trace), trace)
+
+    @property
+    def dim(self) -> int:
+        return int(ravel_trainable(self.params, self.mask).shape[0])
+
+    def initial_vector(self) -> jax.Array:
+        """The network file's own trainable values, shape (dim,)."""
+        return ravel_trainable(self.params, self.mask)
+
+    def population_cost(self, population: jax.Array) -> jax.Array:
+        """Costs of a population, shape (pop, dim) -> (pop,): one closed loop with the particles on
+        the trailing axis (the fast layout)."""
+        q = unravel_trainable(population.T, self.params, self.mask)
+        return trajectory_cost(park_rollout(self.structure, q, self.schedule)[0])
+
+    def cost(self, x: jax.Array, truncate_every: int = 0) -> jax.Array:
+        """Cost of one parameter vector (differentiable; ``truncate_every`` as in park_rollout)."""
+        q = unravel_trainable(x, self.params, self.mask)
+        return park_rollout(self.structure, q, self.schedule, truncate_every=truncate_every)[0]
+
+    def to_circuit(self, x: Any) -> Circuit:
+        """The circuit with trainable values ``x`` (shape (dim,))."""
+        q = unravel_trainable(
+            jnp.asarray(np.asarray(x), self.params.w.dtype), self.params, self.mask
+        )
+        return params_to_circuit(self.circuit, q)
+
+    @functools.cached_property
+    def _record(self):
+        return jax.jit(
+            lambda x: park_rollout(
+                self.structure,
+                unravel_trainable(x, self.params, self.mask),
+                self.schedule,
+                record=True,
+            )
+        )
+
+    def trajectory(self, x: Any) -> tuple[float, dict[str, np.ndarray]]:
+        """(cost, recorded trajectory) of one parameter vector."""
+        cost, traj = self._record(jnp.asarray(np.asarray(x), self.params.w.dtype))
+        return float(cost), {k: np.asarray(v) for k, v in traj.items()}

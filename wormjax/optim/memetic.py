@@ -1,0 +1,276 @@
+"""The random-search memetic algorithm of the paper (Sec. VI, Algorithm 2), as pure JAX functions.
+
+The population is a set of parameter vectors ("particles"). A round is
+
+1. local random search (Algorithm 2, line 5): ``local_steps`` hill-climbing steps; in each, every
+   particle proposes a copy of itself with 1 to ``max_changed`` randomly chosen entries moved by
+   U(-``step_size``, +``step_size``) and clipped to [``lower``, ``upper``], and keeps it if its cost is
+   lower. All particles' proposals of a step are evaluated in one vmapped call;
+2. the best particle seen so far is kept (lines 6-7);
+3. resampling (lines 8-11): the best ``elite_fraction`` of the population is kept, every other particle
+   is replaced by a copy of a random elite with multiplicative noise of +-``resample_noise``.
+
+The population starts from one parameter vector with +-``init_noise`` multiplicative noise (the authors'
+optimiser), or from a given population. NaN costs count as +inf: such a candidate is never accepted
+and never becomes the best; they are counted in ``MemeticState.n_nan``.
+
+The interface follows the ask/tell style of JAX evolution-strategy libraries: :func:`init`,
+:func:`ask` (proposals of one local step), :func:`tell` (accept or reject them), :func:`resample`
+(end of a round), and :func:`run_round`, which composes them with a cost function into one jit-able
+round. All state is explicit (:class:`MemeticState`), randomness comes from its key.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+import dataclasses
+from dataclasses import dataclass
+
+import jax
+import jax.numpy as jnp
+
+__all__ = [
+    "MemeticConfig",
+    "MemeticState",
+    "init",
+    "init_from_population",
+    "ask",
+    "tell",
+    "resample",
+    "run_round",
+]
+
+
+@dataclass(frozen=True)
+class MemeticConfig:
+    """Knobs of the memetic search (static: they fix shapes and loop lengths).
+
+    Attributes:
+        pop_size: Particles.
+        local_steps: Hill-climbing steps per particle per round.
+        max_changed: A proposal changes 1..max_changed entries.
+        step_size: Largest change of one entry (the authors: 0.2).
+        elite_fraction: Share of the population kept at resampling (the authors: 0.2).
+        init_noise: Relative noise of the initial population (the authors: 0.1).
+        resample_noise: Relative noise of the copies made at resampling.
+        lower, upper: Bounds of every entry (the authors: [0, 2]).
+        patience: Rounds without a new best after which the search stops.
+        adapt_step: Adapt the step size each round by the 1/5 success rule (x1.5 if more than a
+            fifth of the round's proposals were accepted, else x0.82), within
+            [``min_step_size``, ``step_size``]. Off reproduces the authors' fixed step.
+        min_step_size: Smallest adapted step size.
+        log_uniform_step: Draw each proposal's step size log-uniformly from
+            [``min_step_size``, current step size] (a multi-scale search: coarse moves early, fine
+            moves near an optimum) instead of using the step size itself.
+    """
+
+    pop_size: int = 256
+    local_steps: int = 20
+    max_changed: int = 5
+    step_size: float = 0.2
+    elite_fraction: float = 0.2
+    init_noise: float = 0.1
+    resample_noise: float = 0.1
+    lower: float = 0.0
+    upper: float = 2.0
+    patience: int = 50
+    adapt_step: bool = False
+    min_step_size: float = 0.005
+    log_uniform_step: bool = False
+
+    def __post_init__(self) -> None:
+        checks = [
+            (self.pop_size >= 2, "pop_size must be >= 2"),
+            (self.local_steps >= 1, "local_steps must be >= 1"),
+            (self.max_changed >= 1, "max_changed must be >= 1"),
+            (self.step_size > 0, "step_size must be > 0"),
+            (0 < self.elite_fraction <= 1, "elite_fraction must be in (0, 1]"),
+            (self.init_noise >= 0 and self.resample_noise >= 0, "noise must be >= 0"),
+            (self.lower < self.upper, "lower must be < upper"),
+            (self.patience >= 1, "patience must be >= 1"),
+        ]
+        for ok, message in checks:
+            if not ok:
+                raise ValueError(f"MemeticConfig: {message}.")
+
+    @property
+    def n_elite(self) -> int:
+        return max(1, int(round(self.elite_fraction * self.pop_size)))
+
+
+@jax.tree_util.register_dataclass
+@dataclass(frozen=True)
+class MemeticState:
+    """State of the search (a pytree; checkpoint it to resume).
+
+    Attributes:
+        population: Particles, shape (pop, dim).
+        cost: Their costs, shape (pop,) (+inf until evaluated).
+        best: Best particle seen, shape (dim,).
+        best_cost: Its cost.
+        round: Rounds completed.
+        stale_rounds: Rounds since the best last improved.
+        n_evaluations: Cost evaluations so far.
+        n_nan: NaN costs seen so far.
+        step_size: Current largest change of one entry.
+        accepted: Proposals accepted in the current round.
+        key: PRNG key.
+    """
+
+    population: jax.Array
+    cost: jax.Array
+    best: jax.Array
+    best_cost: jax.Array
+    round: jax.Array
+    stale_rounds: jax.Array
+    n_evaluations: jax.Array
+    n_nan: jax.Array
+    step_size: jax.Array
+    accepted: jax.Array
+    key: jax.Array
+
+    def replace(self, **changes) -> MemeticState:
+        return dataclasses.replace(self, **changes)
+
+
+def _clip(x, config: MemeticConfig):
+    return jnp.clip(x, config.lower, config.upper)
+
+
+def init_from_population(
+    key: jax.Array, population: jax.Array, config: MemeticConfig
+) -> MemeticState:
+    """A state whose population is ``population`` (shape (pop, dim)), not yet evaluated."""
+    if population.shape[0] != config.pop_size:
+        raise ValueError(
+            f"population has {population.shape[0]} particles; pop_size is {config.pop_size}."
+        )
+    dtype = population.dtype
+    inf = jnp.asarray(jnp.inf, dtype)
+    return MemeticState(
+        population=_clip(population, config),
+        cost=jnp.full((config.pop_size,), inf),
+        best=population[0],
+        best_cost=inf,
+        round=jnp.zeros((), jnp.int32),
+        stale_rounds=jnp.zeros((), jnp.int32),
+        n_evaluations=jnp.zeros((), jnp.int32),
+        n_nan=jnp.zeros((), jnp.int32),
+        step_size=jnp.asarray(config.step_size, dtype),
+        accepted=jnp.zeros((), jnp.int32),
+        key=key,
+    )
+
+
+def init(key: jax.Array, start: jax.Array, config: MemeticConfig) -> MemeticState:
+    """A population of ``start`` (shape (dim,)) copies with +-``init_noise`` relative noise."""
+    key_noise, key_state = jax.random.split(key)
+    noise = jax.random.uniform(
+        key_noise,
+        (config.pop_size,) + start.shape,
+        start.dtype,
+        -config.init_noise,
+        config.init_noise,
+    )
+    return init_from_population(key_state, start[None] * (1.0 + noise), config)
+
+
+def ask(key: jax.Array, state: MemeticState, config: MemeticConfig) -> jax.Array:
+    """Proposals of one hill-climbing step: each particle with 1..max_changed entries moved by up to
+    +-step_size, clipped to the bounds; shape (pop, dim)."""
+    pop, dim = state.population.shape
+    key_n, key_which, key_delta, key_scale = jax.random.split(key, 4)
+    n_changed = jax.random.randint(key_n, (pop, 1), 1, min(config.max_changed, dim) + 1)
+    # a random permutation rank per entry: change the entries whose rank is below n_changed
+    rank = jnp.argsort(jax.random.uniform(key_which, (pop, dim)), axis=1).argsort(axis=1)
+    scale = state.step_size
+    if config.log_uniform_step:
+        lo = jnp.log(jnp.minimum(config.min_step_size, state.step_size))
+        u = jax.random.uniform(key_scale, (pop, 1), state.population.dtype)
+        scale = jnp.exp(lo + u * (jnp.log(state.step_size) - lo))
+    delta = scale * jax.random.uniform(key_delta, (pop, dim), state.population.dtype, -1.0, 1.0)
+    return _clip(state.population + jnp.where(rank < n_changed, delta, 0.0), config)
+
+
+def _finite(cost: jax.Array) -> jax.Array:
+    return jnp.where(jnp.isnan(cost), jnp.inf, cost)
+
+
+def tell(
+    candidates: jax.Array, cost: jax.Array, state: MemeticState, config: MemeticConfig
+) -> MemeticState:
+    """Keep each proposal that lowers its particle's cost; update the best."""
+    n_nan = jnp.sum(jnp.isnan(cost)).astype(jnp.int32)
+    cost = _finite(cost)
+    better = cost < state.cost
+    population = jnp.where(better[:, None], candidates, state.population)
+    new_cost = jnp.where(better, cost, state.cost)
+    i = jnp.argmin(new_cost)
+    improved = new_cost[i] < state.best_cost
+    return state.replace(
+        population=population,
+        cost=new_cost,
+        best=jnp.where(improved, population[i], state.best),
+        best_cost=jnp.where(improved, new_cost[i], state.best_cost),
+        n_evaluations=state.n_evaluations + cost.shape[0],
+        n_nan=state.n_nan + n_nan,
+        accepted=state.accepted + jnp.sum(better).astype(jnp.int32),
+    )
+
+
+def resample(key: jax.Array, state: MemeticState, config: MemeticConfig) -> MemeticState:
+    """Keep the elites; replace the others by noisy copies of random elites (cost unknown: +inf)."""
+    pop = config.pop_size
+    order = jnp.argsort(state.cost)
+    elite = order[: config.n_elite]
+    key_parent, key_noise = jax.random.split(key)
+    parents = elite[jax.random.randint(key_parent, (pop,), 0, config.n_elite)]
+    noise = jax.random.uniform(
+        key_noise,
+        state.population.shape,
+        state.population.dtype,
+        -config.resample_noise,
+        config.resample_noise,
+    )
+    copies = _clip(state.population[parents] * (1.0 + noise), config)
+    keep = jnp.zeros((pop,), bool).at[elite].set(True)
+    population = jnp.where(keep[:, None], state.population, copies)
+    cost = jnp.where(keep, state.cost, jnp.inf)
+    return state.replace(population=population, cost=cost)
+
+
+def run_round(
+    state: MemeticState, cost_fn: Callable[[jax.Array], jax.Array], config: MemeticConfig
+) -> MemeticState:
+    """One round (module docstring). ``cost_fn`` maps a population (pop, dim) to costs (pop,); it is
+    called once to score particles not yet evaluated and once per local step. Jit the caller."""
+    key, key_round = jax.random.split(state.key)
+    previous_best = state.best_cost
+    # score particles whose cost is unknown (the first round, and copies made by resampling)
+    unknown = jnp.isinf(state.cost)
+    state = tell(
+        state.population, jnp.where(unknown, cost_fn(state.population), state.cost), state, config
+    )
+    state = state.replace(accepted=jnp.zeros((), jnp.int32))
+
+    def step(s, k):
+        candidates = ask(k, s, config)
+        return tell(candidates, cost_fn(candidates), s, config), None
+
+    keys = jax.random.split(key_round, config.local_steps + 1)
+    state, _ = jax.lax.scan(step, state, keys[:-1])
+    if config.adapt_step:
+        rate = state.accepted / (config.local_steps * config.pop_size)
+        step_size = jnp.clip(
+            state.step_size * jnp.where(rate > 0.2, 1.5, 0.82),
+            config.min_step_size,
+            config.step_size,
+        ).astype(state.step_size.dtype)
+        state = state.replace(step_size=step_size)
+    state = resample(keys[-1], state, config)
+    improved = state.best_cost < previous_best
+    return state.replace(
+        round=state.round + 1,
+        stale_rounds=jnp.where(improved, 0, state.stale_rounds + 1),
+        key=key,
+    )
