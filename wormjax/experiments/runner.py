@@ -297,7 +297,7 @@ def _write_outputs(task, config, run_dir, best, best_cost, state, gstate, times,
         **times,
     }
     if config.output.plots:
-        from wormjax.viz.training import plot_trajectory, plot_training
+        from wormjax.viz.training import plot_training, plot_trajectory
 
         cost, traj = task.trajectory(best)
         plot_trajectory(

@@ -22,8 +22,8 @@ round. All state is explicit (:class:`MemeticState`), randomness comes from its 
 
 from __future__ import annotations
 
-from collections.abc import Callable
 import dataclasses
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import jax
