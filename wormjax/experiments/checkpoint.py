@@ -9,6 +9,9 @@ key data and rebuilt on restore.
 
 from __future__ import annotations
 
+import json
+import shutil
+import warnings
 from pathlib import Path
 from typing import Any
 
@@ -28,6 +31,7 @@ class Checkpoints:
 
     def __init__(self, folder: str | Path, keep: int = 3) -> None:
         self.folder = Path(folder).absolute()
+        self._set_aside_incomplete()
         options = ocp.CheckpointManagerOptions(
             max_to_keep=keep,
             create=True,
@@ -35,6 +39,22 @@ class Checkpoints:
             cleanup_tmp_directories=True,
         )
         self._manager = ocp.CheckpointManager(self.folder, options=options)
+
+    def _set_aside_incomplete(self) -> None:
+        """Move step folders without readable orbax metadata (a write cut short) to ``incomplete/``."""
+        if not self.folder.is_dir():
+            return
+        for path in self.folder.iterdir():
+            if not (path.is_dir() and path.name.isdigit()):
+                continue
+            try:
+                json.loads((path / "_CHECKPOINT_METADATA").read_text())
+            except (OSError, ValueError):
+                target = self.folder / "incomplete" / path.name
+                target.parent.mkdir(exist_ok=True)
+                shutil.rmtree(target, ignore_errors=True)
+                path.rename(target)
+                warnings.warn(f"{path}: incomplete checkpoint set aside to {target}", stacklevel=3)
 
     def save(self, step: int, tree: Any) -> None:
         """Save ``tree`` (arrays, PRNG keys and Python scalars) as checkpoint ``step``; a step that
@@ -53,15 +73,29 @@ class Checkpoints:
         return self._manager.latest_step()
 
     def restore(self, template: Any, step: int | None = None) -> Any:
-        """Restore checkpoint ``step`` (default: the latest) into the structure of ``template``."""
-        step = self.latest_step() if step is None else step
-        if step is None:
-            raise FileNotFoundError(f"{self.folder}: no complete checkpoint to resume from")
+        """Restore checkpoint ``step`` into the structure of ``template``.
+
+        Without ``step``: the newest checkpoint that reads back completely; one that does not (a
+        write cut short by a crash that left a step folder behind) is skipped with a warning.
+        """
+        self._manager.reload()
+        steps = sorted(self._manager.all_steps(), reverse=True) if step is None else [step]
         keys = jax.tree_util.tree_map(_is_key, template)
         abstract = jax.tree_util.tree_map(
             lambda x: np.asarray(jax.random.key_data(x)) if _is_key(x) else np.asarray(x), template
         )
-        raw = self._manager.restore(step, args=ocp.args.StandardRestore(abstract))
+        raw = None
+        for candidate in steps:
+            try:
+                raw = self._manager.restore(candidate, args=ocp.args.StandardRestore(abstract))
+                break
+            except Exception as exc:  # noqa: BLE001 - any unreadable checkpoint is skipped
+                warnings.warn(
+                    f"{self.folder}/{candidate}: unreadable checkpoint skipped ({exc})",
+                    stacklevel=2,
+                )
+        if raw is None:
+            raise FileNotFoundError(f"{self.folder}: no complete checkpoint to resume from")
         return jax.tree_util.tree_map(
             lambda r, t, k: (
                 jax.random.wrap_key_data(r, impl=jax.random.key_impl(t))
