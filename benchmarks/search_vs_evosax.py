@@ -46,7 +46,7 @@ def run_evosax(name, task, cfg, budget, pop):
     x0 = jax.random.uniform(key_init, (task.dim,), minval=0.0, maxval=2.0)
     if name == "CMA_ES":
         es = CMA_ES(pop, x0)
-        params = es.default_params.replace(std_init=0.5) if hasattr(es.default_params, "replace") else es.default_params
+        params = es.default_params.replace(std_init=0.5)
         state = es.init(key, x0, params)
     elif name == "Open_ES":
         es = Open_ES(pop, x0, optimizer=optax.adam(0.05), std_schedule=optax.constant_schedule(0.1))
