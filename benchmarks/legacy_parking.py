@@ -38,7 +38,9 @@ def main() -> None:
     device = jax.devices()[0]
     machine = f"{device.platform}:{getattr(device, 'device_kind', '')}, jax {jax.__version__}"
     print(f"legacy parking from random weights, {machine}, overrides {args.set}")
-    print(f"{'seed':>4} {'compile s':>9} {'to target s':>11} {'best@limit':>10} {'rounds':>6} {'evals/s':>8}")
+    print(
+        f"{'seed':>4} {'compile s':>9} {'to target s':>11} {'best@limit':>10} {'rounds':>6} {'evals/s':>8}"
+    )
     rows = []
     for seed in args.seeds:
         cfg = load_config(CONFIG, args.set + [f"experiment.seed={seed}"])
@@ -46,7 +48,9 @@ def main() -> None:
         mc = cfg.memetic.optimizer_config()
         state = _initial_state(task, cfg)
         t0 = time.perf_counter()
-        step = jax.jit(lambda s: memetic.run_round(s, task.population_cost, mc)).lower(state).compile()
+        step = (
+            jax.jit(lambda s: memetic.run_round(s, task.population_cost, mc)).lower(state).compile()
+        )
         compile_s = time.perf_counter() - t0
         t0 = time.perf_counter()
         hit = None
@@ -56,16 +60,30 @@ def main() -> None:
                 hit = time.perf_counter() - t0
         search_s = time.perf_counter() - t0
         rate = int(state.n_evaluations) / search_s
-        row = {"bench": "legacy_parking", "seed": seed, "compile_s": compile_s, "to_target_s": hit,
-               "best_at_limit": float(state.best_cost), "limit_s": args.limit_s,
-               "rounds": int(state.round), "evals_per_s": rate, "overrides": args.set,
-               "machine": machine, "label": args.label}
+        row = {
+            "bench": "legacy_parking",
+            "seed": seed,
+            "compile_s": compile_s,
+            "to_target_s": hit,
+            "best_at_limit": float(state.best_cost),
+            "limit_s": args.limit_s,
+            "rounds": int(state.round),
+            "evals_per_s": rate,
+            "overrides": args.set,
+            "machine": machine,
+            "label": args.label,
+        }
         rows.append(row)
-        print(f"{seed:>4} {compile_s:>9.2f} {('-' if hit is None else f'{hit:.2f}'):>11} "
-              f"{row['best_at_limit']:>10.4f} {row['rounds']:>6} {rate:>8.0f}", flush=True)
+        print(
+            f"{seed:>4} {compile_s:>9.2f} {('-' if hit is None else f'{hit:.2f}'):>11} "
+            f"{row['best_at_limit']:>10.4f} {row['rounds']:>6} {rate:>8.0f}",
+            flush=True,
+        )
     hits = [r["to_target_s"] for r in rows if r["to_target_s"] is not None]
-    print(f"reached the target in {len(hits)}/{len(rows)} seeds; median time to target "
-          f"{np.median(hits) if len(hits) == len(rows) else float('nan'):.2f} s")
+    print(
+        f"reached the target in {len(hits)}/{len(rows)} seeds; median time to target "
+        f"{np.median(hits) if len(hits) == len(rows) else float('nan'):.2f} s"
+    )
     with open(args.out, "a") as f:
         for r in rows:
             f.write(json.dumps(r) + "\n")

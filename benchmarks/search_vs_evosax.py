@@ -91,29 +91,56 @@ def main() -> None:
     parser.add_argument("--budget", type=int, default=100_000)
     parser.add_argument("--pop", type=int, default=256)
     parser.add_argument("--seed", type=int, default=0)
-    parser.add_argument("--methods", nargs="+", default=["memetic", "CMA_ES", "Open_ES", "SimpleGA"])
+    parser.add_argument(
+        "--methods", nargs="+", default=["memetic", "CMA_ES", "Open_ES", "SimpleGA"]
+    )
     parser.add_argument("--out", default=str(Path(__file__).with_name("results.jsonl")))
     args = parser.parse_args()
     cfg = load_config(CONFIG, [f"memetic.pop_size={args.pop}", f"experiment.seed={args.seed}"])
     task = build_task(cfg)
     device = jax.devices()[0]
     machine = f"{device.platform}:{getattr(device, 'device_kind', '')}, jax {jax.__version__}"
-    print(f"legacy parking, budget {args.budget} evaluations, population {args.pop}, seed {args.seed}, {machine}")
-    print(f"{'method':<9} {'best':>8} {'evals->0.2':>10} {'s->0.2':>7} {'evals->0.0845':>13} {'s->0.0845':>9} {'evals/s':>8}")
+    print(
+        f"legacy parking, budget {args.budget} evaluations, population {args.pop}, seed {args.seed}, {machine}"
+    )
+    print(
+        f"{'method':<9} {'best':>8} {'evals->0.2':>10} {'s->0.2':>7} {'evals->0.0845':>13} {'s->0.0845':>9} {'evals/s':>8}"
+    )
     with open(args.out, "a") as out:
         for name in args.methods:
-            trace = run_memetic(task, cfg, args.budget) if name == "memetic" else run_evosax(
-                name, task, cfg, args.budget, args.pop)
+            trace = (
+                run_memetic(task, cfg, args.budget)
+                if name == "memetic"
+                else run_evosax(name, task, cfg, args.budget, args.pop)
+            )
             e02, s02 = first(trace, 0.2)
             et, st = first(trace, 0.0845)
             evals, seconds, best = trace[-1]
             fmt = lambda v, f: "-" if v is None else format(v, f)  # noqa: E731
-            print(f"{name:<9} {best:>8.4f} {fmt(e02, 'd'):>10} {fmt(s02, '.1f'):>7} {fmt(et, 'd'):>13} "
-                  f"{fmt(st, '.1f'):>9} {evals / seconds:>8.0f}", flush=True)
-            out.write(json.dumps({"bench": "search_vs_evosax", "method": name, "best": best,
-                                  "evals_to_0.2": e02, "s_to_0.2": s02, "evals_to_target": et,
-                                  "s_to_target": st, "evals": evals, "seconds": seconds,
-                                  "pop": args.pop, "seed": args.seed, "machine": machine}) + "\n")
+            print(
+                f"{name:<9} {best:>8.4f} {fmt(e02, 'd'):>10} {fmt(s02, '.1f'):>7} {fmt(et, 'd'):>13} "
+                f"{fmt(st, '.1f'):>9} {evals / seconds:>8.0f}",
+                flush=True,
+            )
+            out.write(
+                json.dumps(
+                    {
+                        "bench": "search_vs_evosax",
+                        "method": name,
+                        "best": best,
+                        "evals_to_0.2": e02,
+                        "s_to_0.2": s02,
+                        "evals_to_target": et,
+                        "s_to_target": st,
+                        "evals": evals,
+                        "seconds": seconds,
+                        "pop": args.pop,
+                        "seed": args.seed,
+                        "machine": machine,
+                    }
+                )
+                + "\n"
+            )
 
 
 if __name__ == "__main__":

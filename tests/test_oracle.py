@@ -140,3 +140,15 @@ def test_arm_network_loads_leniently_and_simulates():
 def test_trajectory_columns_are_the_oracle_columns(oracle):
     header, _ = oracle("closed_opt_1_eval.csv")
     assert tuple(header[: len(TRAJECTORY_COLUMNS)]) == TRAJECTORY_COLUMNS
+
+
+def test_eq2_cost_is_a_plain_function_of_the_rollout(schedule):
+    from wormjax.legacy import read_trace, trajectory_cost
+
+    st, p = compiled("opt_1", park=True)
+    cost, traj = park_rollout(st, p, schedule, record=True)
+    steps = np.flatnonzero(np.asarray(schedule.point) >= 0)
+    poses = jnp.stack(
+        [jnp.stack([traj["sense_x"][k], traj["sense_y"][k], traj["sense_theta"][k]]) for k in steps]
+    )
+    assert float(trajectory_cost(poses, read_trace(robot_trace_path()))) == float(cost)

@@ -27,12 +27,11 @@ from wormjax.circuit.compiled import (
 from wormjax.legacy.park import ParkSchedule, bind_park, park_rollout, park_schedule
 from wormjax.legacy.trace import ReferenceTrace
 
-__all__ = ["LegacyParkingTask", "trajectory_cost"]
+__all__ = ["LegacyParkingTask", "finite_cost"]
 
 
-def trajectory_cost(cost: jax.Array) -> jax.Array:
-    """The paper's Eq. 2 as the optimisers use it: the summed squared pose error of a rollout, with
-    NaN (a diverged rollout) mapped to +inf so it can never be chosen."""
+def finite_cost(cost: jax.Array) -> jax.Array:
+    """A cost as the optimisers use it: NaN (a diverged rollout) becomes +inf, never chosen."""
     return jnp.where(jnp.isnan(cost), jnp.inf, cost)
 
 
@@ -73,7 +72,7 @@ class LegacyParkingTask:
         """Costs of a population, shape (pop, dim) -> (pop,): one closed loop with the particles on
         the trailing axis (the fast layout)."""
         q = unravel_trainable(population.T, self.params, self.mask)
-        return trajectory_cost(park_rollout(self.structure, q, self.schedule)[0])
+        return finite_cost(park_rollout(self.structure, q, self.schedule)[0])
 
     def cost(self, x: jax.Array, truncate_every: int = 0) -> jax.Array:
         """Cost of one parameter vector (differentiable; ``truncate_every`` as in park_rollout)."""

@@ -1,5 +1,6 @@
 """The authors' legacy parking task: kinematic rover, park binding, closed loop and Eq. 2 cost."""
 
+from wormjax.legacy.cost import point_cost, trajectory_cost
 from wormjax.legacy.park import (
     DT_S,
     PARK_BINDING,
@@ -34,6 +35,8 @@ __all__ = [
     "park_rollout",
     "park_schedule",
     "park_table",
+    "point_cost",
+    "trajectory_cost",
     "parse_trace",
     "read_trace",
     "rover_init",

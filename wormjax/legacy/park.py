@@ -35,6 +35,7 @@ from wormjax.circuit.circuit import Circuit, Role
 from wormjax.circuit.compiled import CircuitParams, CircuitStructure
 from wormjax.dynamics.ltc import Solver, ltc_step, reset_potentials
 from wormjax.dynamics.maps import MotorChannel, MotorMap, SensorMap, decode_motors, encode_sensors
+from wormjax.legacy.cost import point_cost
 from wormjax.legacy.rover import RoverState, rover_init, rover_step
 from wormjax.legacy.trace import ReferenceTrace
 
@@ -414,10 +415,8 @@ def park_rollout(
         queue_w = jnp.where(sync, carry.queue_w.at[slot].set(command[1]), carry.queue_w)
 
         p = jnp.maximum(point, 0)
-        err_x = point_xy[p, 0] - held[0]
-        err_y = point_xy[p, 1] - held[1]
-        err_theta = jnp.where(schedule.point_has_theta[p], point_theta[p] - held[2], 0.0)
-        cost_add = jnp.where(point >= 0, err_x * err_x + err_y * err_y + err_theta * err_theta, 0.0)
+        term = point_cost(held, point_xy[p], point_theta[p], schedule.point_has_theta[p])
+        cost_add = jnp.where(point >= 0, term, 0.0)
         cost = carry.cost + cost_add
         new = ParkCarry(v, rover, held, queue_v, queue_w, cost)
         if not record:
