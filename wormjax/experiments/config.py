@@ -66,22 +66,10 @@ class TaskSection:
 
 
 @dataclass(frozen=True)
-class MemeticSection:
-    """The memetic optimiser (see :class:`wormjax.optim.memetic.MemeticConfig`) and its round budget."""
+class MemeticSection(MemeticConfig):
+    """The memetic optimiser's knobs (the fields of
+    :class:`wormjax.optim.memetic.MemeticConfig`) and the round budget ``max_rounds``."""
 
-    pop_size: int = 128
-    local_steps: int = 60
-    max_changed: int = 5
-    step_size: float = 0.2
-    elite_fraction: float = 0.2
-    init_noise: float = 0.1
-    resample_noise: float = 0.1
-    lower: float = 0.0
-    upper: float = 2.0
-    patience: int = 50
-    adapt_step: bool = False
-    min_step_size: float = 0.005
-    log_uniform_step: bool = False
     max_rounds: int = 1000
 
     def optimizer_config(self) -> MemeticConfig:
