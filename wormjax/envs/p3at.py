@@ -1,0 +1,81 @@
+"""The Pioneer 3-AT rover in MuJoCo / MJX: model files and its skid-steer command map.
+
+The MJCF lives in ``robots/p3at/p3at.xml`` (the robot) and ``robots/parking_street/street.xml`` (the
+parking scene that includes it); see the comments there for the datasheet figures used. Installed,
+they are package data under ``wormjax/robots``; in a source checkout they are read from ``robots/``.
+
+Work in progress for issue 5: the parking environment (reset/step over ``mjx.Data``, Brax interface),
+its controller and training build on this module.
+"""
+
+from __future__ import annotations
+
+from importlib import resources
+from pathlib import Path
+
+import numpy as np
+
+__all__ = [
+    "WHEEL_RADIUS_M",
+    "TRACK_M",
+    "MAX_SPEED_MPS",
+    "robots_dir",
+    "street_xml_path",
+    "p3at_xml_path",
+    "load_street_model",
+    "wheel_speeds",
+]
+
+WHEEL_RADIUS_M = 0.1075
+"""Wheel radius: the datasheet's 215 mm wheels."""
+TRACK_M = 0.40
+"""Distance between the left and right wheels, m."""
+MAX_SPEED_MPS = 0.7
+"""Datasheet top speed, m/s."""
+
+
+def robots_dir() -> Path:
+    """The folder holding the MJCF models (installed package data, else the source tree's robots/)."""
+    try:
+        path = Path(str(resources.files("wormjax").joinpath("robots")))
+        if (path / "p3at" / "p3at.xml").is_file():
+            return path
+    except (ModuleNotFoundError, TypeError):  # pragma: no cover
+        pass
+    path = Path(__file__).resolve().parents[2] / "robots"
+    if not (path / "p3at" / "p3at.xml").is_file():
+        raise FileNotFoundError(f"MJCF models not found (looked in wormjax/robots and {path})")
+    return path
+
+
+def p3at_xml_path() -> Path:
+    return robots_dir() / "p3at" / "p3at.xml"
+
+
+def street_xml_path() -> Path:
+    return robots_dir() / "parking_street" / "street.xml"
+
+
+def load_street_model():
+    """The parking street scene as a ``mujoco.MjModel``."""
+    import mujoco
+
+    return mujoco.MjModel.from_xml_path(str(street_xml_path()))
+
+
+def wheel_speeds(v_mps, w_radps):
+    """Skid-steer map: (linear m/s, angular rad/s) -> wheel angular speeds, rad/s, in actuator
+    order (front left, rear left, front right, rear right). Works on NumPy and JAX arrays."""
+    left = (v_mps - w_radps * TRACK_M / 2) / WHEEL_RADIUS_M
+    right = (v_mps + w_radps * TRACK_M / 2) / WHEEL_RADIUS_M
+    xp = np
+    try:
+        import jax.numpy as jnp
+
+        if not isinstance(v_mps, (int, float, np.ndarray)) or not isinstance(
+            w_radps, (int, float, np.ndarray)
+        ):
+            xp = jnp
+    except ImportError:  # pragma: no cover
+        pass
+    return xp.stack([left, left, right, right], axis=-1)
