@@ -73,7 +73,8 @@ class Solver:
             incoming edges added one by one in insertion order, as the authors' simulator does, laid
             out as ELL slots so every add is a whole-array operation; the default, fastest for the
             circuits of the paper, see BENCHMARKS.md) or ``"segment_sum"``
-            (``jax.ops.segment_sum``, which sums in an unspecified order).
+            (``jax.ops.segment_sum``, which sums in an unspecified order: on a GPU its scatter-add
+            order varies, so a vmapped and a trailing-axis population agree only to rounding there).
     """
 
     method: str = "semi_implicit"
