@@ -21,10 +21,11 @@ from __future__ import annotations
 
 import dataclasses
 import difflib
-import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
+
+from wormjax.io.toml_file import read_toml
 
 __all__ = [
     "RELATION_KINDS",
@@ -333,11 +334,5 @@ def task_from_dict(raw: dict[str, Any], source: str = "") -> TaskDescription:
 
 def load_task(path: str | Path) -> TaskDescription:
     """Read a task description from a TOML file (errors name the file and the key or entry)."""
-    path = Path(path)
-    try:
-        raw = tomllib.loads(path.read_text(encoding="utf-8"))
-    except FileNotFoundError:
-        raise TaskError(f"{path}: no such task file") from None
-    except tomllib.TOMLDecodeError as exc:
-        raise TaskError(f"{path}: invalid TOML: {exc}") from None
+    raw = read_toml(path, TaskError, "task")
     return task_from_dict(raw, source=str(path))

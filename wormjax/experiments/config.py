@@ -15,6 +15,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from wormjax.io.toml_file import read_toml
 from wormjax.optim.memetic import MemeticConfig
 
 __all__ = [
@@ -212,13 +213,7 @@ def apply_overrides(
 
 def load_config(path: str | Path, overrides: list[str] | None = None) -> ExperimentConfig:
     """Read a TOML experiment config, apply ``overrides``, validate."""
-    path = Path(path)
-    try:
-        raw = tomllib.loads(path.read_text(encoding="utf-8"))
-    except FileNotFoundError:
-        raise ConfigError(f"{path}: no such config file") from None
-    except tomllib.TOMLDecodeError as exc:
-        raise ConfigError(f"{path}: invalid TOML: {exc}") from None
+    raw = read_toml(path, ConfigError, "config")
     return config_from_dict(apply_overrides(raw, overrides or []), source=str(path))
 
 
