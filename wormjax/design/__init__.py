@@ -1,5 +1,6 @@
 """Design operators (paper Sec. IV), the five design rules (Sec. V) and task descriptions."""
 
+from wormjax.design.compose import compose
 from wormjax.design.operators import (
     OPERATORS,
     apply_operator,
@@ -42,6 +43,7 @@ __all__ = [
     "Trigger",
     "apply_operator",
     "build_circuit",
+    "compose",
     "conservation",
     "coupling",
     "design_sparsity",

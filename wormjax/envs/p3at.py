@@ -4,8 +4,7 @@ The MJCF lives in ``robots/p3at/p3at.xml`` (the robot) and ``robots/parking_stre
 parking scene that includes it); see the comments there for the datasheet figures used. Installed,
 they are package data under ``wormjax/robots``; in a source checkout they are read from ``robots/``.
 
-Work in progress for issue 5: the parking environment (reset/step over ``mjx.Data``, Brax interface),
-its controller and training build on this module.
+The parking environment (:mod:`wormjax.envs.parking`) builds on this module.
 """
 
 from __future__ import annotations
@@ -19,6 +18,7 @@ __all__ = [
     "WHEEL_RADIUS_M",
     "TRACK_M",
     "MAX_SPEED_MPS",
+    "EFFECTIVE_TRACK_FACTOR",
     "robots_dir",
     "street_xml_path",
     "p3at_xml_path",
@@ -32,6 +32,12 @@ TRACK_M = 0.40
 """Distance between the left and right wheels, m."""
 MAX_SPEED_MPS = 0.7
 """Datasheet top speed, m/s."""
+EFFECTIVE_TRACK_FACTOR = 6.0
+"""Skid-steer track expansion factor chi (Mandow et al., IROS 2007: the wheels slip sideways, so a
+skid-steer base turns as if its track were chi times wider). For the physical Pioneer 3-AT they
+measured chi of about 1.5-2; in this MuJoCo model (sphere wheels, friction 0.8, soft contacts) the
+measured yaw rate over 3 s of steady turning, as a fraction of the commanded one, was 0.14 at chi = 1
+and 0.70-0.95 at chi = 6 for |w| <= 0.6 rad/s, v in [-0.3, 0.3] m/s (see docs/mjx_parking.md)."""
 
 
 def robots_dir() -> Path:
@@ -63,11 +69,13 @@ def load_street_model():
     return mujoco.MjModel.from_xml_path(str(street_xml_path()))
 
 
-def wheel_speeds(v_mps, w_radps):
+def wheel_speeds(v_mps, w_radps, track_factor: float = EFFECTIVE_TRACK_FACTOR):
     """Skid-steer map: (linear m/s, angular rad/s) -> wheel angular speeds, rad/s, in actuator
-    order (front left, rear left, front right, rear right). Works on NumPy and JAX arrays."""
-    left = (v_mps - w_radps * TRACK_M / 2) / WHEEL_RADIUS_M
-    right = (v_mps + w_radps * TRACK_M / 2) / WHEEL_RADIUS_M
+    order (front left, rear left, front right, rear right), with the effective track
+    ``track_factor * TRACK_M`` (:data:`EFFECTIVE_TRACK_FACTOR`). Works on NumPy and JAX arrays."""
+    half_track = track_factor * TRACK_M / 2
+    left = (v_mps - w_radps * half_track) / WHEEL_RADIUS_M
+    right = (v_mps + w_radps * half_track) / WHEEL_RADIUS_M
     xp = np
     try:
         import jax.numpy as jnp

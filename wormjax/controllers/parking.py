@@ -1,0 +1,236 @@
+"""The MJX rover's parking controller: the three circuits of paper Fig. 3, joined into one network.
+
+* **Spot locator** (Fig. 3D): a constant drive neuron excites the ``search`` command neuron, which
+  excites the ``forward`` motor neuron; the ``spot_found`` pulse neuron (forced from the
+  environment's spot flag: the LIDAR after the rank-order FIR filter, thresholded) inhibits
+  ``search``, so the rover drives forward until the filtered LIDAR flags a spot, and the same pulse
+  starts the trajectory circuit. Fixed weights.
+* **Parking trajectory** (Fig. 3B/C): built by the five design rules from
+  ``wormjax/data/designs/mjx_parking_trajectory.toml`` (six command neurons in sequence, one upper
+  interneuron per trigger gated by a parameter neuron, x / y / theta sensors from the flag pose,
+  motors ``backward``, ``yaw_left``, ``yaw_right``). Its synaptic weights are the trainable
+  parameters.
+* **Rear collision avoidance** (Fig. 3E): the two rear sonar sensory neurons inhibit ``backward``
+  (inhibition DO); a sonar neuron depolarises as its range falls below 0.5 m. Fixed weights.
+
+The network's interface (:data:`INPUT_ENCODING`, :data:`MOTOR_MAP`):
+
+================  =======================  ====================================================
+neuron            observation              potential, mV
+================  =======================  ====================================================
+x                 x from the flag, m       -70 - 250 x   (backing up 0.13 m: about -38)
+y                 y from the flag, m       -70 - 50 y    (1 m into the spot: -20)
+theta             heading from flag, rad   -70 + 31.83 theta (pi/2: -20)
+sonar_left/right  rear range r, m          -20 - 100 min(r, 0.5) (0.5 m and more: -70)
+spot_found        spot flag (0/1)          -70 + 50 flag
+================  =======================  ====================================================
+
+Actions: v = forward - backward (m/s), w = yaw_left - yaw_right (rad/s), each channel the
+authors' bounded affine map of its motor neuron (:data:`MOTOR_MAP`).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass
+from importlib import resources
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+from wormjax.circuit.circuit import Circuit, Role
+from wormjax.circuit.compiled import (
+    CircuitParams,
+    CircuitStructure,
+    compile_circuit,
+    count_trainable,
+    trainable_mask,
+)
+from wormjax.design import build_circuit, compose, excitation, inhibition, load_task
+from wormjax.dynamics.ltc import Solver, ltc_step, reset_potentials
+from wormjax.dynamics.maps import MotorChannel, MotorMap, decode_motors
+from wormjax.envs.parking_reference import SEARCH_SPEED_MPS
+
+__all__ = [
+    "INPUT_ENCODING",
+    "DT_S",
+    "trajectory_design_path",
+    "trajectory_circuit",
+    "locator_circuit",
+    "avoidance_circuit",
+    "parking_circuit",
+    "ParkingController",
+    "make_controller",
+    "controller_init",
+    "controller_step",
+    "controller_sizes",
+]
+
+DT_S = 0.01
+"""Network tick, s (the environment's control period)."""
+
+INPUT_ENCODING: dict[str, tuple[int, float, float, float]] = {
+    # name: (observation index, gain mV per unit, offset mV, clip of the observation above)
+    "x": (14, -250.0, -70.0, np.inf),
+    "y": (15, -50.0, -70.0, np.inf),
+    "theta": (16, 100.0 / np.pi, -70.0, np.inf),
+    "sonar_left": (10, -100.0, -20.0, 0.5),
+    "sonar_right": (11, -100.0, -20.0, 0.5),
+    "spot_found": (13, 50.0, -70.0, np.inf),
+}
+"""How each input neuron is forced from the observations (:data:`wormjax.envs.parking.OBS_NAMES`)."""
+
+_MOTOR_RANGES = {
+    # motor: (action, sign, V low mV, V high mV, output at V high)
+    "forward": (0, 1.0, -70.0, -40.0, SEARCH_SPEED_MPS),
+    "backward": (0, -1.0, -70.0, -30.0, 0.3),
+    "yaw_left": (1, 1.0, -70.0, -30.0, 0.6),
+    "yaw_right": (1, -1.0, -70.0, -30.0, 0.6),
+}
+
+
+def trajectory_design_path():
+    """The trajectory circuit's task description (TOML) shipped with wormjax."""
+    return resources.files("wormjax.data").joinpath("designs", "mjx_parking_trajectory.toml")
+
+
+def trajectory_circuit() -> Circuit:
+    """The parking-trajectory circuit, by the five design rules (trainable weights)."""
+    return build_circuit(load_task(str(trajectory_design_path())))
+
+
+def _fixed(circuit: Circuit) -> Circuit:
+    return circuit.with_synapses(
+        dataclasses.replace(s, trainable=frozenset()) for s in circuit.synapses
+    )
+
+
+def locator_circuit() -> Circuit:
+    """The spot-locator circuit (fixed weights; module docstring)."""
+    c = Circuit(name="spot_locator")
+    c = c.add_neuron("spot_found", Role.PULSE, rule=3, origin="the spot detector's flag")
+    c = c.add_neuron(
+        "p_search", Role.CONSTANT, clamp_mv=-20.0, rule=3, origin="parameter neuron at -20 mV"
+    )
+    c = c.add_neuron("search", Role.COMMAND, rule=1, origin="command neuron of primitive 'search'")
+    c = c.add_neuron("forward", Role.MOTOR, rule=5, origin="forward speed")
+    c = excitation(c, "p_search", "search", 1.0, rule=2, reason="search until a spot is found")
+    c = inhibition(c, "spot_found", "search", 2.0, rule=2, reason="a found spot ends the search")
+    c = excitation(c, "search", "forward", 1.0, rule=5, reason="searching drives forward")
+    return _fixed(c)
+
+
+def avoidance_circuit() -> Circuit:
+    """The rear collision-avoidance circuit (fixed weights; module docstring)."""
+    c = Circuit(name="rear_collision_avoidance")
+    for side in ("left", "right"):
+        c = c.add_neuron(
+            f"sonar_{side}", Role.SENSORY, rule=4, origin=f"rear {side} sonar range, m"
+        )
+    c = c.add_neuron("backward", Role.MOTOR, rule=5, origin="reverse speed")
+    for side in ("left", "right"):
+        c = inhibition(
+            c, f"sonar_{side}", "backward", 2.0, rule=5, reason="an obstacle close behind stops reversing"
+        )
+    return _fixed(c)
+
+
+def parking_circuit() -> Circuit:
+    """The whole controller: trajectory, spot locator and collision avoidance joined by name."""
+    return compose(
+        trajectory_circuit(), locator_circuit(), avoidance_circuit(), name="mjx_parking_controller"
+    )
+
+
+@jax.tree_util.register_dataclass
+@dataclass(frozen=True)
+class ParkingController:
+    """A compiled parking controller.
+
+    Attributes:
+        params: Compiled parameters (the template the trainable vector is written into).
+        mask: Which entries of ``params`` are trainable.
+        structure: Static wiring.
+        circuit: The circuit (static, for drawing and saving).
+        input_obs, input_gain, input_offset, input_clip: Per input neuron (``structure.inputs``
+            order): observation index, gain (mV per unit), offset (mV), clip of the observation.
+        motor_map: Motor neurons -> (v m/s, w rad/s).
+    """
+
+    params: CircuitParams
+    mask: CircuitParams
+    structure: CircuitStructure = dataclasses.field(metadata=dict(static=True))
+    circuit: Circuit = dataclasses.field(metadata=dict(static=True))
+    input_obs: tuple[int, ...] = dataclasses.field(metadata=dict(static=True))
+    input_gain: tuple[float, ...] = dataclasses.field(metadata=dict(static=True))
+    input_offset: tuple[float, ...] = dataclasses.field(metadata=dict(static=True))
+    input_clip: tuple[float, ...] = dataclasses.field(metadata=dict(static=True))
+    motor_map: MotorMap = dataclasses.field(metadata=dict(static=True))
+    solver: Solver = dataclasses.field(default=Solver(), metadata=dict(static=True))
+
+
+def make_controller(circuit: Circuit | None = None, solver: Solver = Solver()) -> ParkingController:
+    """Compile ``circuit`` (default :func:`parking_circuit`) with the parking interface.
+
+    Raises:
+        ValueError: If an input neuron has no encoding or a motor neuron no read-out.
+    """
+    circuit = circuit if circuit is not None else parking_circuit()
+    structure, params = compile_circuit(circuit)
+    names = structure.names
+    enc = []
+    for i in structure.inputs:
+        if names[i] not in INPUT_ENCODING:
+            raise ValueError(
+                f"input neuron {names[i]!r} has no encoding; known: {sorted(INPUT_ENCODING)}"
+            )
+        enc.append(INPUT_ENCODING[names[i]])
+    channels = []
+    for i in structure.motor:
+        if names[i] not in _MOTOR_RANGES:
+            raise ValueError(f"motor neuron {names[i]!r} has no read-out; known: {sorted(_MOTOR_RANGES)}")
+        action, sign, lo, hi, out = _MOTOR_RANGES[names[i]]
+        channels.append(MotorChannel.bounded_affine(i, action, lo, hi, 0.0, out, sign))
+    return ParkingController(
+        params=params,
+        mask=trainable_mask(circuit),
+        structure=structure,
+        circuit=circuit,
+        input_obs=tuple(e[0] for e in enc),
+        input_gain=tuple(float(e[1]) for e in enc),
+        input_offset=tuple(float(e[2]) for e in enc),
+        input_clip=tuple(float(e[3]) for e in enc),
+        motor_map=MotorMap(tuple(channels), 2),
+        solver=solver,
+    )
+
+
+def controller_init(controller: ParkingController, params: CircuitParams) -> jax.Array:
+    """Reset potentials, mV, shape (neurons,)."""
+    return reset_potentials(controller.structure, params)
+
+
+def controller_step(
+    controller: ParkingController, params: CircuitParams, v_mv: jax.Array, obs: jax.Array
+) -> tuple[jax.Array, jax.Array]:
+    """One network tick: (potentials (neurons,) mV, observations (17,)) -> (potentials, action
+    (v m/s, w rad/s))."""
+    values = jnp.minimum(obs[jnp.asarray(controller.input_obs)], jnp.asarray(controller.input_clip))
+    inputs = jnp.asarray(controller.input_gain) * values + jnp.asarray(controller.input_offset)
+    v_mv = ltc_step(controller.structure, params, v_mv, inputs.astype(v_mv.dtype), DT_S, controller.solver)
+    return v_mv, decode_motors(controller.motor_map, v_mv)
+
+
+def controller_sizes(controller: ParkingController) -> dict[str, int]:
+    """Neurons, synapses and trainable parameters of the whole controller and of the trajectory
+    circuit (the paper's Fig. 3B network: 39 neurons, 49 trainable parameters)."""
+    traj = trajectory_circuit()
+    return {
+        "neurons": controller.circuit.n_neurons,
+        "synapses": controller.circuit.n_synapses,
+        "trainable": count_trainable(controller.mask),
+        "trajectory_neurons": traj.n_neurons,
+        "trajectory_synapses": traj.n_synapses,
+        "trajectory_trainable": count_trainable(trainable_mask(traj)),
+    }

@@ -1,0 +1,273 @@
+"""The MJX parking task: the parking controller in closed loop with the MJX street (issue 5).
+
+Two stages share one parameter vector (the trajectory circuit's trainable weights):
+
+* ``"kinematic"``: a unicycle surrogate started at the flag (x += v cos theta dt, y += v sin theta
+  dt, theta += ``YAW_GAIN`` w dt; no obstacles, sonars read their cutoff), scored by the same Eq. 2
+  cost against the same reference. Cheap: it pre-trains on a CPU in a minute or so.
+* ``"mjx"``: the controller and the MJX street (:mod:`wormjax.envs.parking`), every particle on the
+  same ``scenes`` training scenes (drawn once from the seed, so a particle's cost is a deterministic
+  function of its vector); the cost is the mean over scenes of the Eq. 2 cost plus collision ticks.
+
+:func:`closed_loop` is the one rollout both the training and the evaluation use.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import functools
+from dataclasses import dataclass
+from typing import Any
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+from wormjax.circuit.circuit import Circuit
+from wormjax.circuit.compiled import (
+    CircuitParams,
+    params_to_circuit,
+    ravel_trainable,
+    unravel_trainable,
+)
+from wormjax.controllers.parking import (
+    DT_S,
+    ParkingController,
+    controller_init,
+    controller_step,
+    make_controller,
+)
+from wormjax.envs.parking import (
+    EnvState,
+    ParkingConfig,
+    ParkingTask,
+    episode_metrics,
+    make_task,
+    reset,
+)
+from wormjax.legacy.cost import point_cost
+
+__all__ = [
+    "YAW_GAIN",
+    "STAGES",
+    "HOLD_TICKS",
+    "episode_ticks",
+    "closed_loop",
+    "kinematic_rollout",
+    "MjxParkingTask",
+    "evaluate_scenes",
+]
+
+HOLD_TICKS = 300
+"""Ticks scored after the reference's end in training (against its last pose: stay parked)."""
+YAW_GAIN = 0.85
+"""Achieved / commanded yaw rate of the MJX rover (measured 0.70-0.95, see EFFECTIVE_TRACK_FACTOR)."""
+STAGES = ("kinematic", "mjx")
+
+
+def episode_ticks(env: ParkingTask) -> int:
+    """Length of a whole episode: the search budget, the reference, and ``HOLD_TICKS``."""
+    cfg = env.config
+    return cfg.search_timeout_ticks + env.n_reference_points * cfg.reference_stride + HOLD_TICKS
+
+
+def closed_loop(
+    env: ParkingTask,
+    controller: ParkingController,
+    params: CircuitParams,
+    state: EnvState,
+    ticks: int,
+    record: bool = False,
+):
+    """Run the controller on the environment for ``ticks`` control ticks (one ``lax.scan``).
+
+    Returns ``(final EnvState, final potentials)``, and with ``record`` also a dict of per-tick
+    arrays: ``obs`` (ticks, 17), ``action`` (ticks, 2), ``v_mv`` (ticks, neurons), ``collisions``.
+    """
+    from wormjax.envs.parking import step as env_step
+
+    def tick(carry, _):
+        s, v = carry
+        v, action = controller_step(controller, params, v, s.obs)
+        s = env_step(env, s, action)
+        out = {"obs": s.obs, "action": action, "v_mv": v, "collisions": s.collisions} if record else None
+        return (s, v), out
+
+    (state, v), out = jax.lax.scan(tick, (state, controller_init(controller, params)), None, length=ticks)
+    return (state, v, out) if record else (state, v)
+
+
+def kinematic_rollout(
+    controller: ParkingController,
+    params: CircuitParams,
+    reference: jax.Array,
+    stride: int,
+    ticks: int,
+    record: bool = False,
+):
+    """The kinematic surrogate from the flag (module docstring): returns the Eq. 2 cost, and with
+    ``record`` the poses (ticks, 3)."""
+    dtype = params.w.dtype
+    n_points = reference.shape[0]
+
+    def tick(carry, k):
+        pose, v, cost = carry
+        obs = jnp.zeros((17,), dtype).at[10:12].set(3.0).at[13].set(1.0).at[14:17].set(pose)
+        v, action = controller_step(controller, params, v, obs)
+        speed, turn = action[0], YAW_GAIN * action[1]
+        pose = pose + DT_S * jnp.stack(
+            [speed * jnp.cos(pose[2]), speed * jnp.sin(pose[2]), turn]
+        )
+        since = k + 1
+        index = since // stride
+        due = since % stride == 0  # after the reference's end: hold its last pose
+        ref = reference[jnp.clip(index, 0, n_points - 1)]
+        cost = cost + jnp.where(due, point_cost(pose, ref[:2], ref[2], True), 0.0)
+        return (pose, v, cost), (pose if record else None)
+
+    init = (jnp.zeros((3,), dtype), controller_init(controller, params), jnp.zeros((), dtype))
+    (_, _, cost), poses = jax.lax.scan(tick, init, jnp.arange(ticks))
+    return (cost, poses) if record else cost
+
+
+def _finite(cost):
+    return jnp.where(jnp.isnan(cost), jnp.inf, cost)
+
+
+@dataclass(frozen=True, eq=False)
+class MjxParkingTask:
+    """The parking controller's trainable weights as one vector, and costs of it.
+
+    Attributes:
+        controller: The compiled controller.
+        env: The MJX street (its config as built for ``stage``).
+        stage: ``"kinematic"`` or ``"mjx"``.
+        ticks: Control ticks a rollout runs.
+        scene_keys: The training scenes' reset keys (``"mjx"`` stage), shape (scenes,) keys.
+    """
+
+    controller: ParkingController
+    env: ParkingTask
+    stage: str
+    ticks: int
+    scene_keys: jax.Array
+
+    @classmethod
+    def build(
+        cls,
+        stage: str = "mjx",
+        scenes: int = 4,
+        seed: int = 0,
+        ticks: int = 0,
+        config: ParkingConfig | None = None,
+    ) -> MjxParkingTask:
+        """``ticks`` 0: the reference's length plus ``HOLD_TICKS`` from the flag (``start_at_spot``),
+        or plus a search budget of ``search_timeout_ticks`` from the origin."""
+        if stage not in STAGES:
+            raise ValueError(f"stage must be one of {STAGES}, got {stage!r}")
+        config = config or ParkingConfig(start_at_spot=True)
+        env = make_task(config)
+        if ticks <= 0:
+            span = env.n_reference_points * config.reference_stride + HOLD_TICKS
+            ticks = span if (config.start_at_spot or stage == "kinematic") else span + config.search_timeout_ticks
+        keys = jax.random.split(jax.random.key(seed), scenes)
+        return cls(make_controller(), env, stage, int(ticks), keys)
+
+    # ---- the optimiser's view ------------------------------------------------------------------
+    @property
+    def dim(self) -> int:
+        return int(ravel_trainable(self.controller.params, self.controller.mask).shape[0])
+
+    def initial_vector(self) -> jax.Array:
+        """The design's own weights (1.0 where the design rules gave no other), shape (dim,)."""
+        return ravel_trainable(self.controller.params, self.controller.mask)
+
+    def _params(self, x: jax.Array) -> CircuitParams:
+        return unravel_trainable(x, self.controller.params, self.controller.mask)
+
+    def cost(self, x: jax.Array) -> jax.Array:
+        """Cost of one vector (mean over the training scenes for ``"mjx"``)."""
+        params = self._params(x)
+        if self.stage == "kinematic":
+            return kinematic_rollout(
+                self.controller, params, self.env.reference, self.env.config.reference_stride, self.ticks
+            )
+
+        def one(key):
+            state, _ = closed_loop(self.env, self.controller, params, reset(self.env, key), self.ticks)
+            return state.cost
+
+        return jnp.mean(jax.vmap(one)(self.scene_keys))
+
+    def population_cost(self, population: jax.Array) -> jax.Array:
+        """Costs of a population, shape (pop, dim) -> (pop,) (vmap over particles and scenes)."""
+        return _finite(jax.vmap(self.cost)(population))
+
+    def to_circuit(self, x: Any) -> Circuit:
+        """The controller circuit with trainable values ``x``."""
+        x = jnp.asarray(np.asarray(x), self.controller.params.w.dtype)
+        return params_to_circuit(self.controller.circuit, self._params(x))
+
+    # ---- outputs -------------------------------------------------------------------------------
+    @functools.cached_property
+    def _record(self):
+        def run(x, key):
+            params = self._params(x)
+            env = dataclasses.replace(self.env, config=dataclasses.replace(self.env.config, start_at_spot=False))
+            state = reset(env, key)
+            ticks = episode_ticks(env)
+            final, _, traj = closed_loop(env, self.controller, params, state, ticks, record=True)
+            return final, traj, episode_metrics(env, final)
+
+        return jax.jit(run)
+
+    def episode(self, x: Any, key: jax.Array) -> tuple[dict[str, float], dict[str, np.ndarray], EnvState]:
+        """One whole episode (search from the origin, then parking) of vector ``x`` in the scene of
+        ``key``: (metrics, per-tick record, final state)."""
+        final, traj, metrics = self._record(jnp.asarray(np.asarray(x), self.controller.params.w.dtype), key)
+        return (
+            {k: float(v) for k, v in metrics.items()},
+            {k: np.asarray(v) for k, v in traj.items()},
+            final,
+        )
+
+    def write_figures(self, x: Any, run_dir, title: str) -> None:
+        """Trajectory and command-neuron plots of ``x`` in the first training scene."""
+        from wormjax.viz.parking import plot_command_neurons, plot_parking_episode
+
+        metrics, traj, final = self.episode(x, self.scene_keys[0])
+        plot_parking_episode(traj, self.env, final, run_dir / "trajectory.png", title=title)
+        plot_command_neurons(traj, self.controller, run_dir / "commands.png", title=title)
+
+
+def evaluate_scenes(
+    task: MjxParkingTask, x: Any, scenes: int, seed: int, scene: str = "parking"
+) -> dict[str, float]:
+    """Whole episodes of ``x`` in ``scenes`` scenes drawn from ``seed`` (vmapped): success rate (final
+    position error < 0.10 m, heading error < 10 deg, no collision), collision rate, mean errors."""
+    env = dataclasses.replace(
+        task.env, config=dataclasses.replace(task.env.config, start_at_spot=False, scene=scene)
+    )
+    ticks = episode_ticks(env)
+    params = task._params(jnp.asarray(np.asarray(x), task.controller.params.w.dtype))
+
+    @jax.jit
+    def run(keys):
+        def one(key):
+            final, _ = closed_loop(env, task.controller, params, reset(env, key), ticks)
+            return episode_metrics(env, final)
+
+        return jax.vmap(one)(keys)
+
+    m = {k: np.asarray(v) for k, v in run(jax.random.split(jax.random.key(seed), scenes)).items()}
+    ok = (m["position_error_m"] < 0.10) & (m["heading_error_deg"] < 10.0) & ~m["collided"]
+    return {
+        "scenes": int(scenes),
+        "seed": int(seed),
+        "scene": scene,
+        "success_rate": float(ok.mean()),
+        "collision_rate": float(m["collided"].mean()),
+        "mean_position_error_m": float(m["position_error_m"].mean()),
+        "mean_heading_error_deg": float(m["heading_error_deg"].mean()),
+        "flagged_rate": float(m["flagged"].mean()),
+    }
