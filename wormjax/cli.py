@@ -397,6 +397,64 @@ def _cmd_run(args: argparse.Namespace) -> None:
     print(f"wrote {result.run_dir}")
 
 
+def _mjx_task_and_vector(config_path, params):
+    from wormjax.experiments.config import ConfigError, load_config
+    from wormjax.experiments.runner import build_task, load_params_vector
+
+    try:
+        config = load_config(config_path)
+    except ConfigError as exc:
+        raise _CliError(str(exc)) from None
+    if config.task.kind != "mjx_parking":
+        raise _CliError(f"{config_path}: task.kind is {config.task.kind!r}; evaluate needs mjx_parking")
+    try:
+        x = load_params_vector(params)
+    except FileNotFoundError as exc:
+        raise _CliError(str(exc)) from None
+    task = build_task(config)
+    if x.shape != (task.dim,):
+        raise _CliError(f"{params}: vector of shape {x.shape}; the controller has {task.dim} parameters")
+    return task, x
+
+
+def _cmd_evaluate(args: argparse.Namespace) -> None:
+    import json
+
+    from wormjax.experiments.mjx_parking import evaluate_scenes
+
+    task, x = _mjx_task_and_vector(args.config, args.params)
+    result = evaluate_scenes(task, x, args.scenes, args.seed, scene=args.scene)
+    if not args.json:
+        for k, v in result.items():
+            print(f"{k}: {v}")
+    print(json.dumps(result, separators=(",", ":")))
+
+
+def _cmd_render(args: argparse.Namespace) -> None:
+    from pathlib import Path
+
+    import jax
+
+    from wormjax.viz.parking import animate_episode, plot_command_neurons, plot_parking_episode
+
+    run_dir = Path(args.run_dir)
+    if not (run_dir / "config.toml").is_file():
+        raise _CliError(f"{run_dir} holds no run (no config.toml)")
+    task, x = _mjx_task_and_vector(run_dir / "config.toml", run_dir)
+    metrics, traj, final = task.episode(x, jax.random.key(args.seed))
+    title = (
+        f"scene seed {args.seed}: position error {metrics['position_error_m']:.3f} m, "
+        f"heading error {metrics['heading_error_deg']:.1f} deg"
+    )
+    outs = [
+        plot_parking_episode(traj, task.env, final, run_dir / "episode.png", title=title),
+        plot_command_neurons(traj, task.controller, run_dir / "commands.png", title=title),
+        animate_episode(traj, task.env, final, run_dir / "episode.gif", every=args.every),
+    ]
+    for o in outs:
+        print(f"wrote {o}")
+
+
 def _parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="wormjax", description="Design, simulate and train worm-inspired LTC controllers."
@@ -510,6 +568,21 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--out", help="run folder (default: runs_dir/<name>-s<seed>-<time>)")
     p.add_argument("--resume", metavar="RUN_DIR", help="continue a run from its latest checkpoint")
     p.set_defaults(run=_cmd_run)
+
+    p = commands.add_parser("evaluate", help="success figures of a trained MJX parking controller")
+    p.add_argument("config", metavar="CONFIG.toml")
+    p.add_argument("--params", required=True, help="a run / results folder with best.npy, or a .npy")
+    p.add_argument("--scenes", type=int, default=100)
+    p.add_argument("--seed", type=int, default=0, help="seed the scenes are drawn from")
+    p.add_argument("--scene", choices=("parking", "avoidance"), default="parking")
+    p.add_argument("--json", action="store_true", help="print only the JSON line")
+    p.set_defaults(run=_cmd_evaluate)
+
+    p = commands.add_parser("render", help="GIF and figures of a run's best MJX parking controller")
+    p.add_argument("run_dir", metavar="RUN_DIR")
+    p.add_argument("--seed", type=int, default=0, help="seed of the scene")
+    p.add_argument("--every", type=int, default=10, help="ticks per animation frame")
+    p.set_defaults(run=_cmd_render)
     return parser
 
 

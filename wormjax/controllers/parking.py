@@ -4,7 +4,8 @@
   excites the ``forward`` motor neuron; the ``spot_found`` pulse neuron (forced from the
   environment's spot flag: the LIDAR after the rank-order FIR filter, thresholded) inhibits
   ``search``, so the rover drives forward until the filtered LIDAR flags a spot, and the same pulse
-  starts the trajectory circuit. Fixed weights.
+  starts the trajectory circuit. While it searches, ``search`` inhibits the trajectory circuit's six
+  command neurons (the parking agent waits). Fixed weights.
 * **Parking trajectory** (Fig. 3B/C): built by the five design rules from
   ``wormjax/data/designs/mjx_parking_trajectory.toml`` (six command neurons in sequence, one upper
   interneuron per trigger gated by a parameter neuron, x / y / theta sensors from the flag pose,
@@ -50,7 +51,7 @@ from wormjax.circuit.compiled import (
 from wormjax.design import build_circuit, compose, excitation, inhibition, load_task
 from wormjax.dynamics.ltc import Solver, ltc_step, reset_potentials
 from wormjax.dynamics.maps import MotorChannel, MotorMap, decode_motors
-from wormjax.envs.parking_reference import SEARCH_SPEED_MPS
+from wormjax.envs.parking_reference import PRIMITIVES, SEARCH_SPEED_MPS
 
 __all__ = [
     "INPUT_ENCODING",
@@ -64,6 +65,7 @@ __all__ = [
     "make_controller",
     "controller_init",
     "controller_step",
+    "settle",
     "controller_sizes",
 ]
 
@@ -118,6 +120,10 @@ def locator_circuit() -> Circuit:
     c = excitation(c, "p_search", "search", 1.0, rule=2, reason="search until a spot is found")
     c = inhibition(c, "spot_found", "search", 2.0, rule=2, reason="a found spot ends the search")
     c = excitation(c, "search", "forward", 1.0, rule=5, reason="searching drives forward")
+    # the parking circuit waits for the spot: searching holds its command neurons off
+    for p in PRIMITIVES:
+        c = c.add_neuron(p, Role.COMMAND, rule=1, origin=f"command neuron of primitive {p!r}")
+        c = inhibition(c, "search", p, 2.0, rule=1, reason=f"{p!r} waits until the search ends")
     return _fixed(c)
 
 
@@ -209,6 +215,15 @@ def make_controller(circuit: Circuit | None = None, solver: Solver = Solver()) -
 def controller_init(controller: ParkingController, params: CircuitParams) -> jax.Array:
     """Reset potentials, mV, shape (neurons,)."""
     return reset_potentials(controller.structure, params)
+
+
+def settle(controller: ParkingController, params: CircuitParams, ticks: int = 100) -> jax.Array:
+    """Potentials after ``ticks`` ticks of searching at the start (no flag, pose 0, sonars clear):
+    the state the network is in when a spot is flagged. Used where an episode starts at the spot."""
+    obs = jnp.zeros((17,), params.w.dtype).at[10:12].set(3.0)
+    return jax.lax.fori_loop(
+        0, ticks, lambda _, v: controller_step(controller, params, v, obs)[0], controller_init(controller, params)
+    )
 
 
 def controller_step(

@@ -222,9 +222,15 @@ def _ranges(task: ParkingTask, data: mjx.Data) -> jax.Array:
     return jnp.where(ranges < 0, task.config.sensor_cutoff_m, ranges)
 
 
+def _relative(pose: jax.Array, origin: jax.Array) -> jax.Array:
+    """``pose - origin`` with the heading difference wrapped to (-pi, pi]."""
+    d = pose - origin
+    return d.at[2].set(jnp.arctan2(jnp.sin(d[2]), jnp.cos(d[2])))
+
+
 def _observe(pose, ranges, filtered, flag_tick, flag_pose) -> jax.Array:
     flagged = flag_tick >= 0
-    from_flag = jnp.where(flagged, pose - flag_pose, 0.0)
+    from_flag = jnp.where(flagged, _relative(pose, flag_pose), 0.0)
     return jnp.concatenate(
         [pose, ranges, filtered[None], flagged.astype(pose.dtype)[None], from_flag]
     )
@@ -333,7 +339,7 @@ def step(task: ParkingTask, state: EnvState, action: jax.Array) -> EnvState:
     index = since // cfg.reference_stride
     due = (flag_tick >= 0) & (since % cfg.reference_stride == 0)
     ref = task.reference[jnp.clip(index, 0, task.n_reference_points - 1)]
-    term = point_cost(pose - flag_pose, ref[:2], ref[2], True)
+    term = point_cost(_relative(pose, flag_pose), ref[:2], ref[2], True)
     hit = _in_collision(task, pose, state.body_pos)
     cost = state.cost + jnp.where(due, term, 0.0) + cfg.collision_cost * hit
     return EnvState(

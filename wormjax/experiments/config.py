@@ -37,6 +37,9 @@ __all__ = [
 MODES = ("memetic", "gradient", "memetic+gradient")
 
 
+TASK_KINDS = ("legacy_parking", "mjx_parking")
+
+
 class ConfigError(ValueError):
     """An invalid experiment config; the message names the file and key."""
 
@@ -54,9 +57,15 @@ class ExperimentSection:
 
 @dataclass(frozen=True)
 class TaskSection:
-    """The task. ``init``: ``random`` (every particle uniform in [init_low, init_high]),
-    ``random_start`` (one uniform draw, copied with +-init_noise, as the authors' optimiser),
-    ``network`` (the network file's own weights, copied with +-init_noise)."""
+    """The task.
+
+    ``kind``: ``legacy_parking`` (the authors' kinematic rover; ``network``, ``trace``) or
+    ``mjx_parking`` (the MJX rover's parking controller; ``stage`` ``kinematic`` or ``mjx``,
+    ``scenes`` training scenes drawn from the seed).
+    ``init``: ``random`` (every particle uniform in [init_low, init_high]), ``random_start`` (one
+    uniform draw, copied with +-init_noise, as the authors' optimiser), ``network`` (the network
+    file's or design's own weights, copied with +-init_noise), ``params`` (the vector in
+    ``init_params``: a run folder or its ``best.npy``, copied with +-init_noise)."""
 
     kind: str = "legacy_parking"
     network: str = "opt_1"
@@ -64,6 +73,9 @@ class TaskSection:
     init: str = "random"
     init_low: float = 0.0
     init_high: float = 2.0
+    stage: str = "kinematic"
+    scenes: int = 4
+    init_params: str = ""
 
 
 @dataclass(frozen=True)
@@ -172,12 +184,21 @@ def _validate(config: ExperimentConfig, source: str) -> None:
     e, t = config.experiment, config.task
     if e.mode not in MODES:
         raise ConfigError(f"{source}: 'experiment.mode' is {e.mode!r}; choose one of {MODES}")
-    if t.kind != "legacy_parking":
-        raise ConfigError(f"{source}: 'task.kind' is {t.kind!r}; available: ['legacy_parking']")
-    if t.init not in ("random", "random_start", "network"):
+    if t.kind not in TASK_KINDS:
+        raise ConfigError(f"{source}: 'task.kind' is {t.kind!r}; available: {list(TASK_KINDS)}")
+    if t.init not in ("random", "random_start", "network", "params"):
         raise ConfigError(
-            f"{source}: 'task.init' is {t.init!r}; choose random, random_start or network"
+            f"{source}: 'task.init' is {t.init!r}; choose random, random_start, network or params"
         )
+    if t.init == "params" and not t.init_params:
+        raise ConfigError(f"{source}: 'task.init' is 'params' but 'task.init_params' is empty")
+    if t.kind == "mjx_parking":
+        if t.stage not in ("kinematic", "mjx"):
+            raise ConfigError(f"{source}: 'task.stage' is {t.stage!r}; choose kinematic or mjx")
+        if t.scenes < 1:
+            raise ConfigError(f"{source}: 'task.scenes' must be >= 1")
+        if e.mode != "memetic":
+            raise ConfigError(f"{source}: 'experiment.mode' must be memetic for mjx_parking")
     if config.checkpoint.every_rounds < 1 or config.checkpoint.keep < 1:
         raise ConfigError(f"{source}: checkpoint.every_rounds and checkpoint.keep must be >= 1")
     if config.gradient.optimizer not in ("adam", "sgd"):

@@ -31,11 +31,12 @@ from wormjax.circuit.compiled import (
     unravel_trainable,
 )
 from wormjax.controllers.parking import (
+    controller_init,
     DT_S,
     ParkingController,
-    controller_init,
     controller_step,
     make_controller,
+    settle,
 )
 from wormjax.envs.parking import (
     EnvState,
@@ -93,7 +94,9 @@ def closed_loop(
         out = {"obs": s.obs, "action": action, "v_mv": v, "collisions": s.collisions} if record else None
         return (s, v), out
 
-    (state, v), out = jax.lax.scan(tick, (state, controller_init(controller, params)), None, length=ticks)
+    # an episode that starts at the spot starts the network in its searching state
+    v0 = settle(controller, params) if env.config.start_at_spot else controller_init(controller, params)
+    (state, v), out = jax.lax.scan(tick, (state, v0), None, length=ticks)
     return (state, v, out) if record else (state, v)
 
 
@@ -125,7 +128,7 @@ def kinematic_rollout(
         cost = cost + jnp.where(due, point_cost(pose, ref[:2], ref[2], True), 0.0)
         return (pose, v, cost), (pose if record else None)
 
-    init = (jnp.zeros((3,), dtype), controller_init(controller, params), jnp.zeros((), dtype))
+    init = (jnp.zeros((3,), dtype), settle(controller, params), jnp.zeros((), dtype))
     (_, _, cost), poses = jax.lax.scan(tick, init, jnp.arange(ticks))
     return (cost, poses) if record else cost
 
@@ -174,6 +177,11 @@ class MjxParkingTask:
         return cls(make_controller(), env, stage, int(ticks), keys)
 
     # ---- the optimiser's view ------------------------------------------------------------------
+    @property
+    def params(self) -> CircuitParams:
+        """The compiled parameter template (its dtype is the vector's)."""
+        return self.controller.params
+
     @property
     def dim(self) -> int:
         return int(ravel_trainable(self.controller.params, self.controller.mask).shape[0])

@@ -33,7 +33,14 @@ from wormjax.experiments.tasks import LegacyParkingTask
 from wormjax.optim import gradient as grad_lib
 from wormjax.optim import memetic
 
-__all__ = ["RunResult", "make_run_dir", "build_task", "run_experiment", "resume_experiment"]
+__all__ = [
+    "RunResult",
+    "make_run_dir",
+    "build_task",
+    "load_params_vector",
+    "run_experiment",
+    "resume_experiment",
+]
 
 
 @dataclass(frozen=True)
@@ -90,8 +97,24 @@ def make_run_dir(config: ExperimentConfig, out: str | Path | None = None) -> Pat
     return run_dir
 
 
-def build_task(config: ExperimentConfig) -> LegacyParkingTask:
-    """The task a config names."""
+def load_params_vector(spec: str | Path) -> np.ndarray:
+    """A trained vector: a ``.npy`` file, or a run / results folder holding ``best.npy``."""
+    path = Path(spec)
+    if path.is_dir():
+        path = path / "best.npy"
+    if not path.is_file():
+        raise FileNotFoundError(f"no parameter vector at {spec} (expected a .npy or a folder with best.npy)")
+    return np.load(path)
+
+
+def build_task(config: ExperimentConfig):
+    """The task a config names (a :class:`LegacyParkingTask` or a :class:`MjxParkingTask`)."""
+    if config.task.kind == "mjx_parking":
+        from wormjax.experiments.mjx_parking import MjxParkingTask
+
+        return MjxParkingTask.build(
+            stage=config.task.stage, scenes=config.task.scenes, seed=config.experiment.seed
+        )
     from wormjax.data import resolve_network, robot_trace_path
     from wormjax.io import load_circuit
     from wormjax.legacy import read_trace
@@ -112,6 +135,10 @@ def _initial_state(task: LegacyParkingTask, config: ExperimentConfig) -> memetic
         return memetic.init_from_population(key_state, pop, mc)
     if t.init == "random_start":
         start = jax.random.uniform(key_init, (task.dim,), dtype, t.init_low, t.init_high)
+    elif t.init == "params":
+        start = jnp.asarray(load_params_vector(t.init_params), dtype)
+        if start.shape != (task.dim,):
+            raise ValueError(f"task.init_params {t.init_params}: shape {start.shape}, need ({task.dim},)")
     else:
         start = task.initial_vector()
     return memetic.init(key_state, start, mc)
@@ -282,6 +309,7 @@ def _write_outputs(task, config, run_dir, best, best_cost, state, gstate, times,
     circuit = task.to_circuit(best)
     circuit = dataclasses.replace(circuit, name=f"{config.experiment.name}_best")
     write_circuit_json(circuit, run_dir / "best.json")
+    np.save(run_dir / "best.npy", np.asarray(best))
     wrote_bnn = not bnn_incompatibilities(circuit)
     if wrote_bnn:
         write_bnn(circuit, run_dir / "best.bnn", digits=9)
@@ -299,13 +327,12 @@ def _write_outputs(task, config, run_dir, best, best_cost, state, gstate, times,
     if config.output.plots:
         from wormjax.viz.training import plot_training, plot_trajectory
 
-        cost, traj = task.trajectory(best)
-        plot_trajectory(
-            traj,
-            task.trace,
-            run_dir / "trajectory.png",
-            title=f"{config.experiment.name}: best cost {cost:.4g}",
-        )
+        title = f"{config.experiment.name}: best cost {best_cost:.4g}"
+        if hasattr(task, "write_figures"):
+            task.write_figures(best, run_dir, title)
+        else:
+            _, traj = task.trajectory(best)
+            plot_trajectory(traj, task.trace, run_dir / "trajectory.png", title=title)
         plot_training(run_dir / "metrics.jsonl", run_dir / "cost.png")
     (run_dir / "summary.json").write_text(json.dumps(summary, indent=1) + "\n", encoding="utf-8")
     return summary
