@@ -8,7 +8,8 @@
   command neurons (the parking agent waits). Fixed weights.
 * **Parking trajectory** (Fig. 3B/C): built by the five design rules from
   ``wormjax/data/designs/mjx_parking_trajectory.toml`` (six command neurons in sequence, one upper
-  interneuron per trigger gated by a parameter neuron, x / y / theta sensors from the flag pose,
+  interneuron per trigger gated by a parameter neuron, x / y / theta / theta_back sensors from the
+  flag pose,
   motors ``backward``, ``yaw_left``, ``yaw_right``). Its synaptic weights are the trainable
   parameters.
 * **Rear collision avoidance** (Fig. 3E): the two rear sonar sensory neurons inhibit ``backward``
@@ -22,6 +23,7 @@ neuron            observation              potential, mV
 x                 x from the flag, m       -70 - 250 x   (backing up 0.13 m: about -38)
 y                 y from the flag, m       -70 - 50 y    (1 m into the spot: -20)
 theta             heading from flag, rad   -70 + 31.83 theta (pi/2: -20)
+theta_back        heading from flag, rad   -20 - 31.83 theta (pi/2 - theta, turned back: -20)
 sonar_left/right  rear range r, m          -20 - 100 min(r, 0.5) (0.5 m and more: -70)
 spot_found        spot flag (0/1)          -70 + 50 flag
 ================  =======================  ====================================================
@@ -77,6 +79,7 @@ INPUT_ENCODING: dict[str, tuple[int, float, float, float]] = {
     "x": (14, -250.0, -70.0, np.inf),
     "y": (15, -50.0, -70.0, np.inf),
     "theta": (16, 100.0 / np.pi, -70.0, np.inf),
+    "theta_back": (16, -100.0 / np.pi, -20.0, np.inf),
     "sonar_left": (10, -100.0, -20.0, 0.5),
     "sonar_right": (11, -100.0, -20.0, 0.5),
     "spot_found": (13, 50.0, -70.0, np.inf),

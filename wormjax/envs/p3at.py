@@ -24,6 +24,7 @@ __all__ = [
     "p3at_xml_path",
     "load_street_model",
     "wheel_speeds",
+    "measure_response",
 ]
 
 WHEEL_RADIUS_M = 0.1075
@@ -67,6 +68,45 @@ def load_street_model():
     import mujoco
 
     return mujoco.MjModel.from_xml_path(str(street_xml_path()))
+
+
+def measure_response(
+    v_grid_mps=np.linspace(-0.3, 0.3, 7),
+    w_grid_radps=np.linspace(-0.6, 0.6, 9),
+    seconds: float = 3.0,
+) -> dict[str, np.ndarray]:
+    """Steady-state response of the MuJoCo rover to constant (v, w) commands on open floor.
+
+    For each command on the grid, drives for ``seconds`` (plain MuJoCo, the street's cars moved
+    away) and measures over the second half the mean forward speed in the body frame (m/s) and the
+    yaw rate (rad/s). Returns ``v_mps``, ``w_radps`` (the grids), ``forward_mps`` and ``yaw_radps``
+    (shape (len(v), len(w))). The kinematic surrogate of the MJX parking task interpolates this table.
+    """
+    import mujoco
+
+    m = load_street_model()
+    for b in range(1, m.nbody):
+        if m.body(b).name.startswith("car") or m.body(b).name == "obstacle":
+            m.body_pos[b, 1] -= 50.0
+    v_grid, w_grid = np.asarray(v_grid_mps, float), np.asarray(w_grid_radps, float)
+    forward = np.zeros((v_grid.size, w_grid.size))
+    yaw_rate = np.zeros_like(forward)
+    n = int(round(seconds / m.opt.timestep))
+    for i, v in enumerate(v_grid):
+        for j, w in enumerate(w_grid):
+            d = mujoco.MjData(m)
+            d.ctrl[:] = wheel_speeds(v, w)
+            yaws, xy = [], []
+            for _ in range(n):
+                mujoco.mj_step(m, d)
+                q = d.qpos
+                yaws.append(np.arctan2(2 * (q[3] * q[6] + q[4] * q[5]), 1 - 2 * (q[5] ** 2 + q[6] ** 2)))
+                xy.append(q[:2].copy())
+            yaws, xy = np.unwrap(yaws)[n // 2 :], np.asarray(xy)[n // 2 :]
+            yaw_rate[i, j] = (yaws[-1] - yaws[0]) / (m.opt.timestep * (len(yaws) - 1))
+            step = np.diff(xy, axis=0) / m.opt.timestep
+            forward[i, j] = np.mean(step[:, 0] * np.cos(yaws[:-1]) + step[:, 1] * np.sin(yaws[:-1]))
+    return {"v_mps": v_grid, "w_radps": w_grid, "forward_mps": forward, "yaw_radps": yaw_rate}
 
 
 def wheel_speeds(v_mps, w_radps, track_factor: float = EFFECTIVE_TRACK_FACTOR):

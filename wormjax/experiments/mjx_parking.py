@@ -2,9 +2,12 @@
 
 Two stages share one parameter vector (the trajectory circuit's trainable weights):
 
-* ``"kinematic"``: a unicycle surrogate started at the flag (x += v cos theta dt, y += v sin theta
-  dt, theta += ``YAW_GAIN`` w dt; no obstacles, sonars read their cutoff), scored by the same Eq. 2
-  cost against the same reference. Cheap: it pre-trains on a CPU in a minute or so.
+* ``"kinematic"``: a kinematic surrogate started at the flag: a unicycle whose forward speed and yaw
+  rate are the MJX rover's measured steady-state response to the commanded (v, w), bilinearly
+  interpolated from the table ``wormjax/data/p3at_response.npz``
+  (:func:`wormjax.envs.p3at.measure_response`: the skid-steer base's yaw rate is a strongly
+  non-linear function of the command); no obstacles, sonars read their cutoff; scored by the same
+  Eq. 2 cost against the same reference. Cheap: it pre-trains on a CPU in minutes.
 * ``"mjx"``: the controller and the MJX street (:mod:`wormjax.envs.parking`), every particle on the
   same ``scenes`` training scenes (drawn once from the seed, so a particle's cost is a deterministic
   function of its vector); the cost is the mean over scenes of the Eq. 2 cost plus collision ticks.
@@ -49,7 +52,7 @@ from wormjax.envs.parking import (
 from wormjax.legacy.cost import point_cost
 
 __all__ = [
-    "YAW_GAIN",
+    "rover_response",
     "STAGES",
     "HOLD_TICKS",
     "episode_ticks",
@@ -61,8 +64,33 @@ __all__ = [
 
 HOLD_TICKS = 300
 """Ticks scored after the reference's end in training (against its last pose: stay parked)."""
-YAW_GAIN = 0.85
-"""Achieved / commanded yaw rate of the MJX rover (measured 0.70-0.95, see EFFECTIVE_TRACK_FACTOR)."""
+
+
+def _response_table():
+    from importlib import resources
+
+    path = resources.files("wormjax.data").joinpath("p3at_response.npz")
+    with resources.as_file(path) as p:
+        table = np.load(p)
+        return {k: np.asarray(table[k], np.float32) for k in table.files}
+
+
+_RESPONSE = _response_table()
+
+
+def rover_response(v_mps: jax.Array, w_radps: jax.Array) -> tuple[jax.Array, jax.Array]:
+    """(forward m/s, yaw rate rad/s) of the MJX rover under the command (v, w): bilinear
+    interpolation of the measured table, commands clipped to its range."""
+    vg, wg = _RESPONSE["v_mps"], _RESPONSE["w_radps"]
+
+    def coord(x, grid):
+        x = jnp.clip(x, grid[0], grid[-1])
+        return (x - grid[0]) / (grid[1] - grid[0])
+
+    coords = jnp.stack([coord(v_mps, vg), coord(w_radps, wg)])[:, None]
+    sample = lambda t: jax.scipy.ndimage.map_coordinates(jnp.asarray(t), coords, order=1)[0]  # noqa: E731
+    return sample(_RESPONSE["forward_mps"]), sample(_RESPONSE["yaw_radps"])
+
 STAGES = ("kinematic", "mjx")
 
 
@@ -117,7 +145,7 @@ def kinematic_rollout(
         pose, v, cost = carry
         obs = jnp.zeros((17,), dtype).at[10:12].set(3.0).at[13].set(1.0).at[14:17].set(pose)
         v, action = controller_step(controller, params, v, obs)
-        speed, turn = action[0], YAW_GAIN * action[1]
+        speed, turn = rover_response(action[0], action[1])
         pose = pose + DT_S * jnp.stack(
             [speed * jnp.cos(pose[2]), speed * jnp.sin(pose[2]), turn]
         )

@@ -141,7 +141,10 @@ def _initial_state(task: LegacyParkingTask, config: ExperimentConfig) -> memetic
             raise ValueError(f"task.init_params {t.init_params}: shape {start.shape}, need ({task.dim},)")
     else:
         start = task.initial_vector()
-    return memetic.init(key_state, start, mc)
+    state = memetic.init(key_state, start, mc)
+    if t.init == "params":  # fine-tuning: the given vector itself is one of the particles
+        state = state.replace(population=state.population.at[0].set(start))
+    return state
 
 
 class _Metrics:
