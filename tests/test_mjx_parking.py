@@ -35,21 +35,23 @@ ROOT = Path(__file__).parent.parent
 RESULTS = ROOT / "experiments" / "results" / "mjx_parking"
 
 
-def test_effective_track_factor_gives_the_commanded_turn_rate():
+def _steady_turn_rate(track_factor):
+    """Mean yaw rate (rad/s) between 1 s and 3 s of a commanded 0.3 rad/s turn on the spot."""
     m = load_street_model()
     d = mujoco.MjData(m)
-    d.ctrl[:] = wheel_speeds(0.0, 0.3)
-    for _ in range(int(3.0 / m.opt.timestep)):
+    d.ctrl[:] = wheel_speeds(0.0, 0.3, track_factor=track_factor)
+    yaws = []
+    for k in range(int(3.0 / m.opt.timestep)):
         mujoco.mj_step(m, d)
-    w, x, y, z = d.qpos[3:7]
-    yaw = math.atan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z))
-    assert 0.6 * 0.9 < yaw < 1.05 * 0.9  # commanded 0.9 rad in 3 s; without the factor: ~0.13
-    d = mujoco.MjData(m)
-    d.ctrl[:] = wheel_speeds(0.0, 0.3, track_factor=1.0)
-    for _ in range(int(3.0 / m.opt.timestep)):
-        mujoco.mj_step(m, d)
-    w, x, y, z = d.qpos[3:7]
-    assert math.atan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z)) < 0.3
+        if k + 1 in (int(1.0 / m.opt.timestep), int(3.0 / m.opt.timestep)):
+            w, x, y, z = d.qpos[3:7]
+            yaws.append(math.atan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z)))
+    return (yaws[1] - yaws[0]) / 2.0
+
+
+def test_effective_track_factor_gives_the_commanded_turn_rate():
+    assert 0.6 * 0.3 < _steady_turn_rate(6.0) < 1.05 * 0.3
+    assert _steady_turn_rate(1.0) < 0.3 * 0.3  # the geometric track: the wheels slip
 
 
 def test_reference_manoeuvre_file():
@@ -96,12 +98,12 @@ def test_controller_is_built_by_the_design_rules():
     c = parking_circuit()
     sizes = controller_sizes(make_controller(c))
     assert sizes == {
-        "neurons": 30,
+        "neurons": 31,
         "synapses": 60,
-        "trainable": 47,
-        "trajectory_neurons": 25,
-        "trajectory_synapses": 47,
-        "trajectory_trainable": 47,
+        "trainable": 49,
+        "trajectory_neurons": 26,
+        "trajectory_synapses": 49,
+        "trajectory_trainable": 49,
     }
     assert all(s.operator and s.rule and s.origin for s in c.synapses)
     names = [n.name for n in c.neurons]
@@ -249,7 +251,7 @@ def test_evaluate_cli_errors(tmp_path, capsys):
     assert "no parameter vector" in capsys.readouterr().err
     np.save(tmp_path / "best.npy", np.zeros(3))
     assert main(["evaluate", str(cfg), "--params", str(tmp_path)]) == 2
-    assert "47 parameters" in capsys.readouterr().err
+    assert "49 parameters" in capsys.readouterr().err
     legacy = ROOT / "experiments" / "legacy_parking.toml"
     assert main(["evaluate", str(legacy), "--params", str(tmp_path)]) == 2
     assert "mjx_parking" in capsys.readouterr().err

@@ -140,7 +140,7 @@ def avoidance_circuit() -> Circuit:
     c = c.add_neuron("backward", Role.MOTOR, rule=5, origin="reverse speed")
     for side in ("left", "right"):
         c = inhibition(
-            c, f"sonar_{side}", "backward", 2.0, rule=5, reason="an obstacle close behind stops reversing"
+            c, f"sonar_{side}", "backward", 6.0, rule=5, reason="an obstacle close behind stops reversing"
         )
     return _fixed(c)
 

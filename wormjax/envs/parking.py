@@ -20,8 +20,8 @@ the filtered LIDAR range (m), the spot flag (0/1), and the pose relative to the 
 m, rad; zeros before the flag).
 
 Scenes (``ParkingConfig.scene``): ``"parking"`` (the street, an obstacle along the kerb behind the spot)
-or ``"avoidance"`` (the same obstacle moved into the spot, across the rover's reversing path: the
-collision-avoidance test). ``start_at_spot`` starts the rover where the flag fires, at rest and flagged
+or ``"avoidance"`` (the same obstacle moved into the back of the spot, across the rover's reversing
+path: the collision-avoidance test; the rover must stop before it). ``start_at_spot`` starts the rover where the flag fires, at rest and flagged
 (the trajectory circuit's training stage; it skips the search drive).
 
 The success target of a scene (:func:`target_pose`) is the pose the reference manoeuvre ends in:
@@ -78,7 +78,8 @@ class ParkingConfig:
         gap_extra_m: The cars after the spot move further by U(0, g), widening the spot, m.
         sensor_cutoff_m: Range reported when a ray hits nothing, m.
         lidar_window: Length of the spot filter's window, ticks (200 ticks at 0.3 m/s: 0.6 m).
-        spot_depth_m: Filtered side range that flags a spot, m (cars read 0.55 m, the spot 1.3 m).
+        spot_depth_m: Filtered side range that flags a spot, m (cars read 0.55 m, the spot 1.25 m,
+            the avoidance scene's obstacle in the spot 0.9 m).
         search_timeout_ticks: If no spot is flagged by this tick, the flag is raised anyway (the
             rover is then scored from where it is, so a controller that never finds the spot pays).
         reference_stride: Ticks between scored reference points.
@@ -95,7 +96,7 @@ class ParkingConfig:
     gap_extra_m: float = 0.2
     sensor_cutoff_m: float = 3.0
     lidar_window: int = 200
-    spot_depth_m: float = 1.0
+    spot_depth_m: float = 0.8
     search_timeout_ticks: int = 900
     reference_stride: int = 10
     collision_cost: float = 1.0
@@ -288,8 +289,9 @@ def reset_scene(task: ParkingTask, spot_shift_m, gap_extra_m) -> EnvState:
     body_pos = task.default_body_pos.at[jnp.asarray(task.car_bodies), 0].add(spot_shift_m)
     body_pos = body_pos.at[jnp.asarray(task.after_spot_bodies), 0].add(gap_extra_m)
     if cfg.scene == "avoidance":
-        # the obstacle moves from the kerb into the middle of the spot, across the reversing path
-        body_pos = body_pos.at[task.obstacle_body, 1].set(body_pos[task.rear_car_body, 1] + 0.1)
+        # the obstacle moves from the kerb into the back of the spot, across the reversing path
+        # (0.9 m from the LIDAR: the spot is still flagged)
+        body_pos = body_pos.at[task.obstacle_body, 1].set(body_pos[task.rear_car_body, 1] - 0.15)
     model = task.model.replace(body_pos=body_pos)
     data = mjx.make_data(model)
     if cfg.start_at_spot:

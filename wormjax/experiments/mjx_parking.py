@@ -58,6 +58,7 @@ __all__ = [
     "episode_ticks",
     "closed_loop",
     "kinematic_rollout",
+    "surrogate_variants",
     "MjxParkingTask",
     "evaluate_scenes",
 ]
@@ -135,9 +136,15 @@ def kinematic_rollout(
     stride: int,
     ticks: int,
     record: bool = False,
+    variant: jax.Array | None = None,
 ):
     """The kinematic surrogate from the flag (module docstring): returns the Eq. 2 cost, and with
-    ``record`` the poses (ticks, 3)."""
+    ``record`` the poses (ticks, 3).
+
+    ``variant`` (shape (3,)): a perturbed surrogate for robust training: (yaw-rate factor,
+    speed factor, sideways drift m per rad turned: the skid-steer base does not turn about its
+    centre); default (1, 1, 0), the measured response itself."""
+    variant = jnp.array([1.0, 1.0, 0.0]) if variant is None else variant
     dtype = params.w.dtype
     n_points = reference.shape[0]
 
@@ -146,9 +153,10 @@ def kinematic_rollout(
         obs = jnp.zeros((17,), dtype).at[10:12].set(3.0).at[13].set(1.0).at[14:17].set(pose)
         v, action = controller_step(controller, params, v, obs)
         speed, turn = rover_response(action[0], action[1])
-        pose = pose + DT_S * jnp.stack(
-            [speed * jnp.cos(pose[2]), speed * jnp.sin(pose[2]), turn]
-        )
+        speed, turn = variant[1] * speed, variant[0] * turn
+        side = variant[2] * turn  # m/s sideways (body frame, left positive)
+        c, s = jnp.cos(pose[2]), jnp.sin(pose[2])
+        pose = pose + DT_S * jnp.stack([speed * c - side * s, speed * s + side * c, turn])
         since = k + 1
         index = since // stride
         due = since % stride == 0  # after the reference's end: hold its last pose
@@ -159,6 +167,16 @@ def kinematic_rollout(
     init = (jnp.zeros((3,), dtype), settle(controller, params), jnp.zeros((), dtype))
     (_, _, cost), poses = jax.lax.scan(tick, init, jnp.arange(ticks))
     return (cost, poses) if record else cost
+
+
+def surrogate_variants(n: int, seed: int) -> jax.Array:
+    """``n`` kinematic-surrogate variants, shape (n, 3): (1, 1, 0) first, then yaw-rate factors
+    U(0.85, 1.15), speed factors U(0.93, 1.07) and sideways drifts U(-0.04, 0.04) m/rad (the spread
+    of the MJX rover's response seen across scenes and commands)."""
+    key = jax.random.fold_in(jax.random.key(seed), 1)
+    lo, hi = jnp.array([0.85, 0.93, -0.04]), jnp.array([1.15, 1.07, 0.04])
+    rand = jax.random.uniform(key, (max(n - 1, 0), 3), minval=lo, maxval=hi)
+    return jnp.concatenate([jnp.array([[1.0, 1.0, 0.0]]), rand])[:n]
 
 
 def _finite(cost):
@@ -175,6 +193,8 @@ class MjxParkingTask:
         stage: ``"kinematic"`` or ``"mjx"``.
         ticks: Control ticks a rollout runs.
         scene_keys: The training scenes' reset keys (``"mjx"`` stage), shape (scenes,) keys.
+        variants: The surrogate variants (``"kinematic"`` stage), shape (scenes, 3): the measured
+            response first, then perturbed ones (:func:`surrogate_variants`).
     """
 
     controller: ParkingController
@@ -182,6 +202,7 @@ class MjxParkingTask:
     stage: str
     ticks: int
     scene_keys: jax.Array
+    variants: jax.Array
 
     @classmethod
     def build(
@@ -202,7 +223,7 @@ class MjxParkingTask:
             span = env.n_reference_points * config.reference_stride + HOLD_TICKS
             ticks = span if (config.start_at_spot or stage == "kinematic") else span + config.search_timeout_ticks
         keys = jax.random.split(jax.random.key(seed), scenes)
-        return cls(make_controller(), env, stage, int(ticks), keys)
+        return cls(make_controller(), env, stage, int(ticks), keys, surrogate_variants(scenes, seed))
 
     # ---- the optimiser's view ------------------------------------------------------------------
     @property
@@ -225,8 +246,17 @@ class MjxParkingTask:
         """Cost of one vector (mean over the training scenes for ``"mjx"``)."""
         params = self._params(x)
         if self.stage == "kinematic":
-            return kinematic_rollout(
-                self.controller, params, self.env.reference, self.env.config.reference_stride, self.ticks
+            return jnp.mean(
+                jax.vmap(
+                    lambda variant: kinematic_rollout(
+                        self.controller,
+                        params,
+                        self.env.reference,
+                        self.env.config.reference_stride,
+                        self.ticks,
+                        variant=variant,
+                    )
+                )(self.variants)
             )
 
         def one(key):
@@ -267,6 +297,27 @@ class MjxParkingTask:
             final,
         )
 
+    @functools.lru_cache(maxsize=4)
+    def evaluator(self, scene: str = "parking"):
+        """A jitted ``(x (dim,), keys (scenes,)) -> per-scene episode metrics`` for whole episodes in
+        ``scene`` scenes (compiled once per scene kind and batch size, any vector)."""
+        env = dataclasses.replace(
+            self.env, config=dataclasses.replace(self.env.config, start_at_spot=False, scene=scene)
+        )
+        ticks = episode_ticks(env)
+
+        @jax.jit
+        def run(x, keys):
+            params = self._params(x)
+
+            def one(key):
+                final, _ = closed_loop(env, self.controller, params, reset(env, key), ticks)
+                return episode_metrics(env, final)
+
+            return jax.vmap(one)(keys)
+
+        return run
+
     def write_figures(self, x: Any, run_dir, title: str) -> None:
         """Trajectory and command-neuron plots of ``x`` in the first training scene."""
         from wormjax.viz.parking import plot_command_neurons, plot_parking_episode
@@ -279,24 +330,22 @@ class MjxParkingTask:
 def evaluate_scenes(
     task: MjxParkingTask, x: Any, scenes: int, seed: int, scene: str = "parking"
 ) -> dict[str, float]:
-    """Whole episodes of ``x`` in ``scenes`` scenes drawn from ``seed`` (vmapped): success rate (final
-    position error < 0.10 m, heading error < 10 deg, no collision), collision rate, mean errors."""
-    env = dataclasses.replace(
-        task.env, config=dataclasses.replace(task.env.config, start_at_spot=False, scene=scene)
-    )
-    ticks = episode_ticks(env)
-    params = task._params(jnp.asarray(np.asarray(x), task.controller.params.w.dtype))
+    """Whole episodes of ``x`` in ``scenes`` scenes drawn from ``seed`` (vmapped).
 
-    @jax.jit
-    def run(keys):
-        def one(key):
-            final, _ = closed_loop(env, task.controller, params, reset(env, key), ticks)
-            return episode_metrics(env, final)
-
-        return jax.vmap(one)(keys)
-
-    m = {k: np.asarray(v) for k, v in run(jax.random.split(jax.random.key(seed), scenes)).items()}
-    ok = (m["position_error_m"] < 0.10) & (m["heading_error_deg"] < 10.0) & ~m["collided"]
+    Success in a ``"parking"`` scene: final position error < 0.10 m, heading error < 10 deg and no
+    collision. In an ``"avoidance"`` scene (an obstacle across the reversing path): no collision,
+    i.e. the rover stopped before the obstacle. Also returns the collision rate, the mean final
+    errors (to the parking target) and the rate of episodes whose spot was flagged before the
+    timeout.
+    """
+    run = task.evaluator(scene)
+    x = jnp.asarray(np.asarray(x), task.controller.params.w.dtype)
+    keys = jax.random.split(jax.random.key(seed), scenes)
+    m = {k: np.asarray(v) for k, v in run(x, keys).items()}
+    if scene == "avoidance":
+        ok = ~m["collided"]
+    else:
+        ok = (m["position_error_m"] < 0.10) & (m["heading_error_deg"] < 10.0) & ~m["collided"]
     return {
         "scenes": int(scenes),
         "seed": int(seed),
