@@ -60,8 +60,12 @@ def test_reference_manoeuvre_file():
     assert ref.shape == (table.shape[0], 3) and np.all(ref[0] == 0.0)
     phases = table[:, 4].astype(int)
     assert np.all(np.diff(phases) >= 0) and set(phases) == set(range(len(PRIMITIVES) + 1))
-    # the manoeuvre ends in the spot: 1 m to the right, heading back to 0
-    np.testing.assert_allclose(ref[-1], [-0.2, -1.0, 0.0], atol=0.03)
+    # the manoeuvre ends at the target: 1 m to the right of the flag pose, back from the flag by the
+    # flag distance less the target offset, heading back to 0
+    cfg = ParkingConfig()
+    np.testing.assert_allclose(
+        ref[-1], [cfg.target_offset_m - cfg.flag_distance_m, -1.0, 0.0], atol=0.02
+    )
     assert ref[:, 2].max() == pytest.approx(math.pi / 2, abs=0.02)
 
 
@@ -266,3 +270,18 @@ def test_config_rejects_bad_mjx_keys(tmp_path):
     with pytest.raises(ConfigError, match="task.init_params"):
         load_config(cfg, ["task.init_params="])
     assert dataclasses.asdict(load_config(cfg))["memetic"]["pop_size"] >= 4096
+
+
+def test_render_writes_gif_and_figures(trained, tmp_path, capsys):
+    import shutil
+
+    from wormjax.cli import main
+
+    run = tmp_path / "run"
+    run.mkdir()
+    shutil.copy(ROOT / "experiments" / "mjx_parking.toml", run / "config.toml")
+    np.save(run / "best.npy", trained)
+    assert main(["render", str(run), "--every", "200"]) == 0
+    for name in ("episode.gif", "episode.png", "commands.png"):
+        assert (run / name).stat().st_size > 1000
+    assert "position error" not in capsys.readouterr().err

@@ -1,4 +1,6 @@
-"""The MJX parking environment (issue 5, work in progress): reset/step, scenes, sensors, collisions."""
+"""The MJX parking environment (issue 5): reset/step, scenes, sensors, collisions."""
+
+import dataclasses
 
 import jax
 import jax.numpy as jnp
@@ -26,7 +28,7 @@ def test_reset_is_deterministic_and_randomises_the_scene(env):
         np.asarray(task.default_body_pos)[car[1], 0] - np.asarray(task.default_body_pos)[car[0], 0]
     )
     assert default <= spot <= default + task.config.gap_extra_m
-    assert a.obs.shape == (12,) and np.allclose(np.asarray(a.obs)[:3], 0.0, atol=1e-6)
+    assert a.obs.shape == (17,) and np.allclose(np.asarray(a.obs)[:3], 0.0, atol=1e-6)
 
 
 def test_step_drives_and_senses(env):
@@ -37,7 +39,9 @@ def test_step_drives_and_senses(env):
     assert 0.15 < x < 0.3 and abs(y) < 0.01 and abs(yaw) < 0.01 and int(a.t) == 50
     b = roll(st, jnp.array([0.5, 0.0]))
     np.testing.assert_array_equal(np.asarray(a.obs), np.asarray(b.obs))  # deterministic
-    assert np.all(np.asarray(a.obs)[3:] > 0) and np.all(np.asarray(a.obs)[3:] <= 3.0)
+    ranges = np.asarray(a.obs)[3:13]  # 9 rays and the filtered range
+    assert np.all(ranges >= 0) and np.all(ranges <= 3.0)
+    assert np.asarray(a.obs)[13] == 0.0 and np.all(np.asarray(a.obs)[14:] == 0.0)  # no spot yet
 
 
 def test_collisions_are_counted(env):
@@ -48,9 +52,5 @@ def test_collisions_are_counted(env):
     # put the rover half into the row of parked cars (their near faces are at y = -0.75 m)
     car = np.asarray(st.body_pos)[task.car_bodies[1]]
     qpos = st.data.qpos.at[0].set(float(car[0])).at[1].set(-0.7)
-    hit = one(
-        task,
-        st.__class__(st.data.replace(qpos=qpos), st.body_pos, st.obs, st.collisions, st.t),
-        jnp.zeros(2),
-    )
+    hit = one(task, dataclasses.replace(st, data=st.data.replace(qpos=qpos)), jnp.zeros(2))
     assert int(hit.collisions) == 1

@@ -10,6 +10,16 @@ import numpy as np
 __all__ = ["plot_parking_episode", "plot_command_neurons", "animate_episode"]
 
 
+def _figure(size, rows: int = 1, sharex: bool = False):
+    """A figure with its own Agg canvas (no pyplot state) and its axes."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=size)
+    FigureCanvasAgg(fig)
+    return fig, fig.subplots(rows, 1, sharex=sharex)
+
+
 def _boxes(env, final):
     """(centre x, centre y, half x, half y) of the cars and the obstacle in the episode's scene."""
     pos = np.asarray(final.body_pos)
@@ -44,15 +54,10 @@ def _rover_patch(x, y, yaw, half):
 
 def plot_parking_episode(traj: dict, env, final, path: str | Path, title: str = ""):
     """The rover's path over the street (top view), the target pose and the rover at the end."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
     from wormjax.envs.parking import target_pose
 
     obs = np.asarray(traj["obs"])
-    fig, ax = plt.subplots(figsize=(7, 4))
+    fig, ax = _figure((7, 4))
     _draw_street(ax, env, final)
     ax.plot(obs[:, 0], obs[:, 1], "k-", lw=1, label="rover centre")
     flagged = np.nonzero(obs[:, 13] > 0.5)[0]
@@ -69,24 +74,18 @@ def plot_parking_episode(traj: dict, env, final, path: str | Path, title: str = 
     ax.legend(loc="upper left", fontsize=8)
     fig.tight_layout()
     fig.savefig(path, dpi=120)
-    plt.close(fig)
     return path
 
 
 def plot_command_neurons(traj: dict, controller, path: str | Path, title: str = ""):
     """Potentials of the command neurons over the episode (the sequential activation of Fig. 3C)."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
     from wormjax.circuit.circuit import Role
 
     v = np.asarray(traj["v_mv"])
     names = controller.structure.names
     commands = controller.circuit.neurons_with_role(Role.COMMAND)
     t = np.arange(v.shape[0]) * 0.01
-    fig, axes = plt.subplots(len(commands), 1, figsize=(7, 0.8 * len(commands) + 1), sharex=True)
+    fig, axes = _figure((7, 0.8 * len(commands) + 1), rows=len(commands), sharex=True)
     for ax, i in zip(np.atleast_1d(axes), commands):
         ax.plot(t, v[:, i], lw=1)
         ax.set_ylabel(names[i], rotation=0, ha="right", fontsize=8)
@@ -95,7 +94,6 @@ def plot_command_neurons(traj: dict, controller, path: str | Path, title: str = 
     fig.suptitle(title or "command neurons (mV)")
     fig.tight_layout()
     fig.savefig(path, dpi=120)
-    plt.close(fig)
     return path
 
 
@@ -103,17 +101,13 @@ def animate_episode(
     traj: dict, env, final, path: str | Path, every: int = 10, fps: int = 20
 ) -> Path:
     """A GIF of the episode from above (one frame every ``every`` ticks), via Pillow."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
     from matplotlib.animation import FuncAnimation, PillowWriter
 
     from wormjax.envs.parking import target_pose
 
     obs = np.asarray(traj["obs"])
     frames = list(range(0, obs.shape[0], every))
-    fig, ax = plt.subplots(figsize=(6, 3.5))
+    fig, ax = _figure((6, 3.5))
     _draw_street(ax, env, final)
     tgt = np.asarray(target_pose(env, final))
     ax.plot(tgt[0], tgt[1], "r+", ms=12, mew=2)
@@ -132,5 +126,4 @@ def animate_episode(
 
     anim = FuncAnimation(fig, draw, frames=frames, blit=False)
     anim.save(str(path), writer=PillowWriter(fps=fps))
-    plt.close(fig)
     return Path(path)
