@@ -1,6 +1,6 @@
 <!--
   A parking street for the Pioneer 3-AT: a floor, a row of four parked cars (boxes 0.9 x 0.5 x 0.4 m,
-  scaled to the rover) on the rover's right with one free spot, 1.0 m long, between the second and third car, and an
+  scaled to the rover) on the rover's right with one free spot between the second and third car, and an
   obstacle at the back of the spot (for the collision-avoidance test). The rover starts at the origin
   heading +x. Car and obstacle positions are randomised per rollout by moving their bodies
   (wormjax's parking environment does this on the MJX model).
@@ -19,8 +19,8 @@
     <geom name="floor" type="plane" size="20 20 0.1" material="floor" contype="1" conaffinity="1"/>
     <body name="car_0" pos="-0.6 -1.0 0.2"><geom type="box" size="0.45 0.25 0.2" material="car" contype="4" conaffinity="2"/></body>
     <body name="car_1" pos="0.5 -1.0 0.2"><geom type="box" size="0.45 0.25 0.2" material="car" contype="4" conaffinity="2"/></body>
-    <body name="car_2" pos="2.4 -1.0 0.2"><geom type="box" size="0.45 0.25 0.2" material="car" contype="4" conaffinity="2"/></body>
-    <body name="car_3" pos="3.5 -1.0 0.2"><geom type="box" size="0.45 0.25 0.2" material="car" contype="4" conaffinity="2"/></body>
-    <body name="obstacle" pos="1.45 -1.55 0.2"><geom type="box" size="0.6 0.05 0.2" material="obstacle" contype="4" conaffinity="2"/></body>
+    <body name="car_2" pos="2.2 -1.0 0.2"><geom type="box" size="0.45 0.25 0.2" material="car" contype="4" conaffinity="2"/></body>
+    <body name="car_3" pos="3.3 -1.0 0.2"><geom type="box" size="0.45 0.25 0.2" material="car" contype="4" conaffinity="2"/></body>
+    <body name="obstacle" pos="1.35 -1.55 0.2"><geom type="box" size="0.6 0.05 0.2" material="obstacle" contype="4" conaffinity="2"/></body>
   </worldbody>
 </mujoco>

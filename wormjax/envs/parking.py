@@ -77,7 +77,7 @@ class ParkingConfig:
         spot_shift_m: The spot (cars and obstacle together) is shifted along x by U(-s, s), m.
         gap_extra_m: The cars after the spot move further by U(0, g), widening the spot, m.
         sensor_cutoff_m: Range reported when a ray hits nothing, m.
-        lidar_window: Length of the spot filter's window, ticks (250 ticks at 0.3 m/s: 0.75 m).
+        lidar_window: Length of the spot filter's window, ticks (200 ticks at 0.3 m/s: 0.6 m).
         spot_depth_m: Filtered side range that flags a spot, m (cars read 0.55 m, the spot 1.25 m,
             the avoidance scene's obstacle in the spot 0.9 m).
         search_timeout_ticks: If no spot is flagged by this tick, the flag is raised anyway (the
@@ -95,15 +95,15 @@ class ParkingConfig:
     spot_shift_m: float = 0.3
     gap_extra_m: float = 0.2
     sensor_cutoff_m: float = 3.0
-    lidar_window: int = 250
+    lidar_window: int = 200
     spot_depth_m: float = 0.8
     search_timeout_ticks: int = 900
     reference_stride: int = 10
     collision_cost: float = 1.0
-    target_offset_m: float = 0.5
+    target_offset_m: float = 0.4
     scene: str = "parking"
     start_at_spot: bool = False
-    flag_distance_m: float = 0.747
+    flag_distance_m: float = 0.597
 
     def __post_init__(self) -> None:
         if self.scene not in SCENES:

@@ -49,7 +49,7 @@ SEARCH_SPEED_MPS = 0.3
 """Forward speed while searching for the spot, m/s."""
 REVERSE_SPEED_MPS = 0.2
 TURN_RATE_RADPS = 0.5
-BACK_UP_X_M = -0.177
+BACK_UP_X_M = -0.129
 """End of ``back_up``: x from the flag, m."""
 BACK_IN_Y_M = -0.941
 """End of ``back_in``: y from the flag, m."""

@@ -139,7 +139,7 @@ def kinematic_rollout(
     variant: jax.Array | None = None,
 ):
     """The kinematic surrogate from the flag (module docstring): returns the Eq. 2 cost, and with
-    ``record`` the poses (ticks, 3).
+    ``record`` the poses (ticks, 3). The network starts in its searching state (:func:`settle`).
 
     ``variant`` (shape (3,)): a perturbed surrogate for robust training: (yaw-rate factor,
     speed factor, sideways drift m per rad turned: the skid-steer base does not turn about its
