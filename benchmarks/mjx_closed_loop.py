@@ -29,10 +29,10 @@ from mujoco import mjx
 
 
 def _rover(batch: int, ticks: int, repeats: int) -> list[dict]:
+    from wormjax.controllers.parking import make_controller
     from wormjax.envs.p3at import wheel_speeds
     from wormjax.envs.parking import ParkingConfig, make_task, reset
     from wormjax.experiments.mjx_parking import closed_loop
-    from wormjax.controllers.parking import make_controller
 
     env = make_task(ParkingConfig())
     controller = make_controller()

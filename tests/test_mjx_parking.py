@@ -177,7 +177,9 @@ def test_environment_is_deterministic_and_closed_loop_vmaps():
 
     @jax.jit
     def run(keys):
-        return jax.vmap(lambda k: closed_loop(env, ctrl, ctrl.params, reset(env, k), 30)[0].cost)(keys)
+        return jax.vmap(lambda k: closed_loop(env, ctrl, ctrl.params, reset(env, k), 30)[0].cost)(
+            keys
+        )
 
     keys = jax.random.split(jax.random.key(3), 2)
     a, b = run(keys), run(keys)

@@ -406,14 +406,18 @@ def _mjx_task_and_vector(config_path, params):
     except ConfigError as exc:
         raise _CliError(str(exc)) from None
     if config.task.kind != "mjx_parking":
-        raise _CliError(f"{config_path}: task.kind is {config.task.kind!r}; evaluate needs mjx_parking")
+        raise _CliError(
+            f"{config_path}: task.kind is {config.task.kind!r}; evaluate needs mjx_parking"
+        )
     try:
         x = load_params_vector(params)
     except FileNotFoundError as exc:
         raise _CliError(str(exc)) from None
     task = build_task(config)
     if x.shape != (task.dim,):
-        raise _CliError(f"{params}: vector of shape {x.shape}; the controller has {task.dim} parameters")
+        raise _CliError(
+            f"{params}: vector of shape {x.shape}; the controller has {task.dim} parameters"
+        )
     return task, x
 
 
@@ -571,7 +575,9 @@ def _parser() -> argparse.ArgumentParser:
 
     p = commands.add_parser("evaluate", help="success figures of a trained MJX parking controller")
     p.add_argument("config", metavar="CONFIG.toml")
-    p.add_argument("--params", required=True, help="a run / results folder with best.npy, or a .npy")
+    p.add_argument(
+        "--params", required=True, help="a run / results folder with best.npy, or a .npy"
+    )
     p.add_argument("--scenes", type=int, default=100)
     p.add_argument("--seed", type=int, default=0, help="seed the scenes are drawn from")
     p.add_argument("--scene", choices=("parking", "avoidance"), default="parking")

@@ -140,7 +140,12 @@ def avoidance_circuit() -> Circuit:
     c = c.add_neuron("backward", Role.MOTOR, rule=5, origin="reverse speed")
     for side in ("left", "right"):
         c = inhibition(
-            c, f"sonar_{side}", "backward", 6.0, rule=5, reason="an obstacle close behind stops reversing"
+            c,
+            f"sonar_{side}",
+            "backward",
+            6.0,
+            rule=5,
+            reason="an obstacle close behind stops reversing",
         )
     return _fixed(c)
 
@@ -198,7 +203,9 @@ def make_controller(circuit: Circuit | None = None, solver: Solver = Solver()) -
     channels = []
     for i in structure.motor:
         if names[i] not in _MOTOR_RANGES:
-            raise ValueError(f"motor neuron {names[i]!r} has no read-out; known: {sorted(_MOTOR_RANGES)}")
+            raise ValueError(
+                f"motor neuron {names[i]!r} has no read-out; known: {sorted(_MOTOR_RANGES)}"
+            )
         action, sign, lo, hi, out = _MOTOR_RANGES[names[i]]
         channels.append(MotorChannel.bounded_affine(i, action, lo, hi, 0.0, out, sign))
     return ParkingController(
@@ -225,7 +232,10 @@ def settle(controller: ParkingController, params: CircuitParams, ticks: int = 10
     the state the network is in when a spot is flagged. Used where an episode starts at the spot."""
     obs = jnp.zeros((17,), params.w.dtype).at[10:12].set(3.0)
     return jax.lax.fori_loop(
-        0, ticks, lambda _, v: controller_step(controller, params, v, obs)[0], controller_init(controller, params)
+        0,
+        ticks,
+        lambda _, v: controller_step(controller, params, v, obs)[0],
+        controller_init(controller, params),
     )
 
 
@@ -236,7 +246,9 @@ def controller_step(
     (v m/s, w rad/s))."""
     values = jnp.minimum(obs[jnp.asarray(controller.input_obs)], jnp.asarray(controller.input_clip))
     inputs = jnp.asarray(controller.input_gain) * values + jnp.asarray(controller.input_offset)
-    v_mv = ltc_step(controller.structure, params, v_mv, inputs.astype(v_mv.dtype), DT_S, controller.solver)
+    v_mv = ltc_step(
+        controller.structure, params, v_mv, inputs.astype(v_mv.dtype), DT_S, controller.solver
+    )
     return v_mv, decode_motors(controller.motor_map, v_mv)
 
 

@@ -100,7 +100,9 @@ def measure_response(
             for _ in range(n):
                 mujoco.mj_step(m, d)
                 q = d.qpos
-                yaws.append(np.arctan2(2 * (q[3] * q[6] + q[4] * q[5]), 1 - 2 * (q[5] ** 2 + q[6] ** 2)))
+                yaws.append(
+                    np.arctan2(2 * (q[3] * q[6] + q[4] * q[5]), 1 - 2 * (q[5] ** 2 + q[6] ** 2))
+                )
                 xy.append(q[:2].copy())
             yaws, xy = np.unwrap(yaws)[n // 2 :], np.asarray(xy)[n // 2 :]
             yaw_rate[i, j] = (yaws[-1] - yaws[0]) / (m.opt.timestep * (len(yaws) - 1))

@@ -295,7 +295,9 @@ def reset_scene(task: ParkingTask, spot_shift_m, gap_extra_m) -> EnvState:
     model = task.model.replace(body_pos=body_pos)
     data = mjx.make_data(model)
     if cfg.start_at_spot:
-        data = data.replace(qpos=data.qpos.at[0].set(_spot_start_x(task, body_pos) + cfg.flag_distance_m))
+        data = data.replace(
+            qpos=data.qpos.at[0].set(_spot_start_x(task, body_pos) + cfg.flag_distance_m)
+        )
     data = mjx.forward(model, data)
     pose = _pose(data)
     ranges = _ranges(task, data)

@@ -83,9 +83,9 @@ def scripted_action(state: dict, obs: jax.Array) -> tuple[dict, jax.Array]:
     advance = done[phase]
     phase = jnp.where(advance, phase + 1, phase)
     ticks = jnp.where(advance, 0, state["ticks_in_phase"] + 1)
-    v = jnp.stack(
-        [SEARCH_SPEED_MPS, -REVERSE_SPEED_MPS, 0.0, -REVERSE_SPEED_MPS, 0.0, 0.0, 0.0]
-    )[phase]
+    v = jnp.stack([SEARCH_SPEED_MPS, -REVERSE_SPEED_MPS, 0.0, -REVERSE_SPEED_MPS, 0.0, 0.0, 0.0])[
+        phase
+    ]
     w = jnp.stack(
         [
             0.0,

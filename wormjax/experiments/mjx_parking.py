@@ -34,9 +34,9 @@ from wormjax.circuit.compiled import (
     unravel_trainable,
 )
 from wormjax.controllers.parking import (
-    controller_init,
     DT_S,
     ParkingController,
+    controller_init,
     controller_step,
     make_controller,
     settle,
@@ -92,6 +92,7 @@ def rover_response(v_mps: jax.Array, w_radps: jax.Array) -> tuple[jax.Array, jax
     sample = lambda t: jax.scipy.ndimage.map_coordinates(jnp.asarray(t), coords, order=1)[0]  # noqa: E731
     return sample(_RESPONSE["forward_mps"]), sample(_RESPONSE["yaw_radps"])
 
+
 STAGES = ("kinematic", "mjx")
 
 
@@ -120,11 +121,19 @@ def closed_loop(
         s, v = carry
         v, action = controller_step(controller, params, v, s.obs)
         s = env_step(env, s, action)
-        out = {"obs": s.obs, "action": action, "v_mv": v, "collisions": s.collisions} if record else None
+        out = (
+            {"obs": s.obs, "action": action, "v_mv": v, "collisions": s.collisions}
+            if record
+            else None
+        )
         return (s, v), out
 
     # an episode that starts at the spot starts the network in its searching state
-    v0 = settle(controller, params) if env.config.start_at_spot else controller_init(controller, params)
+    v0 = (
+        settle(controller, params)
+        if env.config.start_at_spot
+        else controller_init(controller, params)
+    )
     (state, v), out = jax.lax.scan(tick, (state, v0), None, length=ticks)
     return (state, v, out) if record else (state, v)
 
@@ -221,9 +230,15 @@ class MjxParkingTask:
         env = make_task(config)
         if ticks <= 0:
             span = env.n_reference_points * config.reference_stride + HOLD_TICKS
-            ticks = span if (config.start_at_spot or stage == "kinematic") else span + config.search_timeout_ticks
+            ticks = (
+                span
+                if (config.start_at_spot or stage == "kinematic")
+                else span + config.search_timeout_ticks
+            )
         keys = jax.random.split(jax.random.key(seed), scenes)
-        return cls(make_controller(), env, stage, int(ticks), keys, surrogate_variants(scenes, seed))
+        return cls(
+            make_controller(), env, stage, int(ticks), keys, surrogate_variants(scenes, seed)
+        )
 
     # ---- the optimiser's view ------------------------------------------------------------------
     @property
@@ -260,7 +275,9 @@ class MjxParkingTask:
             )
 
         def one(key):
-            state, _ = closed_loop(self.env, self.controller, params, reset(self.env, key), self.ticks)
+            state, _ = closed_loop(
+                self.env, self.controller, params, reset(self.env, key), self.ticks
+            )
             return state.cost
 
         return jnp.mean(jax.vmap(one)(self.scene_keys))
@@ -279,7 +296,9 @@ class MjxParkingTask:
     def _record(self):
         def run(x, key):
             params = self._params(x)
-            env = dataclasses.replace(self.env, config=dataclasses.replace(self.env.config, start_at_spot=False))
+            env = dataclasses.replace(
+                self.env, config=dataclasses.replace(self.env.config, start_at_spot=False)
+            )
             state = reset(env, key)
             ticks = episode_ticks(env)
             final, _, traj = closed_loop(env, self.controller, params, state, ticks, record=True)
@@ -287,10 +306,14 @@ class MjxParkingTask:
 
         return jax.jit(run)
 
-    def episode(self, x: Any, key: jax.Array) -> tuple[dict[str, float], dict[str, np.ndarray], EnvState]:
+    def episode(
+        self, x: Any, key: jax.Array
+    ) -> tuple[dict[str, float], dict[str, np.ndarray], EnvState]:
         """One whole episode (search from the origin, then parking) of vector ``x`` in the scene of
         ``key``: (metrics, per-tick record, final state)."""
-        final, traj, metrics = self._record(jnp.asarray(np.asarray(x), self.controller.params.w.dtype), key)
+        final, traj, metrics = self._record(
+            jnp.asarray(np.asarray(x), self.controller.params.w.dtype), key
+        )
         return (
             {k: float(v) for k, v in metrics.items()},
             {k: np.asarray(v) for k, v in traj.items()},

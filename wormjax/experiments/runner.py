@@ -103,7 +103,9 @@ def load_params_vector(spec: str | Path) -> np.ndarray:
     if path.is_dir():
         path = path / "best.npy"
     if not path.is_file():
-        raise FileNotFoundError(f"no parameter vector at {spec} (expected a .npy or a folder with best.npy)")
+        raise FileNotFoundError(
+            f"no parameter vector at {spec} (expected a .npy or a folder with best.npy)"
+        )
     return np.load(path)
 
 
@@ -138,7 +140,9 @@ def _initial_state(task: LegacyParkingTask, config: ExperimentConfig) -> memetic
     elif t.init == "params":
         start = jnp.asarray(load_params_vector(t.init_params), dtype)
         if start.shape != (task.dim,):
-            raise ValueError(f"task.init_params {t.init_params}: shape {start.shape}, need ({task.dim},)")
+            raise ValueError(
+                f"task.init_params {t.init_params}: shape {start.shape}, need ({task.dim},)"
+            )
     else:
         start = task.initial_vector()
     state = memetic.init(key_state, start, mc)

@@ -47,7 +47,9 @@ def _rover_patch(x, y, yaw, half):
     from matplotlib.patches import Polygon
 
     c, s = np.cos(yaw), np.sin(yaw)
-    corners = np.array([[half[0], half[1]], [-half[0], half[1]], [-half[0], -half[1]], [half[0], -half[1]]])
+    corners = np.array(
+        [[half[0], half[1]], [-half[0], half[1]], [-half[0], -half[1]], [half[0], -half[1]]]
+    )
     rot = corners @ np.array([[c, s], [-s, c]])
     return Polygon(rot + [x, y], closed=True, fill=False, color="k", lw=1.2)
 
