@@ -287,3 +287,28 @@ def test_render_writes_gif_and_figures(trained, tmp_path, capsys):
     for name in ("episode.gif", "episode.png", "commands.png"):
         assert (run / name).stat().st_size > 1000
     assert "position error" not in capsys.readouterr().err
+
+
+def test_mjx_stage_runs_from_the_cli_cpu_profile(trained, tmp_path, capsys):
+    """The MJX fine-tuning stage with the CPU profile (tiny population, one scene) through
+    ``wormjax run``: it starts from the shipped vector and writes a vector of its own."""
+    from wormjax.cli import main
+
+    out = tmp_path / "mjx"
+    args = ["run", str(ROOT / "experiments" / "mjx_parking.toml"), "--out", str(out)]
+    for s in (
+        f"task.init_params={RESULTS}",
+        "memetic.pop_size=4",
+        "memetic.local_steps=1",
+        "memetic.max_rounds=1",
+        "task.scenes=1",
+        "output.plots=false",
+        "output.progress=false",
+    ):
+        args += ["--set", s]
+    assert main(args) == 0
+    best = np.load(out / "best.npy")
+    assert best.shape == trained.shape and np.all((best >= 0) & (best <= 2))
+    rows = [json.loads(line) for line in (out / "metrics.jsonl").read_text().splitlines()]
+    assert rows[-1]["round"] == 1 and np.isfinite(rows[-1]["best_cost"])
+    assert rows[-1]["evaluations"] == 4 * 2  # the population, then one local step
