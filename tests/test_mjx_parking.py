@@ -312,3 +312,23 @@ def test_mjx_stage_runs_from_the_cli_cpu_profile(trained, tmp_path, capsys):
     rows = [json.loads(line) for line in (out / "metrics.jsonl").read_text().splitlines()]
     assert rows[-1]["round"] == 1 and np.isfinite(rows[-1]["best_cost"])
     assert rows[-1]["evaluations"] == 4 * 2  # the population, then one local step
+
+
+@pytest.mark.slow
+def test_brax_es_trains_on_the_environment():
+    """Brax's own ES agent (default MLP policy) runs on the environment unchanged (tiny settings)."""
+    from brax.training.agents.es import train as es
+
+    from wormjax.envs.brax_parking import BraxParkingEnv
+
+    _, params, metrics = es.train(
+        BraxParkingEnv(),
+        num_timesteps=40,
+        episode_length=5,
+        population_size=2,
+        num_eval_envs=2,
+        num_evals=2,
+        seed=0,
+    )
+    assert metrics["eval/avg_episode_length"] == 5.0
+    assert np.isfinite(float(metrics["eval/episode_position_error_m"]))

@@ -46,7 +46,9 @@ class BraxParkingEnv(Env):
         command = jnp.stack([V_SCALE_MPS * a[0], W_SCALE_RADPS * a[1]])
         s = step(self.task, state.pipeline_state, command)
         reward = (state.pipeline_state.cost - s.cost).astype(jnp.float32)
-        return state.replace(pipeline_state=s, obs=s.obs, reward=reward, metrics=self._metrics(s))
+        # keep keys that Brax's wrappers added to the metrics (e.g. the evaluator's "reward")
+        metrics = {**state.metrics, **self._metrics(s)}
+        return state.replace(pipeline_state=s, obs=s.obs, reward=reward, metrics=metrics)
 
     @property
     def observation_size(self) -> int:
