@@ -258,6 +258,8 @@ def test_evaluate_cli_errors(tmp_path, capsys):
     np.save(tmp_path / "best.npy", np.zeros(3))
     assert main(["evaluate", str(cfg), "--params", str(tmp_path)]) == 2
     assert "49 parameters" in capsys.readouterr().err
+    assert main(["evaluate", str(cfg), "--params", str(tmp_path), "--scenes", "0"]) == 2
+    assert "--scenes must be >= 1" in capsys.readouterr().err
     legacy = ROOT / "experiments" / "legacy_parking.toml"
     assert main(["evaluate", str(legacy), "--params", str(tmp_path)]) == 2
     assert "mjx_parking" in capsys.readouterr().err

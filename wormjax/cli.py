@@ -426,6 +426,8 @@ def _cmd_evaluate(args: argparse.Namespace) -> None:
 
     from wormjax.experiments.mjx_parking import evaluate_scenes
 
+    if args.scenes < 1:
+        raise _CliError(f"--scenes must be >= 1, got {args.scenes}")
     task, x = _mjx_task_and_vector(args.config, args.params)
     result = evaluate_scenes(task, x, args.scenes, args.seed, scene=args.scene)
     if not args.json:

@@ -25,6 +25,7 @@ __all__ = [
     "load_street_model",
     "wheel_speeds",
     "measure_response",
+    "heading_rad",
 ]
 
 WHEEL_RADIUS_M = 0.1075
@@ -70,6 +71,13 @@ def load_street_model():
     return mujoco.MjModel.from_xml_path(str(street_xml_path()))
 
 
+def heading_rad(qpos, xp=np):
+    """Heading (yaw about +z, rad) of the rover from its free joint's ``qpos`` (x, y, z, then the
+    quaternion w, x, y, z); ``xp`` is the array module (``numpy`` or ``jax.numpy``)."""
+    w, x, y, z = qpos[3], qpos[4], qpos[5], qpos[6]
+    return xp.arctan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z))
+
+
 def measure_response(
     v_grid_mps=np.linspace(-0.3, 0.3, 7),
     w_grid_radps=np.linspace(-0.6, 0.6, 9),
@@ -99,11 +107,8 @@ def measure_response(
             yaws, xy = [], []
             for _ in range(n):
                 mujoco.mj_step(m, d)
-                q = d.qpos
-                yaws.append(
-                    np.arctan2(2 * (q[3] * q[6] + q[4] * q[5]), 1 - 2 * (q[5] ** 2 + q[6] ** 2))
-                )
-                xy.append(q[:2].copy())
+                yaws.append(heading_rad(d.qpos))
+                xy.append(d.qpos[:2].copy())
             yaws, xy = np.unwrap(yaws)[n // 2 :], np.asarray(xy)[n // 2 :]
             yaw_rate[i, j] = (yaws[-1] - yaws[0]) / (m.opt.timestep * (len(yaws) - 1))
             step = np.diff(xy, axis=0) / m.opt.timestep

@@ -38,7 +38,7 @@ import jax.numpy as jnp
 import numpy as np
 from mujoco import mjx
 
-from wormjax.envs.p3at import load_street_model, wheel_speeds
+from wormjax.envs.p3at import heading_rad, load_street_model, wheel_speeds
 from wormjax.envs.spot_filter import filter_update
 from wormjax.legacy.cost import point_cost
 
@@ -213,9 +213,7 @@ def make_task(config: ParkingConfig = ParkingConfig(), reference=None) -> Parkin
 
 
 def _pose(data: mjx.Data) -> jax.Array:
-    w, x, y, z = data.qpos[3], data.qpos[4], data.qpos[5], data.qpos[6]
-    yaw = jnp.arctan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z))
-    return jnp.stack([data.qpos[0], data.qpos[1], yaw])
+    return jnp.stack([data.qpos[0], data.qpos[1], heading_rad(data.qpos, jnp)])
 
 
 def _ranges(task: ParkingTask, data: mjx.Data) -> jax.Array:
@@ -363,12 +361,10 @@ def episode_metrics(task: ParkingTask, state: EnvState) -> dict[str, jax.Array]:
     """Final-state figures of an episode: ``position_error_m``, ``heading_error_deg`` (to
     :func:`target_pose`), ``collided`` (any tick in collision), ``flagged`` (the spot was found
     before the timeout), ``cost``. Scalars; vmap for batches."""
-    pose = _pose(state.data)
-    target = target_pose(task, state)
-    heading = jnp.arctan2(jnp.sin(pose[2] - target[2]), jnp.cos(pose[2] - target[2]))
+    error = _relative(_pose(state.data), target_pose(task, state))
     return {
-        "position_error_m": jnp.linalg.norm(pose[:2] - target[:2]),
-        "heading_error_deg": jnp.abs(jnp.degrees(heading)),
+        "position_error_m": jnp.linalg.norm(error[:2]),
+        "heading_error_deg": jnp.abs(jnp.degrees(error[2])),
         "collided": state.collisions > 0,
         "flagged": (state.flag_tick >= 0) & (state.flag_tick < task.config.search_timeout_ticks),
         "cost": state.cost,

@@ -49,12 +49,14 @@ from wormjax.envs.parking import (
     make_task,
     reset,
 )
+from wormjax.experiments.tasks import finite_cost
 from wormjax.legacy.cost import point_cost
 
 __all__ = [
     "rover_response",
     "STAGES",
     "HOLD_TICKS",
+    "manoeuvre_ticks",
     "episode_ticks",
     "closed_loop",
     "kinematic_rollout",
@@ -96,10 +98,14 @@ def rover_response(v_mps: jax.Array, w_radps: jax.Array) -> tuple[jax.Array, jax
 STAGES = ("kinematic", "mjx")
 
 
+def manoeuvre_ticks(env: ParkingTask) -> int:
+    """Ticks scored from the flag on: the reference and ``HOLD_TICKS``."""
+    return env.n_reference_points * env.config.reference_stride + HOLD_TICKS
+
+
 def episode_ticks(env: ParkingTask) -> int:
-    """Length of a whole episode: the search budget, the reference, and ``HOLD_TICKS``."""
-    cfg = env.config
-    return cfg.search_timeout_ticks + env.n_reference_points * cfg.reference_stride + HOLD_TICKS
+    """Length of a whole episode: the search budget, then :func:`manoeuvre_ticks`."""
+    return env.config.search_timeout_ticks + manoeuvre_ticks(env)
 
 
 def closed_loop(
@@ -188,10 +194,6 @@ def surrogate_variants(n: int, seed: int) -> jax.Array:
     return jnp.concatenate([jnp.array([[1.0, 1.0, 0.0]]), rand])[:n]
 
 
-def _finite(cost):
-    return jnp.where(jnp.isnan(cost), jnp.inf, cost)
-
-
 @dataclass(frozen=True, eq=False)
 class MjxParkingTask:
     """The parking controller's trainable weights as one vector, and costs of it.
@@ -229,12 +231,8 @@ class MjxParkingTask:
         config = config or ParkingConfig(start_at_spot=True)
         env = make_task(config)
         if ticks <= 0:
-            span = env.n_reference_points * config.reference_stride + HOLD_TICKS
-            ticks = (
-                span
-                if (config.start_at_spot or stage == "kinematic")
-                else span + config.search_timeout_ticks
-            )
+            from_flag = config.start_at_spot or stage == "kinematic"
+            ticks = manoeuvre_ticks(env) if from_flag else episode_ticks(env)
         keys = jax.random.split(jax.random.key(seed), scenes)
         return cls(
             make_controller(), env, stage, int(ticks), keys, surrogate_variants(scenes, seed)
@@ -284,7 +282,7 @@ class MjxParkingTask:
 
     def population_cost(self, population: jax.Array) -> jax.Array:
         """Costs of a population, shape (pop, dim) -> (pop,) (vmap over particles and scenes)."""
-        return _finite(jax.vmap(self.cost)(population))
+        return finite_cost(jax.vmap(self.cost)(population))
 
     def to_circuit(self, x: Any) -> Circuit:
         """The controller circuit with trainable values ``x``."""
@@ -292,16 +290,21 @@ class MjxParkingTask:
         return params_to_circuit(self.controller.circuit, self._params(x))
 
     # ---- outputs -------------------------------------------------------------------------------
+    def whole_episode_env(self, scene: str = "parking") -> ParkingTask:
+        """The street as whole episodes see it: from the origin (no ``start_at_spot``), in ``scene``."""
+        config = dataclasses.replace(self.env.config, start_at_spot=False, scene=scene)
+        return dataclasses.replace(self.env, config=config)
+
     @functools.cached_property
     def _record(self):
+        env = self.whole_episode_env()
+
         def run(x, key):
             params = self._params(x)
-            env = dataclasses.replace(
-                self.env, config=dataclasses.replace(self.env.config, start_at_spot=False)
-            )
             state = reset(env, key)
-            ticks = episode_ticks(env)
-            final, _, traj = closed_loop(env, self.controller, params, state, ticks, record=True)
+            final, _, traj = closed_loop(
+                env, self.controller, params, state, episode_ticks(env), record=True
+            )
             return final, traj, episode_metrics(env, final)
 
         return jax.jit(run)
@@ -324,9 +327,7 @@ class MjxParkingTask:
     def evaluator(self, scene: str = "parking"):
         """A jitted ``(x (dim,), keys (scenes,)) -> per-scene episode metrics`` for whole episodes in
         ``scene`` scenes (compiled once per scene kind and batch size, any vector)."""
-        env = dataclasses.replace(
-            self.env, config=dataclasses.replace(self.env.config, start_at_spot=False, scene=scene)
-        )
+        env = self.whole_episode_env(scene)
         ticks = episode_ticks(env)
 
         @jax.jit

@@ -332,14 +332,9 @@ def _write_outputs(task, config, run_dir, best, best_cost, state, gstate, times,
         **times,
     }
     if config.output.plots:
-        from wormjax.viz.training import plot_training, plot_trajectory
+        from wormjax.viz.training import plot_training
 
-        title = f"{config.experiment.name}: best cost {best_cost:.4g}"
-        if hasattr(task, "write_figures"):
-            task.write_figures(best, run_dir, title)
-        else:
-            _, traj = task.trajectory(best)
-            plot_trajectory(traj, task.trace, run_dir / "trajectory.png", title=title)
+        task.write_figures(best, run_dir, f"{config.experiment.name}: best cost {best_cost:.4g}")
         plot_training(run_dir / "metrics.jsonl", run_dir / "cost.png")
     (run_dir / "summary.json").write_text(json.dumps(summary, indent=1) + "\n", encoding="utf-8")
     return summary

@@ -101,3 +101,10 @@ class LegacyParkingTask:
         """(cost, recorded trajectory) of one parameter vector."""
         cost, traj = self._record(jnp.asarray(np.asarray(x), self.params.w.dtype))
         return float(cost), {k: np.asarray(v) for k, v in traj.items()}
+
+    def write_figures(self, x: Any, run_dir, title: str) -> None:
+        """The trajectory of ``x`` against the reference trace (``trajectory.png``)."""
+        from wormjax.viz.training import plot_trajectory
+
+        _, traj = self.trajectory(x)
+        plot_trajectory(traj, self.trace, run_dir / "trajectory.png", title=title)
