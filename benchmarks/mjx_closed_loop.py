@@ -1,18 +1,20 @@
-"""Closed-loop throughput in MJX: the parking controller + the MJX street against bare MJX.
+"""Closed-loop throughput in MJX: a controller + its MJX environment against bare MJX.
 
 Both sides run the same model, the same batch and the same number of control ticks (one tick = the
 model's physics substeps at the 10 ms control period) in one ``lax.scan`` under ``jit``, vmapped over
 the batch:
 
 * ``bare_mjx``: ``mjx.step`` with a constant control, nothing else;
-* ``closed_loop``: the parking controller (LTC network, sensor and motor maps) and the parking
-  environment's step (physics, range sensors, spot filter, Eq. 2 cost, collision test).
+* ``closed_loop``: ``--robot rover``: the parking controller (LTC network, sensor and motor maps)
+  and the parking environment's step (physics, range sensors, spot filter, Eq. 2 cost, collision
+  test); ``--robot arm``: the pick-and-place controller and the arm's step (grip-point IK,
+  physics, contacts, observations, trajectory cost).
 
 Prints a table and appends JSON lines (``impl``, ``batch``, ``env_steps_per_s``, ...) to
 ``benchmarks/results.jsonl``; with ``--json`` prints only the JSON lines. An env-step is one control
 tick of one environment.
 
-Usage: python benchmarks/mjx_closed_loop.py --robot rover --batch 1024 4096 16384 [--ticks 200]
+Usage: python benchmarks/mjx_closed_loop.py --robot rover|arm --batch 1024 4096 16384 [--ticks 200]
 """
 
 from __future__ import annotations
@@ -26,6 +28,59 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 from mujoco import mjx
+
+
+def _measure(robot: str, batch: int, ticks: int, repeats: int, substeps: int, inputs, fns):
+    """Time ``fns`` (``(impl, jitted fn of the batched inputs)``, bare first): best of ``repeats``."""
+    rows = []
+    device = jax.devices()[0]
+    for impl, fn in fns:
+        t0 = time.perf_counter()
+        jax.block_until_ready(fn(inputs))
+        compile_s = time.perf_counter() - t0
+        best = np.inf
+        for _ in range(repeats):
+            t0 = time.perf_counter()
+            jax.block_until_ready(fn(inputs))
+            best = min(best, time.perf_counter() - t0)
+        rows.append(
+            {
+                "benchmark": "mjx_closed_loop",
+                "robot": robot,
+                "impl": impl,
+                "batch": batch,
+                "ticks": ticks,
+                "substeps": substeps,
+                "env_steps_per_s": batch * ticks / best,
+                "seconds": best,
+                "first_call_s": compile_s,
+                "device": f"{device.platform}:{getattr(device, 'device_kind', '')}",
+                "jax": jax.__version__,
+            }
+        )
+    rows[1]["ratio_to_bare"] = rows[1]["env_steps_per_s"] / rows[0]["env_steps_per_s"]
+    return rows
+
+
+def _bare(start, substeps: int, ticks: int, ctrl):
+    """Bare MJX: ``substeps`` ``mjx.step`` a tick at the constant ``ctrl``, vmapped over the inputs;
+    ``start(input)`` gives the (model, data) to step."""
+
+    @jax.jit
+    def run(inputs):
+        def one(x):
+            model, data = start(x)
+            data = data.replace(ctrl=ctrl)
+
+            def tick(d, _):
+                return jax.lax.fori_loop(0, substeps, lambda _, x: mjx.step(model, x), d), None
+
+            data, _ = jax.lax.scan(tick, data, None, length=ticks)
+            return data.qpos[0]
+
+        return jax.vmap(one)(inputs)
+
+    return run
 
 
 def _rover(batch: int, ticks: int, repeats: int) -> list[dict]:
@@ -46,54 +101,43 @@ def _rover(batch: int, ticks: int, repeats: int) -> list[dict]:
         return final.cost
 
     ctrl = jnp.asarray(wheel_speeds(0.3, 0.0), jnp.float32)
+    run_bare = _bare(
+        lambda s: (env.model.replace(body_pos=s.body_pos), s.data), env.substeps, ticks, ctrl
+    )
+    fns = (("bare_mjx", run_bare), ("closed_loop", run_closed))
+    return _measure("rover", batch, ticks, repeats, env.substeps, states, fns)
+
+
+def _arm(batch: int, ticks: int, repeats: int) -> list[dict]:
+    """The arm: the 49-neuron pick-and-place controller in ``"grip"`` mode + the MJX arm (IK,
+    contacts, observations, cost) against bare MJX holding the start pose."""
+    from wormjax.experiments.mjx_arm import MjxArmTask, arm_closed_loop
+
+    task = MjxArmTask.build(stage="mjx", scenes=1)
+    sim = task.simulator("mjx")
+    env = task._env
+    params = task.params
+    keys = jax.random.split(jax.random.key(0), batch)
 
     @jax.jit
-    def run_bare(states):
-        def one(state):
-            model = env.model.replace(body_pos=state.body_pos)
-            data = state.data.replace(ctrl=ctrl)
-
-            def tick(d, _):
-                return jax.lax.fori_loop(0, env.substeps, lambda _, x: mjx.step(model, x), d), None
-
-            data, _ = jax.lax.scan(tick, data, None, length=ticks)
-            return data.qpos[0]
-
-        return jax.vmap(one)(states)
-
-    rows = []
-    device = jax.devices()[0]
-    for impl, fn in (("bare_mjx", run_bare), ("closed_loop", run_closed)):
-        t0 = time.perf_counter()
-        fn(states).block_until_ready()
-        compile_s = time.perf_counter() - t0
-        best = np.inf
-        for _ in range(repeats):
-            t0 = time.perf_counter()
-            fn(states).block_until_ready()
-            best = min(best, time.perf_counter() - t0)
-        rows.append(
-            {
-                "benchmark": "mjx_closed_loop",
-                "robot": "rover",
-                "impl": impl,
-                "batch": batch,
-                "ticks": ticks,
-                "substeps": env.substeps,
-                "env_steps_per_s": batch * ticks / best,
-                "seconds": best,
-                "first_call_s": compile_s,
-                "device": f"{device.platform}:{getattr(device, 'device_kind', '')}",
-                "jax": jax.__version__,
-            }
+    def run_closed(keys):
+        return jax.vmap(lambda k: arm_closed_loop(task.controller, params, sim, k, ticks).cost)(
+            keys
         )
-    rows[1]["ratio_to_bare"] = rows[1]["env_steps_per_s"] / rows[0]["env_steps_per_s"]
-    return rows
+
+    # Both sides reset inside their jit (one forward pass each, not a tick).
+    ctrl = sim.reset(keys[0]).target.astype(jnp.float32)
+    run_bare = _bare(lambda k: (env.model, sim.reset(k).data), env.substeps, ticks, ctrl)
+    fns = (("bare_mjx", run_bare), ("closed_loop", run_closed))
+    return _measure("arm", batch, ticks, repeats, env.substeps, keys, fns)
+
+
+ROBOTS = {"rover": _rover, "arm": _arm}
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--robot", choices=("rover",), default="rover")
+    parser.add_argument("--robot", choices=tuple(ROBOTS), default="rover")
     parser.add_argument("--batch", type=int, nargs="+", default=[64])
     parser.add_argument("--ticks", type=int, default=200)
     parser.add_argument("--repeats", type=int, default=3)
@@ -102,7 +146,7 @@ def main() -> None:
     args = parser.parse_args()
     rows = []
     for b in args.batch:
-        rows += _rover(b, args.ticks, args.repeats)
+        rows += ROBOTS[args.robot](b, args.ticks, args.repeats)
         if not args.json:
             bare, closed = rows[-2], rows[-1]
             print(
