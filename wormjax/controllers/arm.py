@@ -110,8 +110,36 @@ def arm_sensors(obs: jnp.ndarray) -> jnp.ndarray:
     return jnp.concatenate([parts, obs[20:21], obs[7:8]])
 
 
+def _shape(c: Circuit, pre: str, post: str, kind: SynapseType, mu_mv: float, sigma: float):
+    """Set the activation threshold (mV) and steepness (per mV) of one chemical synapse."""
+    return c.replace_synapse(c.find_synapse(pre, post, kind), mu_mv=mu_mv, sigma_per_mv=sigma)
+
+
+AT_TOLERANCE_M = 0.012
+"""Position error below which a grip counts as at A (B): the trigger's inhibitory threshold, m."""
+DESCEND_TOLERANCE_M = 0.015
+"""Horizontal error above which the servo does not descend toward its target, m."""
+
+
+def _error_mv(error_m: float) -> float:
+    """An error sensor's potential at ``error_m`` (:data:`INPUT_ENCODING`), mV."""
+    return -70.0 + 50.0 * error_m / ERROR_FULL_SCALE_M
+
+
 def arm_circuit(coupling_seed: int = 0, dense_weight: float = 0.05) -> Circuit:
-    """The controller circuit (module docstring). Every synapse is trainable."""
+    """The controller circuit (module docstring). Every synapse is trainable.
+
+    The design weights make it work before any training (the sequence and the servo follow from
+    the LTC steady states, with the default leak 1 and synapse thresholds at -40 mV): a command is
+    a latch (self-excitation 2: stable at -70 mV and at -23 mV) that switches on only when both its
+    predecessor and its trigger are active (0.3 each; 0.44 is needed) and is switched off by its
+    successor (inhibition 3). Triggers sit at -32 mV (their parameter neuron, coupling 3) unless their
+    sensors inhibit them (the at-A / at-B triggers: any error above :data:`AT_TOLERANCE_M`), or are
+    driven by their sensor (grasped; lifted: the grip 5.6 cm above the table). The servo gates pass
+    their error through a graded synapse (threshold at 2 cm of error), the vertical gates only once
+    the horizontal error is below :data:`DESCEND_TOLERANCE_M` (the arm moves level, then descends).
+    """
+    exc, inh, gap = SynapseType.EXCITATORY, SynapseType.INHIBITORY, SynapseType.GAP_JUNCTION
     c = Circuit(name="mjx_arm_controller")
     for s in SENSORS:
         c = c.add_neuron(s, Role.SENSORY, rule=4, origin=f"sensor {s}")
@@ -130,39 +158,48 @@ def arm_circuit(coupling_seed: int = 0, dense_weight: float = 0.05) -> Circuit:
     for m in MOTORS:
         c = c.add_neuron(m, Role.MOTOR, rule=5, origin=f"motor {m}")
 
-    # Rule 1: the primitives in sequence; the last persists
+    # Rule 1: the primitives in sequence, each a latch ended by its successor; a later primitive
+    # also ends every earlier one (the start trigger stays on)
     for first, second in zip(PRIMITIVES, PRIMITIVES[1:]):
-        c = sequencing(c, first, second, rule=1, reason=f"{first!r} runs before {second!r}")
-    c = self_conservation(c, "release", rule=1, reason="'release' persists once started")
+        c = sequencing(
+            c, first, second, 0.3, 3.0, rule=1, reason=f"{first!r} runs before {second!r}"
+        )
+    for p in PRIMITIVES:
+        c = self_conservation(
+            c, p, 2.0, rule=1, reason=f"{p!r} persists until its successor starts"
+        )
     for i, early in enumerate(PRIMITIVES):
         for late in PRIMITIVES[i + 2 :]:
-            c = inhibition(
-                c, early, late, rule=1, reason=f"{late!r} cannot start while {early!r} runs"
-            )
-    # Rule 2: each trigger starts its primitive; upper interneurons fully connected
+            c = inhibition(c, late, early, 3.0, rule=1, reason=f"{late!r} ends {early!r}")
+    # Rule 2: each trigger starts its primitive (with its predecessor); fully connected triggers
     for t, p in zip(TRIGGERS, PRIMITIVES):
-        c = excitation(c, t, p, rule=2, reason=f"trigger {t!r} starts {p!r}")
+        w = 0.6 if p == PRIMITIVES[0] else 0.3
+        c = excitation(c, t, p, w, rule=2, reason=f"trigger {t!r} starts {p!r}")
     for t in TRIGGERS:
         for u in TRIGGERS:
             if t != u:
                 c = excitation(
-                    c, t, u, 0.1, rule=2, reason="upper interneurons are fully connected"
+                    c, t, u, 0.02, rule=2, reason="upper interneurons are fully connected"
                 )
     # Rule 3: triggers conditioned on their parameter neurons
     for t in TRIGGERS:
-        c = coupling(c, f"p_{t[2:]}", t, rule=3, reason=f"{t!r} is conditioned on its parameter")
+        w = 3.0 if t in ("t_start", "t_at_a", "t_at_b") else 0.3
+        c = coupling(c, f"p_{t[2:]}", t, w, rule=3, reason=f"{t!r} is conditioned on its parameter")
     # Rule 4: sensory pathways into the triggers
-    for name in _ERRORS[:6]:
-        c = inhibition(c, name, "t_at_a", rule=4, reason="an error to A keeps 'at A' off")
-    for name in _ERRORS[6:]:
-        c = inhibition(c, name, "t_at_b", rule=4, reason="an error to B keeps 'at B' off")
-    c = coupling(c, "grasped", "t_grasped", rule=4, reason="the fingers hold the cube")
-    c = coupling(c, "b_z-", "t_lifted", rule=4, reason="the grip is high above the table")
-    c = coupling(c, "grasped", "t_lifted", rule=4, reason="lifted means lifted with the cube")
+    at_mv = _error_mv(AT_TOLERANCE_M)
+    for target, trigger in (("a", "t_at_a"), ("b", "t_at_b")):
+        for name in (n for n in _ERRORS if n.startswith(target)):
+            c = inhibition(
+                c, name, trigger, 3.0, rule=4, reason=f"an error to {target.upper()} keeps it off"
+            )
+            c = _shape(c, name, trigger, inh, at_mv, 1.0)
+    c = coupling(c, "grasped", "t_grasped", 3.0, rule=4, reason="the fingers hold the cube")
+    c = excitation(c, "b_z-", "t_lifted", 3.0, rule=4, reason="the grip is high above the table")
+    c = _shape(c, "b_z-", "t_lifted", exc, _error_mv(0.056), 1.0)
+    c = coupling(c, "grasped", "t_lifted", 0.1, rule=4, reason="lifted means lifted with the cube")
     rng = np.random.default_rng(coupling_seed)
     for name in _ERRORS:
         for t in rng.choice(TRIGGERS[1:], size=2, replace=False):
-            gap = SynapseType.GAP_JUNCTION
             if (
                 c.find_synapse(name, str(t), gap) is None
                 and c.find_synapse(str(t), name, gap) is None
@@ -171,24 +208,38 @@ def arm_circuit(coupling_seed: int = 0, dense_weight: float = 0.05) -> Circuit:
                     c,
                     name,
                     str(t),
-                    0.1,
+                    0.02,
                     rule=4,
                     reason="each position sensor couples to two random upper interneurons",
                 )
     # Rule 5: the servo: error sensors through gates to the motors of their axis
+    descend_mv = _error_mv(DESCEND_TOLERANCE_M)
     for target, active in _SERVO_TARGET.items():
         for k in AXES:
             for sign in ("+", "-"):
                 gate, sensor = f"g_{target}_{k}{sign}", f"{target}_{k}{sign}"
-                c = excitation(c, sensor, gate, rule=5, reason=f"{sensor!r} drives its gate")
+                c = excitation(c, sensor, gate, 2.0, rule=5, reason=f"{sensor!r} drives its gate")
+                c = _shape(c, sensor, gate, exc, _error_mv(0.02), 0.2)
                 c = excitation(
-                    c, gate, f"{k}{sign}", rule=5, reason=f"servo toward {target.upper()}"
+                    c, gate, f"{k}{sign}", 3.0, rule=5, reason=f"servo toward {target.upper()}"
                 )
+                c = _shape(c, gate, f"{k}{sign}", exc, -40.0, 0.25)
                 for p in PRIMITIVES:
                     if p not in active:
                         c = inhibition(
-                            c, p, gate, rule=5, reason=f"{p!r} does not servo to {target.upper()}"
+                            c,
+                            p,
+                            gate,
+                            3.0,
+                            rule=5,
+                            reason=f"{p!r} does not servo to {target.upper()}",
                         )
+        gate = f"g_{target}_z-"
+        for name in (f"{target}_{k}{s}" for k in "xy" for s in "+-"):
+            c = inhibition(
+                c, name, gate, 3.0, rule=5, reason=f"no descent while not above {target.upper()}"
+            )
+            c = _shape(c, name, gate, inh, descend_mv, 1.0)
     for p in PRIMITIVES:
         for m in MOTORS:
             w = 1.0 if m in _DESIGNED_MOTORS[p] else dense_weight
