@@ -1,5 +1,7 @@
 """The MJX arm (issue 6): model, inverse kinematics, the pick-and-place environment."""
 
+from pathlib import Path
+
 import jax
 import jax.numpy as jnp
 import mujoco
@@ -128,7 +130,7 @@ def test_arm_circuit_layers_and_sizes(motor_task):
 def test_stage_vectors_chain(motor_task):
     x = motor_task.initial_vector() + 0.1
     full = motor_task.full_vector(x)
-    assert full.shape == (count_trainable(motor_task.controller.mask),) == (183,)
+    assert full.shape == (count_trainable(motor_task.controller.mask),) == (196,)
     np.testing.assert_allclose(motor_task.stage_vector(full), x, rtol=1e-6)
     other = MjxArmTask.build("triggers", scenes=1, base=full)
     # the triggers stage keeps the motor stage's entries
@@ -201,7 +203,7 @@ def test_schedule_runs_stages_in_sequence_and_resumes(tmp_path):
     assert (out / "1-motor" / "summary.json").is_file()
     chained = (out / "1-motor" / "config.toml").read_text()
     assert "0-triggers" in chained  # init_params points at the first stage
-    assert first[0].best_vector.shape == (183,)
+    assert first[0].best_vector.shape == (196,)
     again = run_schedule(None, out, resume=True)
     assert again[-1].best_cost == first[-1].best_cost
 
@@ -253,5 +255,47 @@ def test_a_wrong_length_init_vector_is_a_config_error_naming_the_key(tmp_path):
     path = Path(__file__).resolve().parents[1] / "experiments" / "mjx_arm.toml"
     sets = ["task.init=params", f"task.init_params={tmp_path}"]
     config = stage_configs(path, sets)[0][1]
-    with pytest.raises(ConfigError, match=r"task.init_params .*need \(183,\)"):
+    with pytest.raises(ConfigError, match=r"task.init_params .*need \(196,\)"):
         build_task(config)
+
+
+SHIPPED = Path(__file__).resolve().parents[1] / "experiments" / "results" / "mjx_arm"
+
+
+@pytest.fixture(scope="module")
+def shipped_episodes():
+    """The shipped controller (experiments/results/mjx_arm/best.npy) in 2 MJX scenes and 50
+    surrogate scenes it was not trained on (seed 11): success and command order per episode."""
+    from wormjax.experiments.mjx_arm import arm_closed_loop
+
+    task = MjxArmTask.build("mjx", scenes=1)
+    params = task._params(task.stage_vector(np.load(SHIPPED / "best.npy")))
+    out = {}
+    for simulator, n in (("mjx", 2), ("surrogate", 50)):
+        sim = task.simulator(simulator)
+
+        def one(k, sim=sim):
+            final, rec = arm_closed_loop(task.controller, params, sim, k, task.ticks, True)
+            return sim.metrics(final)["success"], rec["v_mv"]
+
+        keys = jax.random.split(jax.random.key(11), n)
+        success, v = jax.jit(jax.vmap(one))(keys)
+        order = [command_order_ok(task.controller, np.asarray(v[i])) for i in range(n)]
+        out[simulator] = (np.asarray(success), np.array(order))
+    return out
+
+
+def test_the_shipped_controller_places_the_cube_in_mjx(shipped_episodes):
+    success, _ = shipped_episodes["mjx"]
+    assert success.all()
+
+
+@pytest.mark.parametrize("simulator", ["mjx", "surrogate"])
+def test_the_shipped_controllers_commands_activate_in_the_designed_order(
+    shipped_episodes, simulator
+):
+    """In every successful episode reach_a, grasp, lift, carry and release first become active
+    (above -40 mV) in that order."""
+    success, order = shipped_episodes[simulator]
+    assert success.sum() >= (2 if simulator == "mjx" else 40)
+    assert order[success].all()

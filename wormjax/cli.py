@@ -465,24 +465,37 @@ def _cmd_render(args: argparse.Namespace) -> None:
 
     import jax
 
-    from wormjax.viz.parking import animate_episode, plot_command_neurons, plot_parking_episode
+    from wormjax.viz.parking import plot_command_neurons
 
     run_dir = Path(args.run_dir)
     if not (run_dir / "config.toml").is_file():
         raise _CliError(f"{run_dir} holds no run (no config.toml)")
     config, task, x = _mjx_task_and_vector(run_dir / "config.toml", run_dir)
-    if config.task.kind != "mjx_parking":
-        raise _CliError(f"{run_dir}: render draws MJX parking runs; this is {config.task.kind!r}")
-    metrics, traj, final = task.episode(x, jax.random.key(args.seed))
-    title = (
-        f"scene seed {args.seed}: position error {metrics['position_error_m']:.3f} m, "
-        f"heading error {metrics['heading_error_deg']:.1f} deg"
-    )
-    outs = [
-        plot_parking_episode(traj, task.env, final, run_dir / "episode.png", title=title),
-        plot_command_neurons(traj, task.controller, run_dir / "commands.png", title=title),
-        animate_episode(traj, task.env, final, run_dir / "episode.gif", every=args.every),
-    ]
+    key = jax.random.key(args.seed)
+    if config.task.kind == "mjx_arm":
+        from wormjax.viz.arm import animate_arm_episode, plot_arm_episode
+
+        metrics, traj = task.episode(x, key, simulator=args.simulator)
+        verdict = "placed" if metrics["success"] else "not placed"
+        title = f"{args.simulator}, scene seed {args.seed}: {verdict}, {metrics['place_error_m']:.3f} m from B"
+        outs = [
+            plot_arm_episode(traj, run_dir / "episode.png", title=title),
+            plot_command_neurons(traj, task.controller, run_dir / "commands.png", title=title),
+            animate_arm_episode(traj, run_dir / "episode.gif", every=args.every),
+        ]
+    else:
+        from wormjax.viz.parking import animate_episode, plot_parking_episode
+
+        metrics, traj, final = task.episode(x, key)
+        title = (
+            f"scene seed {args.seed}: position error {metrics['position_error_m']:.3f} m, "
+            f"heading error {metrics['heading_error_deg']:.1f} deg"
+        )
+        outs = [
+            plot_parking_episode(traj, task.env, final, run_dir / "episode.png", title=title),
+            plot_command_neurons(traj, task.controller, run_dir / "commands.png", title=title),
+            animate_episode(traj, task.env, final, run_dir / "episode.gif", every=args.every),
+        ]
     for o in outs:
         print(f"wrote {o}")
 
@@ -621,10 +634,18 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--json", action="store_true", help="print only the JSON line")
     p.set_defaults(run=_cmd_evaluate)
 
-    p = commands.add_parser("render", help="GIF and figures of a run's best MJX parking controller")
+    p = commands.add_parser(
+        "render", help="GIF and figures of a run's best MJX parking or arm controller"
+    )
     p.add_argument("run_dir", metavar="RUN_DIR")
     p.add_argument("--seed", type=int, default=0, help="seed of the scene")
     p.add_argument("--every", type=int, default=10, help="ticks per animation frame")
+    p.add_argument(
+        "--simulator",
+        choices=("mjx", "surrogate"),
+        default="mjx",
+        help="the arm's simulator (default mjx; parking runs always render in MJX)",
+    )
     p.set_defaults(run=_cmd_render)
     return parser
 

@@ -15,7 +15,9 @@ stage's result, ``task.init_params``, or the design's weights):
   before the whole circuit is fine-tuned.
 * ``"motor"``: the synapses into the servo interneurons and the motor neurons. The command neurons
   are forced by the scripted manoeuvre's phase (active -20 mV, else -70 mV) and the circuit drives
-  the surrogate: the trajectory cost of :mod:`wormjax.envs.arm`. "Move to the target while its
+  the surrogate: the trajectory cost of :mod:`wormjax.envs.arm`, plus the grip's squared distance to
+  A and B at the ends of the scripted descents (weighted :data:`ARRIVAL_WEIGHT`: the triggers
+  downstream need the grip at the target, within about a centimetre). "Move to the target while its
   command neuron is active."
 * ``"kinematic"``: every synapse, the whole circuit in closed loop with the surrogate.
 * ``"mjx"``: every synapse, the whole circuit in closed loop with the MJX arm (``"grip"`` mode);
@@ -89,6 +91,12 @@ class Simulator(NamedTuple):
     step: Callable
     metrics: Callable
 
+
+ARRIVAL_PHASES = (("descend_a", slice(14, 17)), ("descend_b", slice(17, 20)))
+"""The scripted phases at whose end the motor stage scores the grip's distance to A (B)."""
+ARRIVAL_WEIGHT = 1000.0
+"""Weight of the motor stage's arrival term, per m^2 (1 cm off adds 0.1, about the scripted
+manoeuvre's whole trajectory cost)."""
 
 PHASE_PRIMITIVE = (0, 0, 1, 2, 3, 3, 4, 4)
 """The primitive (:data:`PRIMITIVES` index) of each scripted phase (:data:`wormjax.envs.arm.TIMELINE`):
@@ -341,12 +349,27 @@ class MjxArmTask:
                 return balanced_error(jnp.clip((v + 70.0) / 50.0, 0.0, 1.0), lab)
 
             return jnp.mean(jax.vmap(one)(obs, labels))
-        ctl = self._forced if self.stage == "motor" else self.controller
+        if self.stage == "motor":
+            return jnp.mean(jax.vmap(lambda k: self._motor_cost(params, k))(self.scene_keys))
         sim = self.simulator("mjx" if self.stage == "mjx" else "surrogate")
-        final = jax.vmap(lambda k: arm_closed_loop(ctl, params, sim, k, self.ticks))(
+        final = jax.vmap(lambda k: arm_closed_loop(self.controller, params, sim, k, self.ticks))(
             self.scene_keys
         )
         return jnp.mean(final.cost)
+
+    def _motor_cost(self, params: CircuitParams, key: jax.Array) -> jax.Array:
+        """The motor stage's cost of one scene: the trajectory cost with the commands forced, plus
+        :data:`ARRIVAL_WEIGHT` x the squared distance of the grip to A and to B at the ends of the
+        scripted descents (:data:`ARRIVAL_PHASES`): the servo must arrive, not only come near."""
+        sim = self.simulator("surrogate")
+        final, rec = arm_closed_loop(self._forced, params, sim, key, self.ticks, record=True)
+        obs = rec["obs"]
+        arrival = 0.0
+        for phase, target in ARRIVAL_PHASES:
+            end_s = next(t for name, t, _, _ in arm.TIMELINE if name == phase)
+            o = obs[int(round(end_s / self.config.ctrl_dt_s)) - 1]
+            arrival += jnp.sum((o[8:11] - o[target]) ** 2)
+        return final.cost + ARRIVAL_WEIGHT * arrival
 
     def population_cost(self, population: jax.Array) -> jax.Array:
         """Costs of a population, shape (pop, dim) -> (pop,)."""
