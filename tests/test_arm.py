@@ -299,3 +299,24 @@ def test_the_shipped_controllers_commands_activate_in_the_designed_order(
     success, order = shipped_episodes[simulator]
     assert success.sum() >= (2 if simulator == "mjx" else 40)
     assert order[success].all()
+
+
+def test_brax_arm_env_runs_under_brax_wrappers():
+    """BraxArmEnv under Brax's EpisodeWrapper and VmapWrapper: the return is minus the task's cost."""
+    from brax.envs.wrappers.training import EpisodeWrapper, VmapWrapper
+
+    from wormjax.envs.brax_arm import BraxArmEnv
+
+    env = VmapWrapper(
+        EpisodeWrapper(BraxArmEnv(action_mode="grip"), episode_length=20, action_repeat=1)
+    )
+    state = jax.jit(env.reset)(jax.random.split(jax.random.key(0), 2))
+    step = jax.jit(env.step)
+    total = jnp.zeros(2)
+    for _ in range(12):  # the cost adds a term every 10 ticks
+        state = step(state, jnp.full((2, 4), 0.5))
+        total = total + state.reward
+    assert state.obs.shape == (2, arm.OBS_SIZE)
+    assert (np.asarray(state.pipeline_state.cost) > 0).all()
+    np.testing.assert_allclose(np.asarray(-total), np.asarray(state.pipeline_state.cost), rtol=1e-6)
+    assert {"place_error_m", "success"} <= set(state.metrics)
