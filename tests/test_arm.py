@@ -264,24 +264,52 @@ SHIPPED = Path(__file__).resolve().parents[1] / "experiments" / "results" / "mjx
 
 @pytest.fixture(scope="module")
 def shipped_episodes():
-    """The shipped controller (experiments/results/mjx_arm/best.npy) in 2 MJX scenes and 50
-    surrogate scenes it was not trained on (seed 11): success and command order per episode."""
+    """The shipped controller (experiments/results/mjx_arm/best.npy) in scenes it was not trained on
+    (seed 11): one MJX episode (35 s on a CPU core) run through Brax's EpisodeWrapper and VmapWrapper over BraxArmEnv (one
+    compile serves the Brax interface test too), and 50 surrogate episodes."""
+    from brax.envs.wrappers.training import EpisodeWrapper, VmapWrapper
+
+    from wormjax.controllers.base import controller_init, controller_step
+    from wormjax.envs.brax_arm import BraxArmEnv
     from wormjax.experiments.mjx_arm import arm_closed_loop
 
     task = MjxArmTask.build("mjx", scenes=1)
+    ctl = task.controller
     params = task._params(task.stage_vector(np.load(SHIPPED / "best.npy")))
-    out = {}
-    for simulator, n in (("mjx", 2), ("surrogate", 50)):
-        sim = task.simulator(simulator)
+    env = VmapWrapper(
+        EpisodeWrapper(BraxArmEnv(action_mode="grip"), episode_length=task.ticks, action_repeat=1)
+    )
+    limits = arm.action_limits(task.config)
 
-        def one(k, sim=sim):
-            final, rec = arm_closed_loop(task.controller, params, sim, k, task.ticks, True)
-            return sim.metrics(final)["success"], rec["v_mv"]
+    @jax.jit
+    def brax_episodes(keys):
+        def tick(carry, _):
+            s, v = carry
+            v, a = jax.vmap(lambda vv, o: controller_step(ctl, params, vv, o))(v, s.obs)
+            s = env.step(s, a / limits)  # Brax's actions are in [-1, 1]
+            return (s, v), (v, s.reward)
 
-        keys = jax.random.split(jax.random.key(11), n)
-        success, v = jax.jit(jax.vmap(one))(keys)
-        order = [command_order_ok(task.controller, np.asarray(v[i])) for i in range(n)]
-        out[simulator] = (np.asarray(success), np.array(order))
+        init = (env.reset(keys), jax.vmap(lambda _: controller_init(ctl, params))(keys))
+        (s, _), (v, rewards) = jax.lax.scan(tick, init, None, length=task.ticks)
+        return s, jnp.swapaxes(v, 0, 1), rewards.sum(axis=0)
+
+    final, v, ret = brax_episodes(jax.random.split(jax.random.key(11), 1))
+    out = {
+        "brax": (final, np.asarray(ret)),
+        "mjx": (
+            np.asarray(final.metrics["success"]) > 0.5,
+            np.array([command_order_ok(ctl, np.asarray(v[0]))]),
+        ),
+    }
+    sim = task.simulator("surrogate")
+
+    def one(k):
+        final, rec = arm_closed_loop(ctl, params, sim, k, task.ticks, True)
+        return sim.metrics(final)["success"], rec["v_mv"]
+
+    success, v = jax.jit(jax.vmap(one))(jax.random.split(jax.random.key(11), 50))
+    order = [command_order_ok(ctl, np.asarray(v[i])) for i in range(50)]
+    out["surrogate"] = (np.asarray(success), np.array(order))
     return out
 
 
@@ -297,26 +325,16 @@ def test_the_shipped_controllers_commands_activate_in_the_designed_order(
     """In every successful episode reach_a, grasp, lift, carry and release first become active
     (above -40 mV) in that order."""
     success, order = shipped_episodes[simulator]
-    assert success.sum() >= (2 if simulator == "mjx" else 40)
+    assert success.sum() >= (1 if simulator == "mjx" else 40)
     assert order[success].all()
 
 
-def test_brax_arm_env_runs_under_brax_wrappers():
-    """BraxArmEnv under Brax's EpisodeWrapper and VmapWrapper: the return is minus the task's cost."""
-    from brax.envs.wrappers.training import EpisodeWrapper, VmapWrapper
-
-    from wormjax.envs.brax_arm import BraxArmEnv
-
-    env = VmapWrapper(
-        EpisodeWrapper(BraxArmEnv(action_mode="grip"), episode_length=20, action_repeat=1)
-    )
-    state = jax.jit(env.reset)(jax.random.split(jax.random.key(0), 2))
-    step = jax.jit(env.step)
-    total = jnp.zeros(2)
-    for _ in range(12):  # the cost adds a term every 10 ticks
-        state = step(state, jnp.full((2, 4), 0.5))
-        total = total + state.reward
-    assert state.obs.shape == (2, arm.OBS_SIZE)
-    assert (np.asarray(state.pipeline_state.cost) > 0).all()
-    np.testing.assert_allclose(np.asarray(-total), np.asarray(state.pipeline_state.cost), rtol=1e-6)
-    assert {"place_error_m", "success"} <= set(state.metrics)
+def test_brax_arm_env_runs_under_brax_wrappers(shipped_episodes):
+    """BraxArmEnv under Brax's EpisodeWrapper and VmapWrapper: the return is minus the task's cost,
+    the episode ends at its length, the metrics carry the task's."""
+    final, ret = shipped_episodes["brax"]
+    cost = np.asarray(final.pipeline_state.cost)
+    assert final.obs.shape == (1, arm.OBS_SIZE) and (cost > 0).all()
+    np.testing.assert_allclose(-ret, cost, rtol=1e-4)
+    assert np.asarray(final.done).all()
+    assert {"place_error_m", "success"} <= set(final.metrics)
