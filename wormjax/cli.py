@@ -477,7 +477,10 @@ def _cmd_render(args: argparse.Namespace) -> None:
 
         metrics, traj = task.episode(x, key, simulator=args.simulator)
         verdict = "placed" if metrics["success"] else "not placed"
-        title = f"{args.simulator}, scene seed {args.seed}: {verdict}, {metrics['place_error_m']:.3f} m from B"
+        title = (
+            f"{args.simulator}, scene seed {args.seed}: {verdict}, "
+            f"{metrics['place_error_m']:.3f} m from B"
+        )
         outs = [
             plot_arm_episode(traj, run_dir / "episode.png", title=title),
             plot_command_neurons(traj, task.controller, run_dir / "commands.png", title=title),

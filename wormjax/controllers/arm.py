@@ -10,12 +10,12 @@ Layers, input to output, and the rule that adds each part:
 * **5 upper interneurons** (rule 2), one trigger per primitive, fully connected among themselves
   (excitation both ways, as the paper's arm network): ``t_start`` (a parameter neuron: the task has
   begun), ``t_at_a`` (the A errors inhibit it: active when the grip is at A), ``t_grasped`` (the grasp
-  flag), ``t_lifted`` (the grip is high above B, ``b_z-``, with the cube: ``grasped``), ``t_at_b`` (the B errors inhibit it). Each
-  is conditioned on a parameter neuron at -20 mV (rule 3).
+  flag), ``t_lifted`` (the grip is high above B, ``b_z-``, with the cube: ``grasped``), ``t_at_b``
+  (the B errors inhibit it). Each is conditioned on a parameter neuron at -20 mV (rule 3).
 * **5 command neurons** (rule 1) in sequence (sequencing DO: each excites the next, which inhibits
-  it): ``reach_a`` -> ``grasp`` -> ``lift`` -> ``carry`` -> ``release``; ``release`` persists
-  (self-conservation); each command inhibits the commands two or more steps after it (a later
-  primitive cannot start while an earlier one runs).
+  it): ``reach_a`` -> ``grasp`` -> ``lift`` -> ``carry`` -> ``release``; every command persists
+  (self-conservation) until its successor starts, and every later primitive inhibits the ones two
+  or more steps before it (the start trigger stays on: ``reach_a`` must not restart).
 * **12 servo interneurons** (rule 5's positive / negative correlations, made explicit): ``g_a_x+``
   ... pass the A error to the motor of its axis while the grip should go to A (``carry`` and
   ``release``, and ``lift``, inhibit them), ``g_b_...`` the B error while it should go to B

@@ -157,19 +157,27 @@ def _forced_commands_controller(controller: CircuitController, config) -> Circui
     )
 
 
-def arm_closed_loop(controller, params, sim: Simulator, key, ticks: int, record: bool = False):
+def arm_closed_loop(
+    controller, params, sim: Simulator, key, ticks: int, record: bool = False, score=None
+):
     """The controller driving ``sim`` (the MJX arm or its surrogate) for ``ticks`` ticks from the
-    scene of ``key``: the final state, and with ``record`` per-tick ``obs`` and ``v_mv``."""
+    scene of ``key``: the final state; with ``record`` also per-tick ``obs`` and ``v_mv``; with
+    ``score`` (state -> scalar, applied after every tick) also the sum of the scores, kept in the
+    carry (memory stays per rollout, not per tick)."""
 
     def tick(carry, _):
-        s, v = carry
+        s, v, total = carry
         v, action = controller_step(controller, params, v, s.obs)
         s = sim.step(s, action)
-        return (s, v), ({"obs": s.obs, "v_mv": v} if record else None)
+        if score is not None:
+            total = total + score(s)
+        return (s, v, total), ({"obs": s.obs, "v_mv": v} if record else None)
 
-    init = (sim.reset(key), controller_init(controller, params))
-    (s, _), out = jax.lax.scan(tick, init, None, length=ticks)
-    return (s, out) if record else s
+    init = (sim.reset(key), controller_init(controller, params), jnp.zeros((), jnp.float32))
+    (s, _, total), out = jax.lax.scan(tick, init, None, length=ticks)
+    if score is None:
+        return (s, out) if record else s
+    return (s, out, total) if record else (s, total)
 
 
 def _trigger_labels(config: arm.ArmConfig, obs: jax.Array) -> jax.Array:
@@ -361,15 +369,19 @@ class MjxArmTask:
         """The motor stage's cost of one scene: the trajectory cost with the commands forced, plus
         :data:`ARRIVAL_WEIGHT` x the squared distance of the grip to A and to B at the ends of the
         scripted descents (:data:`ARRIVAL_PHASES`): the servo must arrive, not only come near."""
+        end_s = {name: t for name, t, _, _ in arm.TIMELINE}
+        dt = self.config.ctrl_dt_s
+        ends = [(round(end_s[phase] / dt), target) for phase, target in ARRIVAL_PHASES]
+
+        def arrival(s):
+            return sum(
+                jnp.where(s.t == tick, jnp.sum((s.obs[8:11] - s.obs[target]) ** 2), 0.0)
+                for tick, target in ends
+            )
+
         sim = self.simulator("surrogate")
-        final, rec = arm_closed_loop(self._forced, params, sim, key, self.ticks, record=True)
-        obs = rec["obs"]
-        arrival = 0.0
-        for phase, target in ARRIVAL_PHASES:
-            end_s = next(t for name, t, _, _ in arm.TIMELINE if name == phase)
-            o = obs[int(round(end_s / self.config.ctrl_dt_s)) - 1]
-            arrival += jnp.sum((o[8:11] - o[target]) ** 2)
-        return final.cost + ARRIVAL_WEIGHT * arrival
+        final, total = arm_closed_loop(self._forced, params, sim, key, self.ticks, score=arrival)
+        return final.cost + ARRIVAL_WEIGHT * total
 
     def population_cost(self, population: jax.Array) -> jax.Array:
         """Costs of a population, shape (pop, dim) -> (pop,)."""

@@ -75,9 +75,7 @@ def animate_arm_episode(
     obs = np.asarray(traj["obs"])
     frames = list(range(0, obs.shape[0], every))
     points = arm_link_points(obs[frames])
-    fig, _ = _figure((5, 5))
-    fig.clf()
-    ax = fig.add_subplot(projection="3d")
+    fig, ax = _figure((5, 5), projection="3d")
     a, b = obs[0, 14:17], obs[0, 17:20]
     ax.scatter(*a, c="C0", s=30, label="A")
     ax.scatter(*b, c="C3", marker="x", s=40, label="B")

@@ -10,14 +10,16 @@ import numpy as np
 __all__ = ["plot_parking_episode", "plot_command_neurons", "animate_episode"]
 
 
-def _figure(size, rows: int = 1, sharex: bool = False):
-    """A figure with its own Agg canvas (no pyplot state) and its axes."""
+def _figure(size, rows: int = 1, sharex: bool = False, projection: str | None = None):
+    """A figure with its own Agg canvas (no pyplot state) and its axes (``projection``: e.g.
+    ``"3d"``)."""
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
 
     fig = Figure(figsize=size)
     FigureCanvasAgg(fig)
-    return fig, fig.subplots(rows, 1, sharex=sharex)
+    kw = {"projection": projection} if projection else None
+    return fig, fig.subplots(rows, 1, sharex=sharex, subplot_kw=kw)
 
 
 def _boxes(env, final):
