@@ -26,6 +26,7 @@ from __future__ import annotations
 import dataclasses
 import functools
 from dataclasses import dataclass, field
+from typing import Any
 
 import jax
 import jax.numpy as jnp
@@ -51,6 +52,8 @@ __all__ = [
     "ParkSchedule",
     "park_schedule",
     "ParkCarry",
+    "LTCParkPolicy",
+    "park_closed_loop",
     "park_rollout",
     "TRAJECTORY_COLUMNS",
     "park_table",
@@ -288,7 +291,8 @@ class ParkCarry:
     """State carried across closed-loop steps.
 
     Attributes:
-        v_mv: Membrane potentials, mV, shape (neurons,).
+        v_mv: The controller's state (for the LTC network: membrane potentials, mV, shape
+            (neurons, *batch)).
         rover: The rover.
         held: Pose read back at the last sync (x m, y m, theta rad), shape (3,).
         queue_v: Queued speed commands, m/s, shape (n_slots,).
@@ -296,7 +300,7 @@ class ParkCarry:
         cost: Eq. 2 cost so far.
     """
 
-    v_mv: jax.Array
+    v_mv: Any
     rover: RoverState
     held: jax.Array
     queue_v: jax.Array
@@ -330,56 +334,81 @@ TRAJECTORY_COLUMNS = (
 """Columns of a recorded closed-loop trajectory, before ``v_0..v_{N-1}`` (as the oracle files)."""
 
 
-def _park_init(structure: CircuitStructure, params: CircuitParams, n_slots: int) -> ParkCarry:
-    v0 = reset_potentials(structure, params)
-    dtype, batch = v0.dtype, v0.shape[1:]
-    return ParkCarry(
-        v_mv=v0,
-        rover=rover_init(batch, dtype),
-        held=jnp.zeros((3,) + batch, dtype),
-        queue_v=jnp.zeros((n_slots,) + batch, dtype),
-        queue_w=jnp.zeros((n_slots,) + batch, dtype),
-        cost=jnp.zeros(batch, dtype),
-    )
+@dataclass(frozen=True)
+class LTCParkPolicy:
+    """A compiled LTC network as the closed loop's controller (the authors' setting).
+
+    The policy interface of :func:`park_closed_loop`: ``init(batch, dtype)`` gives the controller
+    state, ``step(state, forced_mv)`` takes the forced potentials ``(x, y, theta, pulse)``, mV, shape
+    (4, *batch), and returns ``(state, command, extra)``: command = (speed m/s, turn rad/s), shape
+    (2, *batch); ``extra`` is a dict of arrays recorded per step when a trajectory is requested.
+
+    Attributes:
+        structure: Static wiring of a circuit compiled from :func:`bind_park`'s output.
+        params: Its parameters (one particle, or a population on trailing axes).
+        binding: Interface neurons.
+        solver: Network solver.
+    """
+
+    structure: CircuitStructure
+    params: CircuitParams
+    binding: ParkBinding = PARK_BINDING
+    solver: Solver = Solver()
+
+    def init(self, batch: tuple[int, ...], dtype) -> jax.Array:
+        return reset_potentials(self.structure, self.params).astype(dtype)
+
+    def step(self, v_mv: jax.Array, forced_mv: jax.Array):
+        order = _input_order(self.structure, self.binding)
+        batch = forced_mv.shape[1:]
+        inputs = (
+            jnp.zeros((self.structure.n_inputs,) + batch, forced_mv.dtype).at[order].set(forced_mv)
+        )
+        v = ltc_step(
+            self.structure, self.params, v_mv, inputs, jnp.asarray(DT_S, v_mv.dtype), self.solver
+        )
+        return v, decode_motors(self.binding.motor_map, v), {"v": v}
 
 
 def _take_slot(queue: jax.Array, slot: jax.Array, current: jax.Array) -> jax.Array:
     return jnp.where(slot >= 0, queue[jnp.maximum(slot, 0)], current)
 
 
-@functools.partial(
-    jax.jit, static_argnames=("structure", "binding", "solver", "record", "truncate_every")
-)
-def park_rollout(
-    structure: CircuitStructure,
-    params: CircuitParams,
+def park_closed_loop(
+    policy,
     schedule: ParkSchedule,
-    binding: ParkBinding = PARK_BINDING,
-    solver: Solver = Solver(),
+    batch: tuple[int, ...] = (),
+    start_pose: jax.Array | None = None,
+    noise_key: jax.Array | None = None,
+    noise_std_mv: float | jax.Array = 0.0,
     record: bool = False,
     truncate_every: int = 0,
 ) -> tuple[jax.Array, dict[str, jax.Array] | None]:
-    """Run the legacy parking closed loop for ``schedule.n_steps`` steps.
+    """The legacy parking closed loop (module docstring) around any controller ``policy``.
+
+    Not jitted itself (jit the caller). The LTC network is :class:`LTCParkPolicy`; the RNN
+    baselines of :mod:`wormjax.baselines` implement the same ``init``/``step`` interface.
 
     Args:
-        structure: Static wiring of a circuit compiled from :func:`bind_park`'s output.
-        params: Its parameters: one particle, or a population on trailing axes (leaves
-            (items, *batch), see :mod:`wormjax.dynamics.ltc`); ``jax.vmap`` works too.
+        policy: The controller (see :class:`LTCParkPolicy` for the interface).
         schedule: From :func:`park_schedule`.
-        binding: Interface neurons (static).
-        solver: Network solver (static); the authors' is ``Solver()``.
+        batch: Trailing batch shape of the policy's state and commands (a population of LTC
+            parameters on trailing axes); ``()`` for one episode (vmap for more).
+        start_pose: Start (x m, y m, theta rad), shape (3, *batch); default the origin, heading 0.
+            The held (sensed) pose starts there too.
+        noise_key: If given, white Gaussian noise of standard deviation ``noise_std_mv`` (mV) is
+            added to the three sensory potentials at every step (not to the pulse); a fresh draw
+            each step from ``fold_in(noise_key, step)``.
+        noise_std_mv: Its standard deviation, mV (0 adds exact zeros).
         record: Also return the per-step trajectory (memory grows with the horizon only then).
-        truncate_every: For gradients: stop back-propagation through the network state every this
-            many steps (truncated BPTT); 0 back-propagates through the whole rollout. The forward
-            result is unchanged.
+        truncate_every: For gradients: stop back-propagation through the controller state every
+            this many steps (truncated BPTT); 0 back-propagates through the whole rollout.
 
     Returns:
-        ``(cost, trajectory)``: the Eq. 2 cost, shape (*batch,), and, if ``record``, a dict of
+        ``(cost, trajectory)``: the Eq. 2 cost, shape ``batch``, and, if ``record``, a dict of
         per-step arrays keyed by :data:`TRAJECTORY_COLUMNS` (without ``step``), each (time, *batch),
-        plus ``"v"``, shape (time, neurons, *batch); else None.
+        plus the policy's ``extra`` (for the LTC network ``"v"``, (time, neurons, *batch)).
     """
-    order = _input_order(structure, binding)
-    motor_map = binding.motor_map
     dtype = jax.dtypes.canonicalize_dtype(jnp.float64)
     dt = jnp.asarray(DT_S, dtype)
     point_xy = jnp.asarray(schedule.point_xy_m, dtype)
@@ -390,15 +419,18 @@ def park_rollout(
         if truncate_every:
             cut = k % truncate_every == 0
             carry = dataclasses.replace(
-                carry, v_mv=jnp.where(cut, jax.lax.stop_gradient(carry.v_mv), carry.v_mv)
+                carry,
+                v_mv=jax.tree.map(
+                    lambda a: jnp.where(cut, jax.lax.stop_gradient(a), a), carry.v_mv
+                ),
             )
-        batch = carry.cost.shape
         sensed_mv = encode_sensors(PARK_SENSOR_MAP, carry.held)
+        if noise_key is not None:
+            noise = jax.random.normal(jax.random.fold_in(noise_key, k), sensed_mv.shape, dtype)
+            sensed_mv = sensed_mv + noise_std_mv * noise
         pulse = jnp.broadcast_to(pulse_mv.astype(dtype), (1,) + batch)
         forced = jnp.concatenate([sensed_mv, pulse])
-        inputs = jnp.zeros((structure.n_inputs,) + batch, dtype).at[order].set(forced)
-        v = ltc_step(structure, params, carry.v_mv, inputs, dt, solver)
-        command = decode_motors(motor_map, v)  # (speed m/s, turn rad/s)
+        state, command, extra = policy.step(carry.v_mv, forced)  # (speed m/s, turn rad/s)
 
         rover = carry.rover
         rover = dataclasses.replace(
@@ -418,7 +450,7 @@ def park_rollout(
         term = point_cost(held, point_xy[p], point_theta[p], schedule.point_has_theta[p])
         cost_add = jnp.where(point >= 0, term, 0.0)
         cost = carry.cost + cost_add
-        new = ParkCarry(v, rover, held, queue_v, queue_w, cost)
+        new = ParkCarry(state, rover, held, queue_v, queue_w, cost)
         if not record:
             return new, None
         out = {
@@ -441,7 +473,7 @@ def park_rollout(
             "sync": sync,
             "cost_add": cost_add,
             "cost_cum": cost,
-            "v": v,
+            **extra,
         }
         return new, out
 
@@ -455,11 +487,74 @@ def park_rollout(
         schedule.point,
         steps,
     )
-    carry0 = _park_init(structure, params, schedule.n_slots)
+    rover0 = rover_init(batch, dtype)
+    held0 = jnp.zeros((3,) + batch, dtype)
+    if start_pose is not None:
+        start = jnp.broadcast_to(jnp.asarray(start_pose, dtype), (3,) + batch)
+        rover0 = dataclasses.replace(rover0, x_m=start[0], y_m=start[1], theta_rad=start[2])
+        held0 = start
+    carry0 = ParkCarry(
+        v_mv=policy.init(batch, dtype),
+        rover=rover0,
+        held=held0,
+        queue_v=jnp.zeros((schedule.n_slots,) + batch, dtype),
+        queue_w=jnp.zeros((schedule.n_slots,) + batch, dtype),
+        cost=jnp.zeros(batch, dtype),
+    )
     final, traj = jax.lax.scan(step, carry0, xs)
     if record:
         traj["t"] = schedule.t_after_s
     return final.cost, traj
+
+
+@functools.partial(
+    jax.jit, static_argnames=("structure", "binding", "solver", "record", "truncate_every")
+)
+def park_rollout(
+    structure: CircuitStructure,
+    params: CircuitParams,
+    schedule: ParkSchedule,
+    binding: ParkBinding = PARK_BINDING,
+    solver: Solver = Solver(),
+    record: bool = False,
+    truncate_every: int = 0,
+    start_pose: jax.Array | None = None,
+    noise_key: jax.Array | None = None,
+    noise_std_mv: float | jax.Array = 0.0,
+) -> tuple[jax.Array, dict[str, jax.Array] | None]:
+    """Run the legacy parking closed loop of an LTC network for ``schedule.n_steps`` steps.
+
+    Args:
+        structure: Static wiring of a circuit compiled from :func:`bind_park`'s output.
+        params: Its parameters: one particle, or a population on trailing axes (leaves
+            (items, *batch), see :mod:`wormjax.dynamics.ltc`); ``jax.vmap`` works too.
+        schedule: From :func:`park_schedule`.
+        binding: Interface neurons (static).
+        solver: Network solver (static); the authors' is ``Solver()``.
+        record: Also return the per-step trajectory (memory grows with the horizon only then).
+        truncate_every: For gradients: stop back-propagation through the network state every this
+            many steps (truncated BPTT); 0 back-propagates through the whole rollout. The forward
+            result is unchanged.
+        start_pose, noise_key, noise_std_mv: Perturbations, see :func:`park_closed_loop`
+            (default none: the authors' loop).
+
+    Returns:
+        ``(cost, trajectory)``: the Eq. 2 cost, shape (*batch,), and, if ``record``, a dict of
+        per-step arrays keyed by :data:`TRAJECTORY_COLUMNS` (without ``step``), each (time, *batch),
+        plus ``"v"``, shape (time, neurons, *batch); else None.
+    """
+    policy = LTCParkPolicy(structure, params, binding, solver)
+    batch = reset_potentials(structure, params).shape[1:]
+    return park_closed_loop(
+        policy,
+        schedule,
+        batch,
+        start_pose=start_pose,
+        noise_key=noise_key,
+        noise_std_mv=noise_std_mv,
+        record=record,
+        truncate_every=truncate_every,
+    )
 
 
 def park_table(
