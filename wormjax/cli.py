@@ -404,6 +404,15 @@ def _cmd_run(args: argparse.Namespace) -> None:
     except (FileExistsError, FileNotFoundError) as exc:
         raise _CliError(str(exc)) from None
     s = result.summary
+    if s.get("kind") == "rnn_baselines":
+        for row in s["table1"]:
+            if row["rmsd_v"] is not None:
+                print(
+                    f"{row['model']:<22} {row['params']:>7} params  rmsd v {row['rmsd_v']:.3e} m/s"
+                    f"  w {row['rmsd_w']:.3e} rad/s"
+                )
+        print(f"wrote {result.run_dir} ({s['total_s']:.0f} s)")
+        return
     print(
         f"best cost {result.best_cost:.6g} after {s['rounds']} rounds, {s['evaluations']} "
         f"evaluations, {s['gradient_steps']} gradient steps; compile {s['compile_s']:.2f} s, "
@@ -650,7 +659,80 @@ def _parser() -> argparse.ArgumentParser:
         help="the arm's simulator (default mjx; parking runs always render in MJX)",
     )
     p.set_defaults(run=_cmd_render)
+
+    report = commands.add_parser(
+        "report", help="Table I and the noise experiments of an rnn_baselines run"
+    )
+    rsub = report.add_subparsers(dest="report_command", required=True, metavar="WHAT")
+    for name, text in (
+        ("table1", "Table I: RMSD of every saved baseline on the held-out episodes"),
+        ("noise", "noise on the sensory inputs: output error variance, layers, closed-loop cost"),
+        ("all", "both, with figures, as one Markdown report"),
+    ):
+        p = rsub.add_parser(name, help=text)
+        p.add_argument(
+            "run_dir",
+            metavar="RUN_DIR",
+            nargs="?",
+            default=_SHIPPED_TABLE1,
+            help=f"an rnn_baselines run folder (default: the shipped {_SHIPPED_TABLE1})",
+        )
+        if name == "all":
+            p.add_argument("--out", required=True, help="folder for report.md and its figures")
+        else:
+            p.add_argument("--json", action="store_true", help="one JSON line per row")
+            p.add_argument("--out", help="also write the Markdown (and, noise: figures) here")
+        p.set_defaults(run=_cmd_report, what=name)
     return parser
+
+
+_SHIPPED_TABLE1 = "experiments/results/table1"
+
+
+def _cmd_report(args: argparse.Namespace) -> None:
+    import json
+    from pathlib import Path
+
+    from wormjax.experiments.config import ConfigError
+
+    try:
+        from wormjax.evaluation import report as rep
+
+        config = rep.load_run_config(args.run_dir)
+        if args.what == "all":
+            print(f"wrote {rep.write_report(args.run_dir, args.out, progress=True)}")
+            return
+        if args.what == "table1":
+            from wormjax.evaluation.table1 import table1_markdown
+            from wormjax.experiments.baselines import table1_rows
+
+            rows = table1_rows(config, args.run_dir)
+            text = table1_markdown(rows)
+        else:
+            from wormjax.viz.baselines import plot_layer_noise, plot_output_noise
+
+            noise = rep.noise_experiments(config, args.run_dir, progress=not args.json)
+            rows, figures = noise.rows, None
+            if args.out:
+                out = Path(args.out)
+                out.mkdir(parents=True, exist_ok=True)
+                plot_output_noise(rows, out / "noise_outputs.png")
+                plot_layer_noise(noise.stds_mv, noise.layers, out / "noise_layers.png")
+                figures = {"output noise": "noise_outputs.png", "layers": "noise_layers.png"}
+            text = rep.noise_markdown(noise, figures)
+    except (ConfigError, ValueError, FileNotFoundError) as exc:
+        raise _CliError(str(exc)) from None
+    if args.json:
+        for row in rows:
+            print(json.dumps(row))
+    else:
+        print(text, end="")
+    if args.out:
+        path = Path(args.out)
+        path = path / f"{args.what}.md" if path.suffix != ".md" else path
+        path.parent.mkdir(parents=True, exist_ok=True)
+        path.write_text(text, encoding="utf-8")
+        print(f"wrote {path}", file=sys.stderr)
 
 
 def _format_warning(message, category, filename, lineno, line=None) -> str:

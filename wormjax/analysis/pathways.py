@@ -15,7 +15,7 @@ from dataclasses import dataclass
 from wormjax.circuit.circuit import Circuit, SynapseType
 from wormjax.design.rules import LAYERS
 
-__all__ = ["Pathway", "sensory_motor_pathways"]
+__all__ = ["Pathway", "sensory_motor_pathways", "sensory_depth"]
 
 
 @dataclass(frozen=True)
@@ -45,17 +45,40 @@ def _layer_of(circuit: Circuit) -> list[int]:
     return out
 
 
+def _out_edges(circuit: Circuit) -> list[list[tuple[int, str]]]:
+    """Successors of each neuron: chemical synapses pre -> post, gap junctions both ways."""
+    out_edges: list[list[tuple[int, str]]] = [[] for _ in circuit.neurons]
+    for s in circuit.synapses:
+        out_edges[s.pre].append((s.post, s.kind.value))
+        if s.kind is SynapseType.GAP_JUNCTION:
+            out_edges[s.post].append((s.pre, s.kind.value))
+    return out_edges
+
+
+def sensory_depth(circuit: Circuit) -> list[int]:
+    """Each neuron's synaptic distance from the nearest sensory neuron (0 for sensory neurons,
+    -1 where no sensory neuron reaches it), following synapses as the pathways do."""
+    out_edges = _out_edges(circuit)
+    depth = [0 if n.role.value == "sensory" else -1 for n in circuit.neurons]
+    frontier = [i for i, d in enumerate(depth) if d == 0]
+    while frontier:
+        nxt = []
+        for node in frontier:
+            for post, _ in out_edges[node]:
+                if depth[post] < 0:
+                    depth[post] = depth[node] + 1
+                    nxt.append(post)
+        frontier = nxt
+    return depth
+
+
 def sensory_motor_pathways(
     circuit: Circuit, lateral: bool = False, max_length: int = 8, limit: int = 10_000
 ) -> list[Pathway]:
     """Every pathway (module docstring) of at most ``max_length`` synapses, sorted by sensor, motor
     and length; at most ``limit`` (raises ValueError if there are more: raise ``limit``)."""
     layer = _layer_of(circuit)
-    out_edges: list[list[tuple[int, str]]] = [[] for _ in circuit.neurons]
-    for s in circuit.synapses:
-        out_edges[s.pre].append((s.post, s.kind.value))
-        if s.kind is SynapseType.GAP_JUNCTION:
-            out_edges[s.post].append((s.pre, s.kind.value))
+    out_edges = _out_edges(circuit)
     sensors = [i for i, n in enumerate(circuit.neurons) if n.role.value == "sensory"]
     motors = {i for i, n in enumerate(circuit.neurons) if n.role.value == "motor"}
     found: list[Pathway] = []

@@ -24,6 +24,7 @@ __all__ = [
     "TaskSection",
     "MemeticSection",
     "GradientSection",
+    "BaselinesSection",
     "CheckpointSection",
     "OutputSection",
     "ExperimentConfig",
@@ -37,7 +38,7 @@ __all__ = [
 MODES = ("memetic", "gradient", "memetic+gradient")
 
 
-TASK_KINDS = ("legacy_parking", "mjx_parking", "mjx_arm")
+TASK_KINDS = ("legacy_parking", "mjx_parking", "mjx_arm", "rnn_baselines")
 STAGES = {
     "mjx_parking": ("kinematic", "mjx"),
     "mjx_arm": ("triggers", "commands", "motor", "kinematic", "mjx"),
@@ -66,7 +67,9 @@ class TaskSection:
 
     ``kind``: ``legacy_parking`` (the authors' kinematic rover; ``network``, ``trace``) or
     ``mjx_parking`` (the MJX rover's parking controller; ``stage`` ``kinematic`` or ``mjx``,
-    ``scenes`` training scenes drawn from the seed).
+    ``scenes`` training scenes drawn from the seed), ``mjx_arm`` (the arm's controller, staged), or
+    ``rnn_baselines`` (Table I: RNNs trained to imitate ``network`` in the legacy loop; settings in
+    ``[baselines]``).
     ``init``: ``random`` (every particle uniform in [init_low, init_high]), ``random_start`` (one
     uniform draw, copied with +-init_noise, as the authors' optimiser), ``network`` (the network
     file's or design's own weights, copied with +-init_noise), ``params`` (the vector in
@@ -109,6 +112,42 @@ class GradientSection:
     upper: float = 2.0
 
 
+_PAPER_MODELS = (
+    "TDNN-10D-10-3",
+    "TDNN-10D-100-100-3",
+    "TDNN-10D-50-50-50-3",
+    "NARX-50D-50-50-50-3",
+    "LSTM-10-3",
+    "LSTM-100-3",
+    "LSTM-100-80-3",
+)
+
+
+@dataclass(frozen=True)
+class BaselinesSection:
+    """The ``rnn_baselines`` task (Table I and the noise experiments).
+
+    Imitation data: ``train_episodes`` and ``test_episodes`` closed-loop episodes of the DO network,
+    each from a start jittered by up to ``start_xy_m`` / ``start_theta_rad`` and with
+    ``record_noise_mv`` of white sensor noise. Training: ``steps`` Adam steps of ``batch`` episodes
+    at ``learning_rate`` for each of ``models``. Noise sweep (``wormjax report noise``):
+    ``noise_stds_mv`` (mV), ``noise_seeds`` draws per held-out episode, on the first
+    ``noise_episodes`` held-out episodes."""
+
+    models: tuple[str, ...] = _PAPER_MODELS
+    train_episodes: int = 48
+    test_episodes: int = 16
+    start_xy_m: float = 0.03
+    start_theta_rad: float = 0.03
+    record_noise_mv: float = 0.5
+    steps: int = 800
+    batch: int = 16
+    learning_rate: float = 0.003
+    noise_stds_mv: tuple[float, ...] = (0.0, 1.0, 2.0, 5.0, 10.0, 20.0)
+    noise_seeds: int = 16
+    noise_episodes: int = 4
+
+
 @dataclass(frozen=True)
 class CheckpointSection:
     """Checkpoint every ``every_rounds`` rounds (or gradient steps); keep the newest ``keep``."""
@@ -132,11 +171,15 @@ class ExperimentConfig:
     task: TaskSection = field(default_factory=TaskSection)
     memetic: MemeticSection = field(default_factory=MemeticSection)
     gradient: GradientSection = field(default_factory=GradientSection)
+    baselines: BaselinesSection = field(default_factory=BaselinesSection)
     checkpoint: CheckpointSection = field(default_factory=CheckpointSection)
     output: OutputSection = field(default_factory=OutputSection)
 
 
 def _type_ok(value: Any, annotation: Any) -> bool:
+    if typing.get_origin(annotation) is tuple:  # tuple[X, ...]: a TOML array of X
+        item = typing.get_args(annotation)[0]
+        return isinstance(value, (list, tuple)) and all(_type_ok(v, item) for v in value)
     kind = {"str": str, "int": int, "float": float, "bool": bool}.get(annotation, annotation)
     if kind is float:
         return isinstance(value, (int, float)) and not isinstance(value, bool)
@@ -152,6 +195,22 @@ def _unknown(key: str, valid: list[str], where: str, source: str) -> ConfigError
         f"{source}: unknown config key '{where}{key}'.{hint} Valid keys: "
         + ", ".join(f"{where}{v}" for v in valid)
     )
+
+
+def _type_name(hint: Any) -> str:
+    if typing.get_origin(hint) is tuple:
+        return f"an array of {typing.get_args(hint)[0].__name__}"
+    return getattr(hint, "__name__", str(hint))
+
+
+def _coerce(value: Any, hint: Any) -> Any:
+    """TOML ints where floats are expected become floats; lists become tuples."""
+    if hint is float:
+        return float(value)
+    if isinstance(value, list):
+        floats = typing.get_args(hint)[:1] == (float,)
+        return tuple(float(v) if floats else v for v in value)
+    return value
 
 
 def config_from_dict(raw: dict[str, Any], source: str = "<config>") -> ExperimentConfig:
@@ -171,13 +230,10 @@ def config_from_dict(raw: dict[str, Any], source: str = "<config>") -> Experimen
                 raise _unknown(key, fields, f"{name}.", source)
             if not _type_ok(v, hints[key]):
                 raise ConfigError(
-                    f"{source}: '{name}.{key}' must be {getattr(hints[key], '__name__', hints[key])}, "
-                    f"got {v!r}"
+                    f"{source}: '{name}.{key}' must be {_type_name(hints[key])}, got {v!r}"
                 )
         try:
-            built[name] = cls(
-                **{k: (float(v) if hints[k] is float else v) for k, v in value.items()}
-            )
+            built[name] = cls(**{k: _coerce(v, hints[k]) for k, v in value.items()})
         except (TypeError, ValueError) as exc:
             raise ConfigError(f"{source}: [{name}] {exc}") from None
     config = ExperimentConfig(**built)
@@ -206,6 +262,8 @@ def _validate(config: ExperimentConfig, source: str) -> None:
             raise ConfigError(f"{source}: 'task.scenes' must be >= 1")
         if e.mode != "memetic":
             raise ConfigError(f"{source}: 'experiment.mode' must be memetic for {t.kind}")
+    if t.kind == "rnn_baselines":
+        _validate_baselines(config.baselines, source)
     if config.checkpoint.every_rounds < 1 or config.checkpoint.keep < 1:
         raise ConfigError(f"{source}: checkpoint.every_rounds and checkpoint.keep must be >= 1")
     if config.gradient.optimizer not in ("adam", "sgd"):
@@ -216,6 +274,34 @@ def _validate(config: ExperimentConfig, source: str) -> None:
         config.memetic.optimizer_config()
     except ValueError as exc:
         raise ConfigError(f"{source}: [memetic] {exc}") from None
+
+
+def _validate_baselines(b: BaselinesSection, source: str) -> None:
+    from wormjax.baselines.models import BaselineSpec
+
+    if not b.models:
+        raise ConfigError(f"{source}: 'baselines.models' is empty")
+    for name in b.models:
+        try:
+            BaselineSpec.parse(name)
+        except ValueError as exc:
+            raise ConfigError(f"{source}: 'baselines.models': {exc}") from None
+    if len(set(b.models)) != len(b.models):
+        raise ConfigError(f"{source}: 'baselines.models' names a model twice")
+    for key in (
+        "train_episodes",
+        "test_episodes",
+        "steps",
+        "batch",
+        "noise_seeds",
+        "noise_episodes",
+    ):
+        if getattr(b, key) < 1:
+            raise ConfigError(f"{source}: 'baselines.{key}' must be >= 1")
+    if b.noise_episodes > b.test_episodes:
+        raise ConfigError(f"{source}: 'baselines.noise_episodes' exceeds 'baselines.test_episodes'")
+    if any(x < 0 for x in b.noise_stds_mv) or min(b.start_xy_m, b.record_noise_mv) < 0:
+        raise ConfigError(f"{source}: [baselines] noise levels and jitter must be >= 0")
 
 
 def apply_overrides(
@@ -252,6 +338,8 @@ def _toml_value(v: Any) -> str:
         return repr(v)
     if isinstance(v, str):
         return '"' + v.replace("\\", "\\\\").replace('"', '\\"') + '"'
+    if isinstance(v, (list, tuple)):
+        return "[" + ", ".join(_toml_value(x) for x in v) + "]"
     raise TypeError(f"cannot write {type(v).__name__} to TOML")  # pragma: no cover
 
 

@@ -219,6 +219,10 @@ def run_experiment(
 ) -> RunResult:
     """Run (or, with ``resume``, continue) the experiment of ``config`` in ``run_dir``."""
     started = time.perf_counter() if started is None else started
+    if config.task.kind == "rnn_baselines":
+        from wormjax.experiments.baselines import run_baselines
+
+        return run_baselines(config, run_dir, resume=resume)
     task = build_task(config)
     mc = config.memetic.optimizer_config()
     gc = config.gradient

@@ -54,6 +54,7 @@ __all__ = [
     "ParkCarry",
     "LTCParkPolicy",
     "park_closed_loop",
+    "park_open_loop",
     "park_rollout",
     "TRAJECTORY_COLUMNS",
     "park_table",
@@ -413,6 +414,7 @@ def park_closed_loop(
     dt = jnp.asarray(DT_S, dtype)
     point_xy = jnp.asarray(schedule.point_xy_m, dtype)
     point_theta = jnp.asarray(schedule.point_theta_rad, dtype)
+    point_has_theta = jnp.asarray(schedule.point_has_theta)
 
     def step(carry: ParkCarry, xs):
         pulse_mv, sync, sync_slot, apply_v, apply_w, point, k = xs
@@ -447,7 +449,7 @@ def park_closed_loop(
         queue_w = jnp.where(sync, carry.queue_w.at[slot].set(command[1]), carry.queue_w)
 
         p = jnp.maximum(point, 0)
-        term = point_cost(held, point_xy[p], point_theta[p], schedule.point_has_theta[p])
+        term = point_cost(held, point_xy[p], point_theta[p], point_has_theta[p])
         cost_add = jnp.where(point >= 0, term, 0.0)
         cost = carry.cost + cost_add
         new = ParkCarry(state, rover, held, queue_v, queue_w, cost)
@@ -505,6 +507,42 @@ def park_closed_loop(
     if record:
         traj["t"] = schedule.t_after_s
     return final.cost, traj
+
+
+def park_open_loop(
+    policy,
+    forced_mv: jax.Array,
+    noise_key: jax.Array | None = None,
+    noise_std_mv: float | jax.Array = 0.0,
+) -> tuple[jax.Array, dict[str, jax.Array], jax.Array]:
+    """The controller alone on a recorded sequence of forced potentials (one episode, from reset).
+
+    The noise is drawn as in :func:`park_closed_loop` (one draw of 3 per step from
+    ``fold_in(noise_key, step)``), so an open-loop replay sees the same noise sequence as the closed
+    loop with the same key. Not jitted itself.
+
+    Args:
+        policy: The controller (:class:`LTCParkPolicy`, a baseline's policy, ...).
+        forced_mv: (x, y, theta, pulse) potentials for each tick, mV, shape (time, 4).
+        noise_key, noise_std_mv: White noise added to the three sensory potentials (not the pulse).
+
+    Returns:
+        ``(commands, extra, inputs)``: (time, 2) speed m/s and turn rad/s, the policy's recorded
+        extras (each (time, ...)), and the inputs it saw (time, 4), noise included.
+    """
+    dtype = forced_mv.dtype
+
+    def tick(state, xs):
+        u, k = xs
+        if noise_key is not None:
+            noise = jax.random.normal(jax.random.fold_in(noise_key, k), (3,), dtype)
+            u = u.at[:3].add(noise_std_mv * noise)
+        state, command, extra = policy.step(state, u)
+        return state, (command, extra, u)
+
+    steps = jnp.arange(forced_mv.shape[0], dtype=jnp.int32)
+    _, (commands, extra, seen) = jax.lax.scan(tick, policy.init((), dtype), (forced_mv, steps))
+    return commands, extra, seen
 
 
 @functools.partial(

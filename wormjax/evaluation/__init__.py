@@ -1,0 +1,1 @@
+"""Evaluations of the paper: Table I, the noise experiments, and the report that collects them."""
