@@ -23,7 +23,12 @@ import numpy as np
 
 from wormjax.legacy.park import LTCParkPolicy, ParkSchedule, park_closed_loop, park_open_loop
 
-__all__ = ["output_error_variance", "layer_deviation_variance", "closed_loop_costs"]
+__all__ = [
+    "output_error_variance",
+    "layer_deviation_variance",
+    "layer_groups",
+    "closed_loop_costs",
+]
 
 
 def _keys(key: jax.Array, seeds: int, episodes: int) -> jax.Array:
@@ -114,3 +119,26 @@ def closed_loop_costs(
         )(keys)
 
     return np.stack([np.asarray(costs(jnp.float32(s))) for s in stds])
+
+
+def layer_groups(circuit) -> dict[str, list[int]]:
+    """Neuron indices by layer, in order: ``sensory``, ``inter, depth d`` for each synaptic distance
+    d from the sensors (constant, pulse and unreachable neurons left out), ``motor``."""
+    from wormjax.analysis.pathways import sensory_depth
+    from wormjax.circuit.circuit import Role
+
+    depth = sensory_depth(circuit)
+    groups: dict[str, list[int]] = {"sensory": []}
+    inter: dict[int, list[int]] = {}
+    motor = []
+    for i, n in enumerate(circuit.neurons):
+        if n.role is Role.SENSORY:
+            groups["sensory"].append(i)
+        elif n.role is Role.MOTOR:
+            motor.append(i)
+        elif n.role not in (Role.CONSTANT, Role.PULSE) and depth[i] > 0:
+            inter.setdefault(depth[i], []).append(i)
+    for d in sorted(inter):
+        groups[f"inter, depth {d}"] = inter[d]
+    groups["motor"] = motor
+    return groups

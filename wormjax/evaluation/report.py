@@ -65,27 +65,6 @@ class NoiseResult:
     settings: dict[str, Any]
 
 
-def _layer_groups(circuit) -> dict[str, list[int]]:
-    from wormjax.analysis.pathways import sensory_depth
-    from wormjax.circuit.circuit import Role
-
-    depth = sensory_depth(circuit)
-    groups: dict[str, list[int]] = {"sensory": []}
-    inter: dict[int, list[int]] = {}
-    motor = []
-    for i, n in enumerate(circuit.neurons):
-        if n.role is Role.SENSORY:
-            groups["sensory"].append(i)
-        elif n.role is Role.MOTOR:
-            motor.append(i)
-        elif n.role not in (Role.CONSTANT, Role.PULSE) and depth[i] > 0:
-            inter.setdefault(depth[i], []).append(i)
-    for d in sorted(inter):
-        groups[f"inter, depth {d}"] = inter[d]
-    groups["motor"] = motor
-    return groups
-
-
 def noise_experiments(
     config: ExperimentConfig, run_dir: str | Path, progress: bool = False
 ) -> NoiseResult:
@@ -96,6 +75,7 @@ def noise_experiments(
     from wormjax.evaluation.noise import (
         closed_loop_costs,
         layer_deviation_variance,
+        layer_groups,
         output_error_variance,
     )
     from wormjax.legacy.park import DT_S, LTCParkPolicy, park_open_loop
@@ -133,7 +113,7 @@ def noise_experiments(
                 }
             )
     deviation = layer_deviation_variance(do_policy, base, stds, key, b.noise_seeds)
-    groups = _layer_groups(task.circuit)
+    groups = layer_groups(task.circuit)
     layers = {k: deviation[:, idx].mean(axis=1) for k, idx in groups.items() if idx}
     example_std = max(stds)
     example = {}
