@@ -2,7 +2,7 @@
 
 The loss is the mean squared error of the normalized outputs over whole episodes from their start
 (back-propagation through the full episode, as the baselines are run from reset in closed loop). NARX
-is trained series-parallel: the recorded outputs are fed back.
+is trained series-parallel by default (the recorded outputs are fed back), or parallel.
 """
 
 from __future__ import annotations
@@ -32,6 +32,9 @@ class TrainConfig:
         learning_rate: Peak learning rate (cosine decay to 1 % of it).
         clip_norm: Gradient clipping norm.
         log_every: Record (and show) the loss every this many steps.
+        narx_series_parallel: Train a NARX with the recorded outputs fed back (series-parallel,
+            the default); False: with its own outputs fed back (parallel: back-propagation through
+            the feedback, slower, but what it meets when deployed).
     """
 
     steps: int = 1500
@@ -39,6 +42,7 @@ class TrainConfig:
     learning_rate: float = 3e-3
     clip_norm: float = 1.0
     log_every: int = 50
+    narx_series_parallel: bool = True
 
 
 @dataclass(frozen=True)
@@ -99,7 +103,7 @@ def train_baseline(
     inputs = jnp.asarray(data.inputs_mv)
     outputs = jnp.asarray(data.outputs)
     batch = min(config.batch, data.n_episodes)
-    teacher = spec.kind == "NARX"
+    teacher = spec.kind == "NARX" and config.narx_series_parallel
 
     @jax.jit
     def update(params, opt_state, k):

@@ -20,17 +20,33 @@ from wormjax.baselines.models import PAPER_PARAMS, PAPER_RMSD, Baseline, count_p
 __all__ = ["baseline_outputs", "rmsd_row", "do_row", "table1_markdown"]
 
 
-def baseline_outputs(baseline: Baseline, params: Any, inputs_mv: np.ndarray) -> np.ndarray:
-    """Free-running outputs for every episode, (episodes, time, outputs), physical units."""
-    run = jax.jit(jax.vmap(lambda u: baseline.run(params, u)))
-    return np.asarray(run(jnp.asarray(inputs_mv)))
+def baseline_outputs(
+    baseline: Baseline, params: Any, inputs_mv: np.ndarray, teacher: np.ndarray | None = None
+) -> np.ndarray:
+    """Outputs for every episode, (episodes, time, outputs), physical units: free-running, or
+    with ``teacher`` (episodes, time, outputs) fed back (a NARX in series-parallel mode)."""
+    if teacher is None:
+        run = jax.jit(jax.vmap(lambda u: baseline.run(params, u)))
+        return np.asarray(run(jnp.asarray(inputs_mv)))
+    run = jax.jit(jax.vmap(lambda u, y: baseline.run(params, u, y)))
+    return np.asarray(run(jnp.asarray(inputs_mv), jnp.asarray(teacher)))
+
+
+def _rmsd(pred: np.ndarray, target: np.ndarray) -> np.ndarray:
+    err = pred.astype(np.float64) - target.astype(np.float64)
+    return np.sqrt(np.mean(err**2, axis=(0, 1)))
 
 
 def rmsd_row(baseline: Baseline, params: Any, test: ImitationData) -> dict[str, Any]:
-    """One JSON row of ``wormjax report table1``: model, layers, params, rmsd_v, rmsd_w, rmsd_e."""
-    pred = baseline_outputs(baseline, params, test.inputs_mv)
-    err = pred.astype(np.float64) - test.outputs.astype(np.float64)
-    rmsd = np.sqrt(np.mean(err**2, axis=(0, 1)))
+    """One JSON row of ``wormjax report table1``: model, layers, params, rmsd_v, rmsd_w, rmsd_e
+    (free-running), and for a NARX also ``series_parallel_rmsd_v`` / ``_w``: the RMSD with the
+    DO network's recorded outputs fed back instead of its own (how a NARX is trained, and how
+    MATLAB's ``narxnet`` is evaluated by default)."""
+    rmsd = _rmsd(baseline_outputs(baseline, params, test.inputs_mv), test.outputs)
+    extra = {}
+    if baseline.spec.kind == "NARX":
+        sp = _rmsd(baseline_outputs(baseline, params, test.inputs_mv, test.outputs), test.outputs)
+        extra = {"series_parallel_rmsd_v": float(sp[0]), "series_parallel_rmsd_w": float(sp[1])}
     return {
         "model": baseline.name,
         "layers": baseline.spec.layers(baseline.n_outputs),
@@ -39,6 +55,7 @@ def rmsd_row(baseline: Baseline, params: Any, test: ImitationData) -> dict[str, 
         "rmsd_v": float(rmsd[0]),
         "rmsd_w": float(rmsd[1]),
         "rmsd_e": float(rmsd[2]) if rmsd.shape[0] > 2 else None,
+        **extra,
     }
 
 
@@ -74,4 +91,11 @@ def table1_markdown(rows: list[dict[str, Any]]) -> str:
             f"| {r['model']} | {r['layers']} | {r['params']} | {pp if pp else '-'} "
             f"| {_num(r['rmsd_v'])} | {_num(r['rmsd_w'])} | {_num(r['rmsd_e'])} | {paper_text} |"
         )
+    for r in rows:
+        if "series_parallel_rmsd_v" in r:
+            lines.append(
+                f"\n{r['model']} fed the DO network's recorded outputs instead of its own "
+                f"(series-parallel, as trained): v RMSD {r['series_parallel_rmsd_v']:.2e} m/s, "
+                f"omega RMSD {r['series_parallel_rmsd_w']:.2e} rad/s."
+            )
     return "\n".join(lines) + "\n"

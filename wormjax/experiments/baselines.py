@@ -101,7 +101,12 @@ def run_baselines(config: ExperimentConfig, run_dir: Path, resume: bool = False)
     t_record = time.perf_counter() - started
     models_dir = run_dir / MODELS_DIR
     train_s = {}
-    tc = TrainConfig(steps=b.steps, batch=b.batch, learning_rate=b.learning_rate)
+    tc = TrainConfig(
+        steps=b.steps,
+        batch=b.batch,
+        learning_rate=b.learning_rate,
+        narx_series_parallel=b.narx_training == "series_parallel",
+    )
     with open(run_dir / "metrics.jsonl", "a", encoding="utf-8") as metrics:
         for index, name in enumerate(b.models):
             if resume and (models_dir / f"{name}.json").is_file():

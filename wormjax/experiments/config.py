@@ -130,7 +130,8 @@ class BaselinesSection:
     Imitation data: ``train_episodes`` and ``test_episodes`` closed-loop episodes of the DO network,
     each from a start jittered by up to ``start_xy_m`` / ``start_theta_rad`` and with
     ``record_noise_mv`` of white sensor noise. Training: ``steps`` Adam steps of ``batch`` episodes
-    at ``learning_rate`` for each of ``models``. Noise sweep (``wormjax report noise``):
+    at ``learning_rate`` for each of ``models``; ``narx_training`` ``series_parallel`` (recorded
+    outputs fed back) or ``parallel`` (its own). Noise sweep (``wormjax report noise``):
     ``noise_stds_mv`` (mV), ``noise_seeds`` draws per held-out episode, on the first
     ``noise_episodes`` held-out episodes."""
 
@@ -143,6 +144,7 @@ class BaselinesSection:
     steps: int = 800
     batch: int = 16
     learning_rate: float = 0.003
+    narx_training: str = "series_parallel"
     noise_stds_mv: tuple[float, ...] = (0.0, 1.0, 2.0, 5.0, 10.0, 20.0)
     noise_seeds: int = 16
     noise_episodes: int = 4
@@ -286,6 +288,10 @@ def _validate_baselines(b: BaselinesSection, source: str) -> None:
             BaselineSpec.parse(name)
         except ValueError as exc:
             raise ConfigError(f"{source}: 'baselines.models': {exc}") from None
+    if b.narx_training not in ("series_parallel", "parallel"):
+        raise ConfigError(
+            f"{source}: 'baselines.narx_training' is {b.narx_training!r}; series_parallel or parallel"
+        )
     if len(set(b.models)) != len(b.models):
         raise ConfigError(f"{source}: 'baselines.models' names a model twice")
     for key in (

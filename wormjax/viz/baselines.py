@@ -122,7 +122,7 @@ def plot_noisy_outputs(
             ax = axes[row, col]
             ax.plot(t_s, noisy[:, col], lw=0.7, color="C3", label=f"noise {std_mv:g} mV")
             ax.plot(t_s, clean[:, col], lw=1.2, color="black", label="no noise")
-            ax.set_ylabel(f"{name}\n{unit}", fontsize=8)
+            ax.set_ylabel(f"{name}\n{unit}" if col == 0 else unit, fontsize=8)
     axes[0, 0].legend(fontsize=7)
     for ax in axes[-1]:
         ax.set_xlabel("t (s)")
