@@ -13,7 +13,13 @@ import numpy as np
 
 from wormjax.baselines.models import BaselineParkPolicy
 from wormjax.baselines.store import load_baselines
-from wormjax.experiments.baselines import MODELS_DIR, build_do_task, load_data, table1_rows
+from wormjax.experiments.baselines import (
+    MODELS_DIR,
+    build_do_task,
+    load_data,
+    model_names,
+    table1_rows,
+)
 from wormjax.experiments.config import ExperimentConfig, load_config
 
 __all__ = [
@@ -86,7 +92,7 @@ def noise_experiments(
     task = build_do_task(config)
     do_policy = LTCParkPolicy(task.structure, task.params)
     policies = {"DO": do_policy}
-    for baseline, params, _ in load_baselines(Path(run_dir) / MODELS_DIR, b.models):
+    for baseline, params, _ in load_baselines(Path(run_dir) / MODELS_DIR, model_names(config)):
         policies[baseline.name] = BaselineParkPolicy(baseline, params)
     key = jax.random.fold_in(jax.random.key(config.experiment.seed), 7)
     stds = tuple(float(s) for s in b.noise_stds_mv)

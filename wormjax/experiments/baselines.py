@@ -28,10 +28,25 @@ from wormjax.baselines.store import load_baselines, save_baseline
 from wormjax.baselines.train import TrainConfig, train_baseline
 from wormjax.experiments.config import ExperimentConfig
 
-__all__ = ["DATA_FILE", "MODELS_DIR", "load_data", "build_do_task", "table1_rows", "run_baselines"]
+__all__ = [
+    "DATA_FILE",
+    "MODELS_DIR",
+    "model_names",
+    "load_data",
+    "build_do_task",
+    "table1_rows",
+    "run_baselines",
+]
 
 DATA_FILE = "data.npz"
 MODELS_DIR = "models"
+
+
+def model_names(config: ExperimentConfig) -> tuple[str, ...]:
+    """The baselines a config trains: ``baselines.models``, or all seven of Table I if empty."""
+    from wormjax.baselines.models import PAPER_MODELS
+
+    return config.baselines.models or PAPER_MODELS
 
 
 def build_do_task(config: ExperimentConfig):
@@ -75,7 +90,7 @@ def table1_rows(config: ExperimentConfig, run_dir: str | Path) -> list[dict[str,
     from wormjax.evaluation.table1 import do_row, rmsd_row
 
     _, test = load_data(run_dir)
-    models = load_baselines(Path(run_dir) / MODELS_DIR, config.baselines.models)
+    models = load_baselines(Path(run_dir) / MODELS_DIR, model_names(config))
     task = build_do_task(config)
     rows = [rmsd_row(b, p, test) for b, p, _ in models]
     c = task.circuit
@@ -108,7 +123,7 @@ def run_baselines(config: ExperimentConfig, run_dir: Path, resume: bool = False)
         narx_series_parallel=b.narx_training == "series_parallel",
     )
     with open(run_dir / "metrics.jsonl", "a", encoding="utf-8") as metrics:
-        for index, name in enumerate(b.models):
+        for index, name in enumerate(model_names(config)):
             if resume and (models_dir / f"{name}.json").is_file():
                 continue
             t0 = time.perf_counter()
@@ -130,7 +145,7 @@ def run_baselines(config: ExperimentConfig, run_dir: Path, resume: bool = False)
         plot_losses(run_dir / "metrics.jsonl", run_dir / "loss.png")
     summary = {
         "kind": "rnn_baselines",
-        "models": list(b.models),
+        "models": list(model_names(config)),
         "train_episodes": train.n_episodes,
         "test_episodes": test.n_episodes,
         "do_cost_train_median": float(np.median(train.cost)),

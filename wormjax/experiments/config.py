@@ -112,17 +112,6 @@ class GradientSection:
     upper: float = 2.0
 
 
-_PAPER_MODELS = (
-    "TDNN-10D-10-3",
-    "TDNN-10D-100-100-3",
-    "TDNN-10D-50-50-50-3",
-    "NARX-50D-50-50-50-3",
-    "LSTM-10-3",
-    "LSTM-100-3",
-    "LSTM-100-80-3",
-)
-
-
 @dataclass(frozen=True)
 class BaselinesSection:
     """The ``rnn_baselines`` task (Table I and the noise experiments).
@@ -130,12 +119,12 @@ class BaselinesSection:
     Imitation data: ``train_episodes`` and ``test_episodes`` closed-loop episodes of the DO network,
     each from a start jittered by up to ``start_xy_m`` / ``start_theta_rad`` and with
     ``record_noise_mv`` of white sensor noise. Training: ``steps`` Adam steps of ``batch`` episodes
-    at ``learning_rate`` for each of ``models``; ``narx_training`` ``series_parallel`` (recorded
+    at ``learning_rate`` for each of ``models`` (empty: the seven of Table I); ``narx_training`` ``series_parallel`` (recorded
     outputs fed back) or ``parallel`` (its own). Noise sweep (``wormjax report noise``):
     ``noise_stds_mv`` (mV), ``noise_seeds`` draws per held-out episode, on the first
     ``noise_episodes`` held-out episodes."""
 
-    models: tuple[str, ...] = _PAPER_MODELS
+    models: tuple[str, ...] = ()
     train_episodes: int = 48
     test_episodes: int = 16
     start_xy_m: float = 0.03
@@ -281,8 +270,6 @@ def _validate(config: ExperimentConfig, source: str) -> None:
 def _validate_baselines(b: BaselinesSection, source: str) -> None:
     from wormjax.baselines.models import BaselineSpec
 
-    if not b.models:
-        raise ConfigError(f"{source}: 'baselines.models' is empty")
     for name in b.models:
         try:
             BaselineSpec.parse(name)
