@@ -58,7 +58,8 @@ def _measure(robot: str, batch: int, ticks: int, repeats: int, substeps: int, in
                 "jax": jax.__version__,
             }
         )
-    rows[1]["ratio_to_bare"] = rows[1]["env_steps_per_s"] / rows[0]["env_steps_per_s"]
+    for row in rows[1:]:
+        row["ratio_to_bare"] = row["env_steps_per_s"] / rows[0]["env_steps_per_s"]
     return rows
 
 
@@ -108,9 +109,11 @@ def _rover(batch: int, ticks: int, repeats: int) -> list[dict]:
     return _measure("rover", batch, ticks, repeats, env.substeps, states, fns)
 
 
-def _arm(batch: int, ticks: int, repeats: int) -> list[dict]:
+def _arm(batch: int, ticks: int, repeats: int, split: bool = False) -> list[dict]:
     """The arm: the 49-neuron pick-and-place controller in ``"grip"`` mode + the MJX arm (IK,
-    contacts, observations, cost) against bare MJX holding the start pose."""
+    contacts, observations, cost) against bare MJX holding the start pose; with ``split`` also
+    ``env_only``: the arm's step at a constant (zero) command, no controller."""
+    from wormjax.envs.arm import ACTION_SIZES
     from wormjax.experiments.mjx_arm import MjxArmTask, arm_closed_loop
 
     task = MjxArmTask.build(stage="mjx", scenes=1)
@@ -128,7 +131,19 @@ def _arm(batch: int, ticks: int, repeats: int) -> list[dict]:
     # Both sides reset inside their jit (one forward pass each, not a tick).
     ctrl = sim.reset(keys[0]).target.astype(jnp.float32)
     run_bare = _bare(lambda k: (env.model, sim.reset(k).data), env.substeps, ticks, ctrl)
-    fns = (("bare_mjx", run_bare), ("closed_loop", run_closed))
+    fns = [("bare_mjx", run_bare), ("closed_loop", run_closed)]
+    if split:
+        zero = jnp.zeros(ACTION_SIZES[task.config.action_mode], jnp.float32)
+
+        @jax.jit
+        def run_env(keys):
+            def one(k):
+                tick = lambda s, _: (sim.step(s, zero), None)
+                return jax.lax.scan(tick, sim.reset(k), None, length=ticks)[0].cost
+
+            return jax.vmap(one)(keys)
+
+        fns.insert(1, ("env_only", run_env))
     return _measure("arm", batch, ticks, repeats, env.substeps, keys, fns)
 
 
@@ -142,18 +157,27 @@ def main() -> None:
     parser.add_argument("--ticks", type=int, default=200)
     parser.add_argument("--repeats", type=int, default=3)
     parser.add_argument("--json", action="store_true", help="print only JSON lines")
+    parser.add_argument(
+        "--split", action="store_true", help="arm: also time the environment alone (env_only)"
+    )
     parser.add_argument("--out", default=str(Path(__file__).with_name("results.jsonl")))
     args = parser.parse_args()
     rows = []
     for b in args.batch:
-        rows += ROBOTS[args.robot](b, args.ticks, args.repeats)
+        kw = {"split": True} if args.split else {}
+        new = ROBOTS[args.robot](b, args.ticks, args.repeats, **kw)
+        rows += new
         if not args.json:
-            bare, closed = rows[-2], rows[-1]
+            bare = new[0]
+            others = ", ".join(
+                f"{r['impl']} {r['env_steps_per_s']:.4g} ({r['ratio_to_bare']:.1%} of bare, first "
+                f"call {r['first_call_s']:.1f} s)"
+                for r in new[1:]
+            )
             print(
-                f"batch {b:>6}: bare MJX {bare['env_steps_per_s']:.4g} env-steps/s, closed loop "
-                f"{closed['env_steps_per_s']:.4g} ({closed['ratio_to_bare']:.1%} of bare); "
-                f"first calls {bare['first_call_s']:.1f} / {closed['first_call_s']:.1f} s, "
-                f"{bare['device']}"
+                f"batch {b:>6}: bare MJX {bare['env_steps_per_s']:.4g} env-steps/s (first call "
+                f"{bare['first_call_s']:.1f} s), {others}; {bare['device']}",
+                flush=True,
             )
     with open(args.out, "a", encoding="utf-8") as f:
         for r in rows:

@@ -12,7 +12,7 @@ nbclient = pytest.importorskip("nbclient")
 
 NOTEBOOKS = Path(__file__).resolve().parents[1] / "experiments" / "notebooks"
 SMALL = {
-    "quickstart.ipynb": "SECONDS = 2.0",
+    "quickstart.ipynb": "SECONDS = 4.0",
     "legacy_parking_and_table1.ipynb": (
         "ROUNDS = 2\nPOP = 16\nEPISODES = (2, 1)\nSTEPS = 3\nMODELS = ('TDNN-10D-10-3', 'LSTM-4-3')"
     ),
