@@ -38,6 +38,11 @@ EXAMPLE_MODEL = "TDNN-10D-100-100-3"
 def load_run_config(run_dir: str | Path) -> ExperimentConfig:
     """The config of an ``rnn_baselines`` run folder (raises ValueError naming it otherwise)."""
     path = Path(run_dir) / "config.toml"
+    if not Path(run_dir).is_dir():
+        raise FileNotFoundError(
+            f"{run_dir}: no such run folder (give an rnn_baselines RUN_DIR; the default, the shipped "
+            "experiments/results/table1, is relative to the repository root)"
+        )
     if not path.is_file():
         raise FileNotFoundError(f"{run_dir}: no config.toml (not a run folder)")
     config = load_config(path)
