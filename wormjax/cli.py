@@ -744,6 +744,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     if hasattr(signal, "SIGPIPE"):  # `wormjax bnn info FILE | head` ends quietly
         signal.signal(signal.SIGPIPE, signal.SIG_DFL)
     args = _parser().parse_args(argv)
+    if os.environ.get("WORMJAX_DISTRIBUTED") == "1":  # multi-host: see wormjax.optim.sharding
+        import jax
+
+        jax.distributed.initialize()
     if getattr(args, "authors_arithmetic", False) and not args.allow_fma:
         _use_authors_arithmetic()
     warnings.formatwarning = _format_warning

@@ -52,13 +52,16 @@ class ConfigError(ValueError):
 
 @dataclass(frozen=True)
 class ExperimentSection:
-    """What to run. ``max_seconds`` and ``target_cost`` stop the search early (0 / -1: never)."""
+    """What to run. ``max_seconds`` and ``target_cost`` stop the search early (0 / -1: never).
+    ``devices``: how many devices the memetic population is split over (1: one; 0: all local
+    devices; see :mod:`wormjax.optim.sharding`)."""
 
     name: str = "experiment"
     seed: int = 0
     mode: str = "memetic"
     max_seconds: float = 0.0
     target_cost: float = -1.0
+    devices: int = 1
 
 
 @dataclass(frozen=True)
@@ -255,6 +258,13 @@ def _validate(config: ExperimentConfig, source: str) -> None:
             raise ConfigError(f"{source}: 'experiment.mode' must be memetic for {t.kind}")
     if t.kind == "rnn_baselines":
         _validate_baselines(config.baselines, source)
+    if e.devices < 0:
+        raise ConfigError(f"{source}: 'experiment.devices' must be >= 0 (0: all local devices)")
+    if e.devices > 1 and config.memetic.pop_size % e.devices:
+        raise ConfigError(
+            f"{source}: 'memetic.pop_size' {config.memetic.pop_size} does not split over "
+            f"'experiment.devices' = {e.devices}"
+        )
     if config.checkpoint.every_rounds < 1 or config.checkpoint.keep < 1:
         raise ConfigError(f"{source}: checkpoint.every_rounds and checkpoint.keep must be >= 1")
     if config.gradient.optimizer not in ("adam", "sgd"):

@@ -248,8 +248,18 @@ def run_experiment(
     # ---- memetic phase --------------------------------------------------------------------------
     if e.mode in ("memetic", "memetic+gradient") and phase == 0:
         t0 = time.perf_counter()
+        jit_kw = {}
+        if e.devices != 1:  # the population split over devices (wormjax.optim.sharding)
+            from wormjax.optim.sharding import memetic_shardings, population_mesh, shard_state
+
+            mesh = population_mesh(e.devices)
+            state = shard_state(state, mesh)
+            shardings = memetic_shardings(mesh)
+            jit_kw = dict(in_shardings=(shardings,), out_shardings=shardings)
         round_fn = (
-            jax.jit(lambda s: memetic.run_round(s, task.population_cost, mc)).lower(state).compile()
+            jax.jit(lambda s: memetic.run_round(s, task.population_cost, mc), **jit_kw)
+            .lower(state)
+            .compile()
         )
         times["compile_s"] += time.perf_counter() - t0
         t_search = time.perf_counter()

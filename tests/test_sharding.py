@@ -1,0 +1,67 @@
+"""A memetic population split over 4 (forced host) CPU devices gives the one-device run's result."""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+import textwrap
+
+SCRIPT = textwrap.dedent(
+    """
+    import json, sys
+    import jax
+    import numpy as np
+    from wormjax.cli import main
+    from wormjax.experiments.config import config_from_dict
+    from wormjax.experiments.runner import _initial_state, build_task
+    from wormjax.optim.sharding import population_mesh, shard_state
+
+    out = sys.argv[1]
+    assert len(jax.devices()) == 4, jax.devices()
+    config = f"{out}/c.toml"
+    open(config, "w").write(
+        "[experiment]\\nseed = 3\\n[task]\\nnetwork = 'opt_1'\\n"
+        "[memetic]\\npop_size = 16\\nmax_rounds = 3\\nlocal_steps = 2\\n"
+        "[output]\\nplots = false\\nprogress = false\\n"
+    )
+    results = {}
+    for d in (1, 4, 0):
+        run = f"{out}/run{d}"
+        assert main(["run", config, "--set", f"experiment.devices={d}", "--out", run]) == 0
+        costs = [json.loads(line)["best_cost"] for line in open(f"{run}/metrics.jsonl")]
+        results[d] = (np.load(f"{run}/best.npy").tolist(), costs)
+    c = config_from_dict({"memetic": {"pop_size": 16}})
+    state = shard_state(_initial_state(build_task(c), c), population_mesh(4))
+    shards = [s.data.shape for s in state.population.addressable_shards]
+    print(json.dumps({"results": {str(k): v for k, v in results.items()}, "shards": shards}))
+    """
+)
+
+
+def test_population_split_over_four_devices_equals_one_device(tmp_path):
+    env = dict(os.environ, XLA_FLAGS="--xla_force_host_platform_device_count=4")
+    done = subprocess.run(
+        [sys.executable, "-c", SCRIPT, str(tmp_path)],
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=600,
+    )
+    assert done.returncode == 0, done.stderr[-3000:]
+    out = json.loads(done.stdout.strip().splitlines()[-1])
+    assert out["shards"] == [[4, 50]] * 4  # 16 particles of 50 weights, 4 on each device
+    one, four, every = (out["results"][k] for k in ("1", "4", "0"))
+    assert one == four == every  # best vector and every round's best cost, bit for bit
+
+
+def test_devices_must_split_the_population(tmp_path):
+    import pytest
+
+    from wormjax.experiments.config import ConfigError, config_from_dict
+
+    with pytest.raises(ConfigError, match="experiment.devices"):
+        config_from_dict({"experiment": {"devices": 3}, "memetic": {"pop_size": 16}})
+    with pytest.raises(ConfigError, match="experiment.devices"):
+        config_from_dict({"experiment": {"devices": -1}})

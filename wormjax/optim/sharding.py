@@ -1,0 +1,76 @@
+"""A memetic population spread over devices: particles split along a ``particles`` mesh axis.
+
+The population and its costs are sharded on their particle axis; everything else in the
+:class:`~wormjax.optim.memetic.MemeticState` (best, counters, step size, key) is replicated. The
+round is jitted with these shardings in and out, and XLA partitions the vmapped rollouts so each
+device evaluates its own particles; the elite selection and resampling gather what they need. With
+JAX's sharding-invariant random numbers the search is the same computation on any number of devices
+(``tests/test_sharding.py`` checks that 4 CPU devices give the one-device run's result).
+
+Multi-host is not supported yet: the CLI calls ``jax.distributed.initialize()`` when
+``WORMJAX_DISTRIBUTED=1`` (coordinator address, process count and id from
+``JAX_COORDINATOR_ADDRESS``, ``JAX_NUM_PROCESSES``, ``JAX_PROCESS_ID``), and the mesh then spans every
+host's devices, but :func:`shard_state` uses ``jax.device_put``, which needs all devices addressable
+from one process; a per-host build (``jax.make_array_from_process_local_data``) is still to do.
+"""
+
+from __future__ import annotations
+
+import jax
+import numpy as np
+from jax.sharding import Mesh, NamedSharding, PartitionSpec
+
+from wormjax.optim.memetic import MemeticState
+
+__all__ = ["PARTICLES", "population_mesh", "memetic_shardings", "shard_state"]
+
+PARTICLES = "particles"
+"""Name of the mesh axis the particles are split along."""
+
+
+def population_mesh(n_devices: int = 0) -> Mesh:
+    """A 1-D mesh over the first ``n_devices`` devices (0: all of them).
+
+    Raises:
+        ValueError: If more devices are asked for than exist.
+    """
+    devices = jax.devices()
+    n = len(devices) if n_devices == 0 else n_devices
+    if n < 1 or n > len(devices):
+        raise ValueError(
+            f"{n_devices} devices asked for; {len(devices)} available ({devices[0].platform})"
+        )
+    return Mesh(np.asarray(devices[:n]), (PARTICLES,))
+
+
+def memetic_shardings(mesh: Mesh) -> MemeticState:
+    """Shardings of a memetic state on ``mesh`` (a pytree of the state's structure)."""
+    split = NamedSharding(mesh, PartitionSpec(PARTICLES))
+    whole = NamedSharding(mesh, PartitionSpec())
+    return MemeticState(
+        population=split,
+        cost=split,
+        best=whole,
+        best_cost=whole,
+        round=whole,
+        stale_rounds=whole,
+        n_evaluations=whole,
+        n_nan=whole,
+        step_size=whole,
+        accepted=whole,
+        key=whole,
+    )
+
+
+def shard_state(state: MemeticState, mesh: Mesh) -> MemeticState:
+    """``state`` placed on ``mesh`` (the population split along its particle axis).
+
+    Raises:
+        ValueError: If the population does not split evenly over the mesh.
+    """
+    n = mesh.devices.size
+    if state.population.shape[0] % n:
+        raise ValueError(
+            f"a population of {state.population.shape[0]} does not split over {n} devices"
+        )
+    return jax.device_put(state, memetic_shardings(mesh))
