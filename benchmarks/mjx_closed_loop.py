@@ -84,7 +84,8 @@ def _bare(start, substeps: int, ticks: int, ctrl):
     return run
 
 
-def _rover(batch: int, ticks: int, repeats: int) -> list[dict]:
+def rover_loops(batch: int, ticks: int):
+    """``(substeps, inputs, [(impl, jitted fn)])`` of the rover: bare MJX and the closed loop."""
     from wormjax.controllers.parking import make_controller
     from wormjax.envs.p3at import wheel_speeds
     from wormjax.envs.parking import ParkingConfig, make_task, reset
@@ -105,14 +106,18 @@ def _rover(batch: int, ticks: int, repeats: int) -> list[dict]:
     run_bare = _bare(
         lambda s: (env.model.replace(body_pos=s.body_pos), s.data), env.substeps, ticks, ctrl
     )
-    fns = (("bare_mjx", run_bare), ("closed_loop", run_closed))
-    return _measure("rover", batch, ticks, repeats, env.substeps, states, fns)
+    return env.substeps, states, [("bare_mjx", run_bare), ("closed_loop", run_closed)]
 
 
-def _arm(batch: int, ticks: int, repeats: int, split: bool = False) -> list[dict]:
-    """The arm: the 49-neuron pick-and-place controller in ``"grip"`` mode + the MJX arm (IK,
-    contacts, observations, cost) against bare MJX holding the start pose; with ``split`` also
-    ``env_only``: the arm's step at a constant (zero) command, no controller."""
+def _rover(batch: int, ticks: int, repeats: int) -> list[dict]:
+    return _measure("rover", batch, ticks, repeats, *rover_loops(batch, ticks))
+
+
+def arm_loops(batch: int, ticks: int, split: bool = False):
+    """``(substeps, inputs, [(impl, jitted fn)])`` of the arm: the 49-neuron pick-and-place
+    controller in ``"grip"`` mode + the MJX arm (IK, contacts, observations, cost) against bare MJX
+    holding the start pose; with ``split`` also ``env_only``: the arm's step at a constant (zero)
+    command, no controller."""
     from wormjax.envs.arm import ACTION_SIZES
     from wormjax.experiments.mjx_arm import MjxArmTask, arm_closed_loop
 
@@ -144,7 +149,11 @@ def _arm(batch: int, ticks: int, repeats: int, split: bool = False) -> list[dict
             return jax.vmap(one)(keys)
 
         fns.insert(1, ("env_only", run_env))
-    return _measure("arm", batch, ticks, repeats, env.substeps, keys, fns)
+    return env.substeps, keys, fns
+
+
+def _arm(batch: int, ticks: int, repeats: int, split: bool = False) -> list[dict]:
+    return _measure("arm", batch, ticks, repeats, *arm_loops(batch, ticks, split))
 
 
 ROBOTS = {"rover": _rover, "arm": _arm}
