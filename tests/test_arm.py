@@ -75,6 +75,7 @@ def test_scripted_grasp_lifts_carries_and_places_the_cube(task, scripted):
     assert np.all(metrics["place_error_m"] < 0.02)
 
 
+@pytest.mark.slow  # 40 s on 2 cores; the grip-point mode (the controller's) is tested by default
 def test_joint_velocity_mode_places_the_cube_too():
     task = arm.make_task(arm.ArmConfig(action_mode="joint"))
     metrics, _ = _scripted_runner(task)(jax.random.split(jax.random.key(11), 1))
