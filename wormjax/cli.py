@@ -709,16 +709,9 @@ def _cmd_report(args: argparse.Namespace) -> None:
             rows = table1_rows(config, args.run_dir)
             text = table1_markdown(rows)
         else:
-            from wormjax.viz.baselines import plot_layer_noise, plot_output_noise
-
             noise = rep.noise_experiments(config, args.run_dir, progress=not args.json)
-            rows, figures = noise.rows, None
-            if args.out:
-                out = Path(args.out)
-                out.mkdir(parents=True, exist_ok=True)
-                plot_output_noise(rows, out / "noise_outputs.png")
-                plot_layer_noise(noise.stds_mv, noise.layers, out / "noise_layers.png")
-                figures = {"output noise": "noise_outputs.png", "layers": "noise_layers.png"}
+            rows = noise.rows
+            figures = rep.write_noise_figures(noise, args.out, example=False) if args.out else None
             text = rep.noise_markdown(noise, figures)
     except (ConfigError, ValueError, FileNotFoundError) as exc:
         raise _CliError(str(exc)) from None

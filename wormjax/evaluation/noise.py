@@ -24,15 +24,18 @@ import numpy as np
 from wormjax.legacy.park import LTCParkPolicy, ParkSchedule, park_closed_loop, park_open_loop
 
 __all__ = [
+    "noise_keys",
     "output_error_variance",
     "layer_deviation_variance",
     "layer_groups",
+    "layer_means",
     "closed_loop_costs",
 ]
 
 
-def _keys(key: jax.Array, seeds: int, episodes: int) -> jax.Array:
-    """(seeds, episodes) keys: the same for every model, so all see the same noise."""
+def noise_keys(key: jax.Array, seeds: int, episodes: int) -> jax.Array:
+    """The noise key of each (seed, episode), shape (seeds, episodes): the same for every model,
+    so all see the same noise (the closed loop's seed ``s`` uses ``[s, 0]``)."""
     per_seed = jax.random.split(key, seeds)
     return jax.vmap(lambda k: jax.vmap(lambda e: jax.random.fold_in(k, e))(jnp.arange(episodes)))(
         per_seed
@@ -48,7 +51,7 @@ def _replays(policy, base_inputs: np.ndarray, stds, key: jax.Array, seeds: int, 
     Returns ``(reference, noisy)``: arrays (seeds, episodes, time, ...), the second a list per std.
     """
     base = jnp.asarray(base_inputs)
-    keys = _keys(key, seeds, base.shape[0])
+    keys = noise_keys(key, seeds, base.shape[0])
 
     @jax.jit
     def replay(std):
@@ -110,7 +113,7 @@ def closed_loop_costs(
 
     The noise of seed ``s`` is that of episode 0 of seed ``s`` in :func:`output_error_variance`.
     """
-    keys = _keys(key, seeds, 1)[:, 0]
+    keys = noise_keys(key, seeds, 1)[:, 0]
 
     @jax.jit
     def costs(std):
@@ -142,3 +145,11 @@ def layer_groups(circuit) -> dict[str, list[int]]:
         groups[f"inter, depth {d}"] = inter[d]
     groups["motor"] = motor
     return groups
+
+
+def layer_means(deviation: np.ndarray, circuit) -> tuple[dict[str, np.ndarray], dict[str, int]]:
+    """:func:`layer_deviation_variance`'s (stds, neurons) averaged over each layer of
+    :func:`layer_groups`: ``(layer -> (stds,), layer -> neuron count)``, empty layers left out."""
+    groups = {k: idx for k, idx in layer_groups(circuit).items() if idx}
+    means = {k: np.asarray(deviation)[:, idx].mean(axis=1) for k, idx in groups.items()}
+    return means, {k: len(idx) for k, idx in groups.items()}

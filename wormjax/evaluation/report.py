@@ -27,6 +27,7 @@ __all__ = [
     "load_run_config",
     "noise_experiments",
     "noise_markdown",
+    "write_noise_figures",
     "write_report",
     "EXAMPLE_MODEL",
 ]
@@ -86,7 +87,8 @@ def noise_experiments(
     from wormjax.evaluation.noise import (
         closed_loop_costs,
         layer_deviation_variance,
-        layer_groups,
+        layer_means,
+        noise_keys,
         output_error_variance,
     )
     from wormjax.legacy.park import DT_S, LTCParkPolicy, park_open_loop
@@ -124,15 +126,14 @@ def noise_experiments(
                 }
             )
     deviation = layer_deviation_variance(do_policy, base, stds, key, b.noise_seeds)
-    groups = layer_groups(task.circuit)
-    layers = {k: deviation[:, idx].mean(axis=1) for k, idx in groups.items() if idx}
+    layers, layer_sizes = layer_means(deviation, task.circuit)
     example_std = max(stds)
     example = {}
     u = jax.numpy.asarray(base[0])
+    k0 = noise_keys(key, b.noise_seeds, 1)[0, 0]  # seed 0, episode 0 of the sweep
     for name in ("DO", EXAMPLE_MODEL, "LSTM-100-80-3"):
         if name in policies:
             clean = np.asarray(park_open_loop(policies[name], u)[0])
-            k0 = jax.random.fold_in(jax.random.split(key, b.noise_seeds)[0], 0)
             noisy = np.asarray(park_open_loop(policies[name], u, k0, example_std)[0])
             example[name] = (clean, noisy)
     settings = {
@@ -147,7 +148,7 @@ def noise_experiments(
         rows,
         stds,
         layers,
-        {k: len(v) for k, v in groups.items() if v},
+        layer_sizes,
         example,
         example_std,
         t_s,
@@ -196,37 +197,44 @@ def noise_markdown(result: NoiseResult, figures: dict[str, str] | None = None) -
     return "\n".join(out) + "\n"
 
 
-def write_report(run_dir: str | Path, out_dir: str | Path, progress: bool = False) -> Path:
-    """Table I and the noise experiments of ``run_dir`` as ``out_dir/report.md`` with figures."""
-    from wormjax.evaluation.table1 import table1_markdown
-    from wormjax.viz.baselines import (
-        plot_layer_noise,
-        plot_losses,
-        plot_noisy_outputs,
-        plot_output_noise,
-    )
+def write_noise_figures(
+    noise: NoiseResult, out_dir: str | Path, example: bool = True
+) -> dict[str, str]:
+    """Draw the noise figures into ``out_dir``; returns caption -> file name (for Markdown)."""
+    from wormjax.viz.baselines import plot_layer_noise, plot_noisy_outputs, plot_output_noise
 
-    config = load_run_config(run_dir)
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
-    rows = table1_rows(config, run_dir)
-    noise = noise_experiments(config, run_dir, progress=progress)
+    plot_output_noise(noise.rows, out_dir / "noise_outputs.png")
+    plot_layer_noise(noise.stds_mv, noise.layers, out_dir / "noise_layers.png")
     figures = {
         "output noise (Fig. 3H/I) and closed-loop cost": "noise_outputs.png",
         "noise through the DO network's layers (Fig. 3F/J)": "noise_layers.png",
-        f"outputs with {noise.example_std_mv:g} mV input noise (Fig. 3J/K)": "noise_example.png",
     }
-    plot_output_noise(noise.rows, out_dir / "noise_outputs.png")
-    plot_layer_noise(noise.stds_mv, noise.layers, out_dir / "noise_layers.png")
-    plot_noisy_outputs(
-        noise.t_s, noise.example, noise.example_std_mv, out_dir / "noise_example.png"
-    )
+    if example:
+        plot_noisy_outputs(
+            noise.t_s, noise.example, noise.example_std_mv, out_dir / "noise_example.png"
+        )
+        caption = f"outputs with {noise.example_std_mv:g} mV input noise (Fig. 3J/K)"
+        figures[caption] = "noise_example.png"
+    return figures
+
+
+def write_report(run_dir: str | Path, out_dir: str | Path, progress: bool = False) -> Path:
+    """Table I and the noise experiments of ``run_dir`` as ``out_dir/report.md`` with figures."""
+    from wormjax.evaluation.table1 import table1_markdown
+    from wormjax.viz.baselines import plot_losses
+
+    config = load_run_config(run_dir)
+    out_dir = Path(out_dir)
+    rows = table1_rows(config, run_dir)
+    noise = noise_experiments(config, run_dir, progress=progress)
+    figures = write_noise_figures(noise, out_dir)
     metrics = Path(run_dir) / "metrics.jsonl"
     loss = ""
     if metrics.is_file():
         plot_losses(metrics, out_dir / "loss.png")
         loss = "\n![training loss](loss.png)\n"
-    _, test = load_data(run_dir)
     b = config.baselines
     text = [
         f"# wormjax report: {config.experiment.name}",
@@ -235,7 +243,7 @@ def write_report(run_dir: str | Path, out_dir: str | Path, progress: bool = Fals
         f"Imitation data: {b.train_episodes} training and {b.test_episodes} held-out closed-loop "
         f"episodes of the DO network, starts jittered by up to {b.start_xy_m} m and "
         f"{b.start_theta_rad} rad, {b.record_noise_mv} mV sensor noise while recording; "
-        f"{test.inputs_mv.shape[1]} ticks of 10 ms each. Training: {b.steps} Adam steps of "
+        f"{noise.settings['episode_ticks']} ticks of 10 ms each. Training: {b.steps} Adam steps of "
         f"{b.batch} episodes, learning rate {b.learning_rate}.",
         "",
         "## Table I (held-out episodes)",

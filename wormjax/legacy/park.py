@@ -292,8 +292,8 @@ class ParkCarry:
     """State carried across closed-loop steps.
 
     Attributes:
-        v_mv: The controller's state (for the LTC network: membrane potentials, mV, shape
-            (neurons, *batch)).
+        controller: The controller's state (a pytree; for the LTC network the membrane
+            potentials, mV, shape (neurons, *batch)).
         rover: The rover.
         held: Pose read back at the last sync (x m, y m, theta rad), shape (3,).
         queue_v: Queued speed commands, m/s, shape (n_slots,).
@@ -301,7 +301,7 @@ class ParkCarry:
         cost: Eq. 2 cost so far.
     """
 
-    v_mv: Any
+    controller: Any
     rover: RoverState
     held: jax.Array
     queue_v: jax.Array
@@ -371,6 +371,12 @@ class LTCParkPolicy:
         return v, decode_motors(self.binding.motor_map, v), {"v": v}
 
 
+def _sensor_noise(noise_key: jax.Array, noise_std_mv, step: jax.Array, shape, dtype) -> jax.Array:
+    """White noise of ``noise_std_mv`` (mV) for the sensory potentials, drawn from
+    ``fold_in(noise_key, step)``: the one draw both the closed loop and the open-loop replay use."""
+    return noise_std_mv * jax.random.normal(jax.random.fold_in(noise_key, step), shape, dtype)
+
+
 def _take_slot(queue: jax.Array, slot: jax.Array, current: jax.Array) -> jax.Array:
     return jnp.where(slot >= 0, queue[jnp.maximum(slot, 0)], current)
 
@@ -422,17 +428,18 @@ def park_closed_loop(
             cut = k % truncate_every == 0
             carry = dataclasses.replace(
                 carry,
-                v_mv=jax.tree.map(
-                    lambda a: jnp.where(cut, jax.lax.stop_gradient(a), a), carry.v_mv
+                controller=jax.tree.map(
+                    lambda a: jnp.where(cut, jax.lax.stop_gradient(a), a), carry.controller
                 ),
             )
         sensed_mv = encode_sensors(PARK_SENSOR_MAP, carry.held)
         if noise_key is not None:
-            noise = jax.random.normal(jax.random.fold_in(noise_key, k), sensed_mv.shape, dtype)
-            sensed_mv = sensed_mv + noise_std_mv * noise
+            sensed_mv = sensed_mv + _sensor_noise(
+                noise_key, noise_std_mv, k, sensed_mv.shape, dtype
+            )
         pulse = jnp.broadcast_to(pulse_mv.astype(dtype), (1,) + batch)
         forced = jnp.concatenate([sensed_mv, pulse])
-        state, command, extra = policy.step(carry.v_mv, forced)  # (speed m/s, turn rad/s)
+        state, command, extra = policy.step(carry.controller, forced)  # (speed m/s, turn rad/s)
 
         rover = carry.rover
         rover = dataclasses.replace(
@@ -496,7 +503,7 @@ def park_closed_loop(
         rover0 = dataclasses.replace(rover0, x_m=start[0], y_m=start[1], theta_rad=start[2])
         held0 = start
     carry0 = ParkCarry(
-        v_mv=policy.init(batch, dtype),
+        controller=policy.init(batch, dtype),
         rover=rover0,
         held=held0,
         queue_v=jnp.zeros((schedule.n_slots,) + batch, dtype),
@@ -535,8 +542,7 @@ def park_open_loop(
     def tick(state, xs):
         u, k = xs
         if noise_key is not None:
-            noise = jax.random.normal(jax.random.fold_in(noise_key, k), (3,), dtype)
-            u = u.at[:3].add(noise_std_mv * noise)
+            u = u.at[:3].add(_sensor_noise(noise_key, noise_std_mv, k, (3,), dtype))
         state, command, extra = policy.step(state, u)
         return state, (command, extra, u)
 

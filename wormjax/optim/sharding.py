@@ -16,6 +16,8 @@ from one process; a per-host build (``jax.make_array_from_process_local_data``) 
 
 from __future__ import annotations
 
+import dataclasses
+
 import jax
 import numpy as np
 from jax.sharding import Mesh, NamedSharding, PartitionSpec
@@ -26,6 +28,8 @@ __all__ = ["PARTICLES", "population_mesh", "memetic_shardings", "shard_state"]
 
 PARTICLES = "particles"
 """Name of the mesh axis the particles are split along."""
+_PER_PARTICLE = ("population", "cost")
+"""The state's fields with a leading particle axis (the rest are replicated)."""
 
 
 def population_mesh(n_devices: int = 0) -> Mesh:
@@ -48,17 +52,10 @@ def memetic_shardings(mesh: Mesh) -> MemeticState:
     split = NamedSharding(mesh, PartitionSpec(PARTICLES))
     whole = NamedSharding(mesh, PartitionSpec())
     return MemeticState(
-        population=split,
-        cost=split,
-        best=whole,
-        best_cost=whole,
-        round=whole,
-        stale_rounds=whole,
-        n_evaluations=whole,
-        n_nan=whole,
-        step_size=whole,
-        accepted=whole,
-        key=whole,
+        **{
+            f.name: split if f.name in _PER_PARTICLE else whole
+            for f in dataclasses.fields(MemeticState)
+        }
     )
 
 
