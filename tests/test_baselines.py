@@ -239,6 +239,9 @@ def test_table1_experiment_and_reports(tmp_path, capsys):
     # Errors name the file or key.
     assert main(["report", "table1", str(tmp_path)]) == 2
     assert "config.toml" in capsys.readouterr().err
+    (run / "data.npz").write_bytes(b"garbage")
+    assert main(["report", "table1", str(run)]) == 2
+    assert "data.npz: not an imitation data file" in capsys.readouterr().err
     config.write_text("[task]\nkind = 'rnn_baselines'\n[baselines]\nmodels = ['GRU-3']\n")
     assert main(["run", str(config), "--out", str(tmp_path / "bad")]) == 2
     assert "baselines.models" in capsys.readouterr().err

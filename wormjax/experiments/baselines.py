@@ -65,7 +65,11 @@ def load_data(run_dir: str | Path) -> tuple[ImitationData, ImitationData]:
     path = Path(run_dir) / DATA_FILE
     if not path.is_file():
         raise FileNotFoundError(f"{path}: no imitation data (is {run_dir} an rnn_baselines run?)")
-    with np.load(path) as arrays:
+    try:
+        arrays = np.load(path)
+    except (OSError, ValueError) as exc:  # not an .npz (np.load reports it as pickled data)
+        raise ValueError(f"{path}: not an imitation data file ({exc})") from None
+    with arrays:
         return (
             ImitationData.from_arrays(arrays, "train_", str(path)),
             ImitationData.from_arrays(arrays, "test_", str(path)),
