@@ -1,24 +1,44 @@
-"""Particle-steps per second of the LTC step for the authors' opt_1 network.
+"""Particle-steps per second of one LTC step: wormjax's sparse step, a dense JAX step, ncps' LTCCell.
 
-A particle-step is one 10 ms tick of one particle (one set of synaptic weights). Every particle has
-its own weights (``w`` and ``gap_w``, the trainable parameters); the other parameters are shared.
-Each measurement runs ``lax.scan`` over T ticks inside one jitted call and reports the best of
-several repeats. Compared in the same run:
+A particle-step is one 10 ms tick of one particle, all of its ODE unfolds included. Networks:
 
-* ``trailing``    - wormjax's fast layout: particles on the trailing (minor) axis, per-neuron sums
-                    added in insertion order over the static edge list ("ordered" aggregation);
-* ``vmap``        - the same single-example step under ``jax.vmap`` (particles on the leading axis);
-* ``segment_sum`` - trailing layout with ``jax.ops.segment_sum`` aggregation;
-* ``vmap_segment``- ``jax.vmap`` of the segment_sum step (the layout a quick probe found 5-9x slower);
-* ``dense``       - a dense N x N masked-matrix version of the same semi-implicit step, vmapped.
+* ``opt_1``: the authors' parking network (28 neurons, 40 chemical synapses, 10 gap junctions);
+* ``do39``: a 39-neuron network built by the five design rules from ``benchmarks/networks/do39.toml``
+  (47 chemical synapses, 22 gap junctions).
 
-Usage: python benchmarks/ltc_step.py [--batches 1 256 4096 65536] [--out benchmarks/results.jsonl]
+Implementations, the same semi-implicit step (``--unfolds`` sub-steps a tick), float32:
+
+* ``sparse`` - wormjax's step (:func:`wormjax.dynamics.ltc_step`): particles on the trailing axis,
+  sums over the static edge list in insertion order; every particle has its own weights (``w``,
+  ``gap_w``), as in a memetic population;
+* ``dense``  - the same step on dense N x N masked matrices in JAX, vmapped; per-particle weights;
+* ``ncps``   - ``ncps.torch.LTCCell`` (PyTorch) with the same neurons, synapses and unfolds: the
+  externally set neurons (sensory, pulse, constant) are its inputs, the others its units, each gap
+  junction two excitatory synapses (:func:`wormjax.interop.to_ncps_wiring`); one weight set for the
+  whole batch (an ``LTCCell`` holds one), ``torch.inference_mode``, on the device JAX uses;
+* studies (not run by default): ``sparse_per_neuron`` (``sparse`` with one sigmoid per presynaptic
+  neuron, ``Solver(sigmoid="per_neuron")``: the same numbers when, as in both networks here, every
+  synapse leaving a neuron has the same mu and sigma), ``vmap`` (the sparse step of one particle
+  under ``jax.vmap``), ``segment_sum`` (trailing layout, ``jax.ops.segment_sum`` sums),
+  ``vmap_segment``.
+
+JAX sides run T ticks in one jitted ``lax.scan``; ncps runs T calls of the cell in a Python loop
+(how it is used). Each figure is the best of ``--repeats`` timed calls after a warm-up call. Before
+timing, ``dense`` is checked against ``sparse`` (same final potentials to 1e-3 mV).
+
+Usage:
+  python benchmarks/ltc_step.py --batch 4096 [--impl sparse dense ncps] [--network opt_1 do39]
+         [--unfolds 6] [--json] [--out benchmarks/results.jsonl]
+
+Prints a table (or, with ``--json``, one JSON line per measurement: ``impl``, ``network``,
+``batch``, ``particle_steps_per_s``, ``device``, ...) and appends the JSON lines to ``--out``.
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import os
 import platform
 import time
 from pathlib import Path
@@ -27,15 +47,34 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from wormjax.circuit import compile_circuit
-from wormjax.data import authors_file
-from wormjax.dynamics import Solver, ltc_step, reset_potentials
-from wormjax.io import read_bnn
-from wormjax.legacy import bind_park
+from wormjax.circuit import Circuit, compile_circuit
+from wormjax.dynamics import Solver, ltc_step, reset_potentials, shared_sigmoid_problems
+
+DT_S = 0.01
+DEFAULT_IMPLS = ("sparse", "dense", "ncps")
+STUDY_IMPLS = ("sparse_per_neuron", "vmap", "segment_sum", "vmap_segment")
 
 
-def dense_step_factory(structure, params):
-    """Semi-implicit step on dense (N, N) matrices: W[i, j] is the synapse j -> i (0 if none)."""
+def load_network(name: str) -> Circuit:
+    """The benchmark network ``name``: ``opt_1`` or ``do39``."""
+    if name == "opt_1":
+        from wormjax.data import authors_file
+        from wormjax.io import read_bnn
+        from wormjax.legacy import bind_park
+
+        return bind_park(read_bnn(authors_file("opt_1.bnn")))
+    if name == "do39":
+        from wormjax.design import build_circuit, load_task
+
+        return build_circuit(load_task(Path(__file__).with_name("networks") / "do39.toml"))
+    raise ValueError(f"unknown network {name!r}; choose opt_1 or do39")
+
+
+def dense_step_factory(structure, params, solver: Solver):
+    """The semi-implicit step on dense (N, N) matrices, W[i, j] the synapse j -> i (0 if none).
+
+    Returns ``(to_dense, step)``: ``to_dense(w, gap_w)`` gives one particle's (W, G) and
+    ``step(W, G, v, u, dt)`` one tick of it (``solver.unfolds`` sub-steps)."""
     n = structure.n_neurons
     pre = np.asarray(structure.syn_pre)
     post = np.asarray(structure.syn_post)
@@ -46,29 +85,68 @@ def dense_step_factory(structure, params):
     sigma[post, pre] = np.asarray(params.sigma_per_mv)
     erev[post, pre] = np.asarray(params.erev_mv)
     cm, gleak, vleak = (np.asarray(x) for x in (params.cm, params.gleak, params.vleak_mv))
-    inputs = np.asarray(structure.inputs)
-    clamped = np.asarray(structure.clamped)
+    inputs = np.asarray(structure.inputs, np.int32)
+    clamped = np.asarray(structure.clamped, np.int32)
     clamp_mv = np.asarray(params.clamp_mv)
+    gap_a, gap_b = np.asarray(structure.gap_a), np.asarray(structure.gap_b)
 
     def to_dense(w, gap_w):
         W = jnp.zeros((n, n), w.dtype).at[post, pre].set(w)
-        G = jnp.zeros((n, n), w.dtype)
-        G = G.at[np.asarray(structure.gap_b), np.asarray(structure.gap_a)].set(gap_w)
-        G = G.at[np.asarray(structure.gap_a), np.asarray(structure.gap_b)].set(gap_w)
+        G = jnp.zeros((n, n), w.dtype).at[gap_b, gap_a].set(gap_w).at[gap_a, gap_b].set(gap_w)
         return W, G
 
     def step(W, G, v, u, dt):
+        h = dt / solver.unfolds
         v = v.at[inputs].set(u)
-        wg = W / (1.0 + jnp.exp(-sigma * (v[None, :] - mu)))  # (post, pre)
-        lhs = cm / dt + gleak + wg.sum(1) + G.sum(1)
-        rhs = v * cm / dt + gleak * vleak + (wg * erev).sum(1) + G @ v
-        return (rhs / lhs).at[clamped].set(clamp_mv)
+        gsum = G.sum(1)
+        for _ in range(solver.unfolds):
+            wg = W / (1.0 + jnp.exp(-sigma * (v[None, :] - mu)))  # (post, pre)
+            lhs = cm / h + gleak + wg.sum(1) + gsum
+            rhs = v * cm / h + gleak * vleak + (wg * erev).sum(1) + G @ v
+            v = (rhs / lhs).at[clamped].set(clamp_mv)
+        return v
 
     return to_dense, step
 
 
-def time_call(fn, *args, repeats: int = 5) -> float:
-    jax.block_until_ready(fn(*args))  # compile + warm up
+def jax_rollouts(structure, params, solver: Solver, u: jax.Array):
+    """``{impl: jitted fn(w, gap_w, v, T)}`` of the JAX implementations; ``w``, ``gap_w`` and ``v``
+    are (items, batch) for the trailing-axis impls and (batch, items) for the vmapped ones."""
+    to_dense, dense_step = dense_step_factory(structure, params, solver)
+
+    def sparse(aggregation: str, trailing: bool, sigmoid: str = "per_synapse"):
+        s = Solver(solver.method, solver.unfolds, aggregation, sigmoid)
+
+        def one(w, gap_w, v, T):
+            q = type(params)(**{**params.__dict__, "w": w, "gap_w": gap_w})
+            body = lambda x, _: (ltc_step(structure, q, x, u, DT_S, s), None)  # noqa: E731
+            return jax.lax.scan(body, v, None, length=T)[0]
+
+        if trailing:  # the step itself handles (items, batch) arrays
+            return jax.jit(one, static_argnums=3)
+        return jax.jit(jax.vmap(one, in_axes=(0, 0, 0, None)), static_argnums=3)
+
+    def dense_one(w, gap_w, v, T):
+        W, G = to_dense(w, gap_w)
+        body = lambda x, _: (dense_step(W, G, x, u, DT_S), None)  # noqa: E731
+        return jax.lax.scan(body, v, None, length=T)[0]
+
+    return {
+        "sparse": sparse("ordered", True),
+        "sparse_per_neuron": sparse("ordered", True, "per_neuron"),
+        "vmap": sparse("ordered", False),
+        "segment_sum": sparse("segment_sum", True),
+        "vmap_segment": sparse("segment_sum", False),
+        "dense": jax.jit(jax.vmap(dense_one, in_axes=(0, 0, 0, None)), static_argnums=3),
+    }
+
+
+TRAILING = ("sparse", "sparse_per_neuron", "segment_sum")
+
+
+def time_call(fn, *args, repeats: int) -> float:
+    """Best wall time of ``repeats`` calls of ``fn(*args)`` after one warm-up (compiling) call."""
+    jax.block_until_ready(fn(*args))
     best = float("inf")
     for _ in range(repeats):
         t0 = time.perf_counter()
@@ -77,100 +155,146 @@ def time_call(fn, *args, repeats: int = 5) -> float:
     return best
 
 
-def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--batches", type=int, nargs="+", default=[1, 256, 4096, 65536])
-    parser.add_argument(
-        "--variants",
-        nargs="+",
-        default=["trailing", "vmap", "segment_sum", "vmap_segment", "dense"],
-    )
-    parser.add_argument("--out", default=str(Path(__file__).with_name("results.jsonl")))
-    parser.add_argument(
-        "--label", default="", help="free text stored with the results (e.g. the card)"
-    )
-    args = parser.parse_args()
+def ncps_rate(circuit: Circuit, batch: int, unfolds: int, repeats: int, ticks: int):
+    """(particle-steps/s, ticks, torch version, device) of ncps' ``LTCCell`` on ``circuit``'s wiring,
+    on the GPU when JAX has one (and torch sees CUDA), else the CPU."""
+    import torch
+    from ncps.torch import LTCCell
 
-    circuit = bind_park(read_bnn(authors_file("opt_1.bnn")))
-    st, p = compile_circuit(circuit)
-    v0 = reset_potentials(st, p)
-    u = jnp.full((st.n_inputs,), -70.0)
-    dt = 0.01
-    to_dense, dense_step = dense_step_factory(st, p)
-    device = jax.devices()[0]
-    cpu = platform.processor() or platform.machine()
-    kind = getattr(device, "device_kind", "")
-    machine = f"{device.platform}:{kind} ({cpu}, {jax.local_device_count()} device(s), jax {jax.__version__})"
-    print(
-        f"LTC step, opt_1 ({st.n_neurons} neurons, {st.n_synapses} chemical synapses, "
-        f"{st.n_gap_junctions} gap junctions), semi-implicit, 1 unfold, float32; {machine}"
-    )
-    print(
-        f"{'batch':>7} {'T':>5} "
-        + " ".join(f"{v:>14}" for v in args.variants)
-        + "   (particle-steps/s)"
-    )
+    from wormjax.interop import to_ncps_wiring
 
-    def sparse_rollout(aggregation, trailing):
-        solver = Solver("semi_implicit", 1, aggregation)
+    export = to_ncps_wiring(circuit, gap_junctions="excitatory")
+    use_gpu = jax.default_backend() == "gpu" and torch.cuda.is_available()
+    dev = torch.device("cuda" if use_gpu else "cpu")
+    cell = LTCCell(export.wiring, ode_unfolds=unfolds).to(dev)
+    x = torch.full((batch, export.wiring.input_dim), -0.5, device=dev)
+    h0 = torch.zeros((batch, export.wiring.units), device=dev)
 
-        def one(w, gap_w, v, T):
-            q = type(p)(**{**p.__dict__, "w": w, "gap_w": gap_w})
-            body = lambda x, _: (ltc_step(st, q, x, u, dt, solver), None)  # noqa: E731
-            return jax.lax.scan(body, v, None, length=T)[0]
+    def run():
+        h = h0
+        with torch.inference_mode():
+            for _ in range(ticks):
+                _, h = cell(x, h)
+        if use_gpu:
+            torch.cuda.synchronize()
+        return h
 
-        if trailing:  # the step itself handles (items, batch) arrays
-            return jax.jit(one, static_argnums=3)
-        return jax.jit(jax.vmap(one, in_axes=(0, 0, 0, None)), static_argnums=3)
+    run()
+    best = float("inf")
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        run()
+        best = min(best, time.perf_counter() - t0)
+    name = f"gpu:{torch.cuda.get_device_name(dev)}" if use_gpu else f"cpu:{_cpu_name()}"
+    threads = "" if use_gpu else f", {torch.get_num_threads()} torch threads"
+    return batch * ticks / best, ticks, f"torch {torch.__version__}{threads}", name
 
-    def dense_rollout():
-        def one(w, gap_w, v, T):
-            W, G = to_dense(w, gap_w)
-            body = lambda x, _: (dense_step(W, G, x, u, dt), None)  # noqa: E731
-            return jax.lax.scan(body, v, None, length=T)[0]
 
-        return jax.jit(jax.vmap(one, in_axes=(0, 0, 0, None)), static_argnums=3)
+def _cpu_name() -> str:
+    return f"{platform.processor() or platform.machine()} ({os.cpu_count()} cores)"
 
-    fns = {
-        "trailing": sparse_rollout("ordered", True),
-        "vmap": sparse_rollout("ordered", False),
-        "segment_sum": sparse_rollout("segment_sum", True),
-        "vmap_segment": sparse_rollout("segment_sum", False),
-        "dense": dense_rollout(),
+
+def jax_device_name() -> str:
+    d = jax.devices()[0]
+    return f"gpu:{d.device_kind}" if d.platform == "gpu" else f"{d.platform}:{_cpu_name()}"
+
+
+def measure(network: str, batches, impls, unfolds: int, repeats: int) -> list[dict]:
+    """One record per (batch, impl) for ``network``."""
+    circuit = load_network(network)
+    structure, params = compile_circuit(circuit)
+    solver = Solver("semi_implicit", unfolds)
+    v0 = reset_potentials(structure, params)
+    u = jnp.full((structure.n_inputs,), -50.0, jnp.float32)
+    if "sparse_per_neuron" in impls and shared_sigmoid_problems(structure, params):
+        raise ValueError(f"{network}: {shared_sigmoid_problems(structure, params)}")
+    fns = jax_rollouts(structure, params, solver, u)
+    common = {
+        "benchmark": "ltc_step",
+        "network": network,
+        "neurons": structure.n_neurons,
+        "synapses": structure.n_synapses,
+        "gap_junctions": structure.n_gap_junctions,
+        "unfolds": unfolds,
     }
     records = []
-    for batch in args.batches:
-        T = int(max(20, min(2000, 2**21 // batch)))
-        key = jax.random.key(batch)
-        w = p.w * jax.random.uniform(key, (batch,) + p.w.shape, minval=0.9, maxval=1.1)
-        gw = jnp.broadcast_to(p.gap_w, (batch,) + p.gap_w.shape)
+    for batch in batches:
+        ticks = int(max(20, min(2000, 2**21 // (batch * unfolds))))
+        w = params.w * jax.random.uniform(
+            jax.random.key(batch), (batch,) + params.w.shape, minval=0.9, maxval=1.1
+        )
+        gw = jnp.broadcast_to(params.gap_w, (batch,) + params.gap_w.shape)
         v = jnp.broadcast_to(v0, (batch,) + v0.shape)
-        rates = {}
-        for name in args.variants:
-            trailing = name in ("trailing", "segment_sum")
-            a = (w.T, gw.T, v.T) if trailing else (w, gw, v)
-            seconds = time_call(fns[name], *a, T)
-            rates[name] = batch * T / seconds
-            records.append(
-                {
-                    "bench": "ltc_step",
-                    "net": "opt_1",
-                    "variant": name,
-                    "batch": batch,
-                    "ticks": T,
-                    "seconds": seconds,
-                    "particle_steps_per_s": rates[name],
-                    "machine": machine,
-                    "label": args.label,
+        if "dense" in impls and "sparse" in impls:
+            check = min(batch, 64)
+            a = fns["sparse"](w[:check].T, gw[:check].T, v[:check].T, 5).T
+            b = fns["dense"](w[:check], gw[:check], v[:check], 5)
+            err = float(jnp.max(jnp.abs(a - b)))
+            if not err < 1e-3:
+                raise RuntimeError(f"{network}: dense and sparse steps differ by {err} mV")
+        for impl in impls:
+            if impl == "ncps":
+                ncps_ticks = int(max(5, min(200, 2**17 // batch)))
+                rate, t, extra, device = ncps_rate(circuit, batch, unfolds, repeats, ncps_ticks)
+                rec = {"ticks": t, "weights": "shared", "software": extra}
+            else:
+                args = (w.T, gw.T, v.T) if impl in TRAILING else (w, gw, v)
+                seconds = time_call(fns[impl], *args, ticks, repeats=repeats)
+                rate, device = batch * ticks / seconds, jax_device_name()
+                rec = {
+                    "ticks": ticks,
+                    "weights": "per_particle",
+                    "software": f"jax {jax.__version__}",
                 }
-            )
-        ratio = ""
-        if "trailing" in rates and "dense" in rates:
-            ratio = f"   trailing/dense = {rates['trailing'] / rates['dense']:.1f}x"
-        print(f"{batch:>7} {T:>5} " + " ".join(f"{rates[v]:>14.4g}" for v in args.variants) + ratio)
-    with open(args.out, "a") as f:
+            records.append(
+                {**common, "impl": impl, "batch": batch, "particle_steps_per_s": rate,
+                 "device": device, **rec}
+            )  # fmt: skip
+    return records
+
+
+def print_table(records: list[dict], impls) -> None:
+    """One row per (network, batch): each impl's rate and sparse's ratio to the others."""
+    rows: dict = {}
+    for r in records:
+        rows.setdefault((r["network"], r["batch"]), {})[r["impl"]] = r["particle_steps_per_s"]
+    ratios = [i for i in impls if i != "sparse"] if "sparse" in impls else []
+    print(
+        f"{'network':>8} {'batch':>7} "
+        + " ".join(f"{i:>12}" for i in impls)
+        + "".join(f" {'sparse/' + i:>15}" for i in ratios)
+        + "   (particle-steps/s)"
+    )
+    for (net, batch), rate in rows.items():
+        line = f"{net:>8} {batch:>7} " + " ".join(f"{rate[i]:>12.4g}" for i in impls)
+        line += "".join(f" {rate['sparse'] / rate[i]:>14.1f}x" for i in ratios)
+        print(line, flush=True)
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--batch", type=int, nargs="+", default=[1, 256, 4096, 65536])
+    parser.add_argument(
+        "--impl", nargs="+", default=list(DEFAULT_IMPLS), choices=DEFAULT_IMPLS + STUDY_IMPLS
+    )
+    parser.add_argument("--network", nargs="+", default=["opt_1"], choices=("opt_1", "do39"))
+    parser.add_argument("--unfolds", type=int, default=6, help="ODE unfolds a tick (ncps: 6)")
+    parser.add_argument("--repeats", type=int, default=3)
+    parser.add_argument("--json", action="store_true", help="print only the JSON lines")
+    parser.add_argument("--out", default=str(Path(__file__).with_name("results.jsonl")))
+    args = parser.parse_args()
+    records = []
+    for network in args.network:
+        records += measure(network, args.batch, args.impl, args.unfolds, args.repeats)
+    with open(args.out, "a", encoding="utf-8") as f:
         for r in records:
             f.write(json.dumps(r) + "\n")
+    if args.json:
+        for r in records:
+            print(json.dumps(r))
+        return
+    print(f"LTC step, semi-implicit, {args.unfolds} unfold(s) a tick, float32; {jax_device_name()}")
+    print_table(records, args.impl)
     print(f"appended {len(records)} records to {args.out}")
 
 

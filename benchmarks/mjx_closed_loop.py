@@ -58,25 +58,34 @@ def _measure(robot: str, batch: int, ticks: int, repeats: int, substeps: int, in
                 "jax": jax.__version__,
             }
         )
+    by_impl = {r["impl"]: r for r in rows}
     for row in rows[1:]:
         row["ratio_to_bare"] = row["env_steps_per_s"] / rows[0]["env_steps_per_s"]
+        if "bare_replay" in by_impl and row["impl"] != "bare_replay":
+            row["ratio_to_replay"] = (
+                row["env_steps_per_s"] / by_impl["bare_replay"]["env_steps_per_s"]
+            )
     return rows
 
 
 def _bare(start, substeps: int, ticks: int, ctrl):
-    """Bare MJX: ``substeps`` ``mjx.step`` a tick at the constant ``ctrl``, vmapped over the inputs;
-    ``start(input)`` gives the (model, data) to step."""
+    """Bare MJX: ``substeps`` ``mjx.step`` a tick at the control ``ctrl``, vmapped over the inputs;
+    ``start(input)`` gives the (model, data) to step. ``ctrl`` is one constant control, or a
+    function of the input giving the controls of every tick, shape (ticks, nu), replayed in order."""
 
     @jax.jit
     def run(inputs):
         def one(x):
             model, data = start(x)
-            data = data.replace(ctrl=ctrl)
 
-            def tick(d, _):
+            def tick(d, u):
+                d = d.replace(ctrl=u)
                 return jax.lax.fori_loop(0, substeps, lambda _, x: mjx.step(model, x), d), None
 
-            data, _ = jax.lax.scan(tick, data, None, length=ticks)
+            if callable(ctrl):
+                data, _ = jax.lax.scan(tick, data, ctrl(x))
+            else:
+                data, _ = jax.lax.scan(lambda d, _: tick(d, ctrl), data, None, length=ticks)
             return data.qpos[0]
 
         return jax.vmap(one)(inputs)
@@ -115,11 +124,18 @@ def _rover(batch: int, ticks: int, repeats: int) -> list[dict]:
 
 def arm_loops(batch: int, ticks: int, split: bool = False):
     """``(substeps, inputs, [(impl, jitted fn)])`` of the arm: the 49-neuron pick-and-place
-    controller in ``"grip"`` mode + the MJX arm (IK, contacts, observations, cost) against bare MJX
-    holding the start pose; with ``split`` also ``env_only``: the arm's step at a constant (zero)
-    command, no controller."""
+    controller in ``"grip"`` mode + the MJX arm (IK, contacts, observations, cost) against bare MJX.
+
+    Two bare baselines: ``bare_mjx`` holds the start pose (the arm still, the cube on the table),
+    ``bare_replay`` replays the actuator targets the closed loop produced in each scene (recorded in
+    an untimed call), so the physics does the same work (the same motion, the same grasp contacts)
+    with no controller and no environment code. With ``split`` also ``env_only``: the arm's step at
+    a constant (zero) command, no controller."""
     from wormjax.envs.arm import ACTION_SIZES
-    from wormjax.experiments.mjx_arm import MjxArmTask, arm_closed_loop
+    from wormjax.experiments.mjx_arm import (
+        MjxArmTask,
+        arm_closed_loop,
+    )
 
     task = MjxArmTask.build(stage="mjx", scenes=1)
     sim = task.simulator("mjx")
@@ -128,28 +144,39 @@ def arm_loops(batch: int, ticks: int, split: bool = False):
     keys = jax.random.split(jax.random.key(0), batch)
 
     @jax.jit
-    def run_closed(keys):
+    def record_targets(keys):
+        record = lambda k: arm_closed_loop(task.controller, params, sim, k, ticks, record=True)  # noqa: E731
+        return jax.vmap(lambda k: record(k)[1]["target"])(keys)
+
+    inputs = (keys, jax.block_until_ready(record_targets(keys)).astype(jnp.float32))
+
+    @jax.jit
+    def run_closed(inputs):
         return jax.vmap(lambda k: arm_closed_loop(task.controller, params, sim, k, ticks).cost)(
-            keys
+            inputs[0]
         )
 
-    # Both sides reset inside their jit (one forward pass each, not a tick).
+    # Every side resets inside its jit (one forward pass each, not a tick).
+    start = lambda x: (env.model, sim.reset(x[0]).data)  # noqa: E731
     ctrl = sim.reset(keys[0]).target.astype(jnp.float32)
-    run_bare = _bare(lambda k: (env.model, sim.reset(k).data), env.substeps, ticks, ctrl)
-    fns = [("bare_mjx", run_bare), ("closed_loop", run_closed)]
+    fns = [
+        ("bare_mjx", _bare(start, env.substeps, ticks, ctrl)),
+        ("bare_replay", _bare(start, env.substeps, ticks, lambda x: x[1])),
+        ("closed_loop", run_closed),
+    ]
     if split:
         zero = jnp.zeros(ACTION_SIZES[task.config.action_mode], jnp.float32)
 
         @jax.jit
-        def run_env(keys):
+        def run_env(inputs):
             def one(k):
-                tick = lambda s, _: (sim.step(s, zero), None)
+                tick = lambda s, _: (sim.step(s, zero), None)  # noqa: E731
                 return jax.lax.scan(tick, sim.reset(k), None, length=ticks)[0].cost
 
-            return jax.vmap(one)(keys)
+            return jax.vmap(one)(inputs[0])
 
         fns.insert(1, ("env_only", run_env))
-    return env.substeps, keys, fns
+    return env.substeps, inputs, fns
 
 
 def _arm(batch: int, ticks: int, repeats: int, split: bool = False) -> list[dict]:
@@ -179,8 +206,9 @@ def main() -> None:
         if not args.json:
             bare = new[0]
             others = ", ".join(
-                f"{r['impl']} {r['env_steps_per_s']:.4g} ({r['ratio_to_bare']:.1%} of bare, first "
-                f"call {r['first_call_s']:.1f} s)"
+                f"{r['impl']} {r['env_steps_per_s']:.4g} ({r['ratio_to_bare']:.1%} of bare"
+                + (f", {r['ratio_to_replay']:.1%} of replay" if "ratio_to_replay" in r else "")
+                + f", first call {r['first_call_s']:.1f} s)"
                 for r in new[1:]
             )
             print(

@@ -166,3 +166,34 @@ def test_wrong_state_shape_is_a_clear_error(opt1):
     st, p = opt1
     with pytest.raises(ValueError, match="28 neurons"):
         ltc_step(st, p, jnp.zeros(27), None, 0.01)
+
+
+def test_per_neuron_sigmoid_is_bit_identical_when_mu_and_sigma_are_shared():
+    from wormjax.dynamics import shared_sigmoid_problems
+
+    st, p = compile_circuit(read_bnn(authors_file("opt_1.bnn")))
+    assert shared_sigmoid_problems(st, p) == []
+    w = p.w[:, None] * jnp.linspace(0.5, 1.5, 7)[None, :]
+    q = type(p)(**{**p.__dict__, "w": w})
+    v = jnp.full((st.n_neurons, 7), -35.0)  # near mu, where the sigmoids are not ~0
+    u = jnp.full((st.n_inputs, 7), -30.0)
+    for unfolds in (1, 6):
+        a = ltc_step(st, q, v, u, 0.01, Solver(unfolds=unfolds))
+        b = ltc_step(st, q, v, u, 0.01, Solver(unfolds=unfolds, sigmoid="per_neuron"))
+        np.testing.assert_array_equal(np.asarray(a), np.asarray(b))
+    # A neuron whose outgoing synapses differ in mu is reported (by name), and the results differ.
+    pre = np.asarray(st.syn_pre)
+    neuron = int(pre[np.argmax([np.sum(pre == n) for n in pre])])  # one with several synapses
+    last = int(np.flatnonzero(pre == neuron)[-1])
+    r = type(p)(**{**q.__dict__, "mu_mv": q.mu_mv.at[last].set(-30.0)})
+    assert shared_sigmoid_problems(st, r) == [
+        f"{st.names[neuron]}: its outgoing synapses differ in mu_mv"
+    ]
+    a = ltc_step(st, r, v, u, 0.01, Solver())
+    b = ltc_step(st, r, v, u, 0.01, Solver(sigmoid="per_neuron"))
+    assert not np.array_equal(np.asarray(a), np.asarray(b))
+
+
+def test_solver_rejects_an_unknown_sigmoid():
+    with pytest.raises(ValueError, match="sigmoid"):
+        Solver(sigmoid="per_axon")

@@ -2,12 +2,14 @@
 
 from wormjax.dynamics.ltc import (
     AGGREGATIONS,
+    SIGMOIDS,
     SOLVERS,
     Solver,
     clamp_constants,
     force_inputs,
     ltc_step,
     reset_potentials,
+    shared_sigmoid_problems,
     sigmoid_conductance,
     simulate,
     vector_field,
@@ -15,12 +17,14 @@ from wormjax.dynamics.ltc import (
 
 __all__ = [
     "AGGREGATIONS",
+    "SIGMOIDS",
     "SOLVERS",
     "Solver",
     "clamp_constants",
     "force_inputs",
     "ltc_step",
     "reset_potentials",
+    "shared_sigmoid_problems",
     "sigmoid_conductance",
     "simulate",
     "vector_field",

@@ -47,7 +47,9 @@ from wormjax.circuit.compiled import CircuitParams, CircuitStructure
 __all__ = [
     "SOLVERS",
     "AGGREGATIONS",
+    "SIGMOIDS",
     "Solver",
+    "shared_sigmoid_problems",
     "sigmoid_conductance",
     "vector_field",
     "ltc_step",
@@ -59,6 +61,7 @@ __all__ = [
 
 SOLVERS = ("semi_implicit", "euler", "rk4")
 AGGREGATIONS = ("ordered", "segment_sum")
+SIGMOIDS = ("per_synapse", "per_neuron")
 _MAX_UNROLLED_UNFOLDS = 8
 
 
@@ -75,11 +78,19 @@ class Solver:
             circuits of the paper, see BENCHMARKS.md) or ``"segment_sum"``
             (``jax.ops.segment_sum``, which sums in an unspecified order: on a GPU its scatter-add
             order varies, so a vmapped and a trailing-axis population agree only to rounding there).
+        sigmoid: ``"per_synapse"`` (the default: one sigmoid per chemical synapse, with its own
+            mu and sigma) or ``"per_neuron"`` (one sigmoid per presynaptic neuron, with the mu and
+            sigma of its first outgoing synapse, shared by all of them). ``"per_neuron"`` computes
+            the same numbers, bit for bit, when every synapse leaving a neuron has the same mu and
+            sigma (the authors' model: network-wide constants), in fewer exponentials; check a
+            circuit with :func:`shared_sigmoid_problems` before choosing it, and keep mu and sigma
+            out of training.
     """
 
     method: str = "semi_implicit"
     unfolds: int = 1
     aggregation: str = "ordered"
+    sigmoid: str = "per_synapse"
 
     def __post_init__(self) -> None:
         if self.method not in SOLVERS:
@@ -90,6 +101,8 @@ class Solver:
             raise ValueError(
                 f"Unknown aggregation {self.aggregation!r}; choose one of {AGGREGATIONS}."
             )
+        if self.sigmoid not in SIGMOIDS:
+            raise ValueError(f"Unknown sigmoid {self.sigmoid!r}; choose one of {SIGMOIDS}.")
 
 
 def _rows(x: jax.Array, ndim: int) -> jax.Array:
@@ -140,15 +153,50 @@ def sigmoid_conductance(
     return 1.0 / (1.0 + jnp.exp(-sigma_per_mv * (v_pre_mv - mu_mv)))
 
 
+@functools.lru_cache(maxsize=256)
+def _sigmoid_sources(syn_pre: tuple[int, ...]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(presynaptic neurons in first-use order, the first synapse of each, each synapse's position
+    among those neurons) for one sigmoid per presynaptic neuron."""
+    sources: dict[int, int] = {}
+    for k, pre in enumerate(syn_pre):
+        sources.setdefault(pre, k)
+    position = {pre: j for j, pre in enumerate(sources)}
+    return (
+        np.asarray(list(sources), np.int32),
+        np.asarray(list(sources.values()), np.int32),
+        np.asarray([position[pre] for pre in syn_pre], np.int32),
+    )
+
+
+def shared_sigmoid_problems(structure: CircuitStructure, params: CircuitParams) -> list[str]:
+    """Why ``Solver(sigmoid="per_neuron")`` would change the results for these (concrete)
+    parameters: one line for each neuron whose outgoing synapses differ in mu or sigma; empty when
+    it computes the same numbers as the default."""
+    neurons, first, _ = _sigmoid_sources(structure.syn_pre)
+    pre = np.asarray(structure.syn_pre)
+    problems = []
+    for name in ("mu_mv", "sigma_per_mv"):
+        x = np.asarray(getattr(params, name))
+        for n, f in zip(neurons, first, strict=True):
+            if np.any(x[pre == n] != x[f]):
+                problems.append(f"{structure.names[n]}: its outgoing synapses differ in {name}")
+    return problems
+
+
 def _edge_terms(
-    structure: CircuitStructure, params: CircuitParams, v: jax.Array
+    structure: CircuitStructure, params: CircuitParams, v: jax.Array, sigmoid: str = "per_synapse"
 ) -> tuple[jax.Array, jax.Array]:
     """(conductance, drive) of every directed edge, each shape (edges, *batch), in the combined
     edge order of ``structure.incoming``: chemical synapses (w g(V_pre), w g(V_pre) E_rev), then
     both directions of each gap junction (w, w V_other)."""
     nd, batch = v.ndim, v.shape[1:]
     pre = np.asarray(structure.syn_pre, np.int32)
-    g = sigmoid_conductance(v[pre], _rows(params.mu_mv, nd), _rows(params.sigma_per_mv, nd))
+    if sigmoid == "per_neuron" and len(pre):
+        neurons, first, position = _sigmoid_sources(structure.syn_pre)
+        mu, sigma = params.mu_mv[first], params.sigma_per_mv[first]
+        g = sigmoid_conductance(v[neurons], _rows(mu, nd), _rows(sigma, nd))[position]
+    else:
+        g = sigmoid_conductance(v[pre], _rows(params.mu_mv, nd), _rows(params.sigma_per_mv, nd))
     wg = jnp.broadcast_to(_rows(params.w, nd) * g, (structure.n_synapses,) + batch)
     w2 = _rows(jnp.concatenate([params.gap_w, params.gap_w]), nd)
     src = np.asarray(structure.gap_a + structure.gap_b, np.int32)
@@ -159,11 +207,15 @@ def _edge_terms(
 
 
 def _conductance_and_drive(
-    structure: CircuitStructure, params: CircuitParams, v: jax.Array, aggregation: str
+    structure: CircuitStructure,
+    params: CircuitParams,
+    v: jax.Array,
+    aggregation: str,
+    sigmoid: str = "per_synapse",
 ) -> tuple[jax.Array, jax.Array]:
     """(conductance, drive), each shape (neurons, *batch): C_m dV/dt = drive - conductance * V."""
     nd = v.ndim
-    cond_e, drive_e = _edge_terms(structure, params, v)
+    cond_e, drive_e = _edge_terms(structure, params, v, sigmoid)
     gleak = jnp.broadcast_to(_rows(params.gleak, nd), v.shape)
     leak_drive = jnp.broadcast_to(_rows(params.gleak * params.vleak_mv, nd), v.shape)
     conductance = _accumulate(gleak, cond_e, structure, aggregation)
@@ -172,10 +224,15 @@ def _conductance_and_drive(
 
 
 def vector_field(
-    structure: CircuitStructure, params: CircuitParams, v: jax.Array, aggregation: str = "ordered"
+    structure: CircuitStructure,
+    params: CircuitParams,
+    v: jax.Array,
+    aggregation: str = "ordered",
+    sigmoid: str = "per_synapse",
 ) -> jax.Array:
-    """dV/dt of Eq. 1 in mV/s for potentials ``v`` (mV), shape (neurons, *batch) like ``v``."""
-    conductance, drive = _conductance_and_drive(structure, params, v, aggregation)
+    """dV/dt of Eq. 1 in mV/s for potentials ``v`` (mV), shape (neurons, *batch) like ``v``;
+    ``aggregation`` and ``sigmoid`` as in :class:`Solver`."""
+    conductance, drive = _conductance_and_drive(structure, params, v, aggregation, sigmoid)
     return _divide(drive - conductance * v, _rows(params.cm, v.ndim))
 
 
@@ -231,22 +288,22 @@ def _divide(x: jax.Array, h: jax.Array) -> jax.Array:
 def _substep(
     structure: CircuitStructure, params: CircuitParams, v: jax.Array, h: jax.Array, solver: Solver
 ) -> jax.Array:
-    agg = solver.aggregation
+    agg, sig = solver.aggregation, solver.sigmoid
     if solver.method == "semi_implicit":
         # Same float32 operation order as the authors' Neuron::ComputeV_next:
         #   lhs = Cm/h + G_L (+ each edge's conductance); rhs = V Cm / h + G_L E_L (+ each drive).
         nd = v.ndim
-        cond_e, drive_e = _edge_terms(structure, params, v)
+        cond_e, drive_e = _edge_terms(structure, params, v, sig)
         cm = _rows(params.cm, nd)
         lhs0 = jnp.broadcast_to(_divide(cm, h) + _rows(params.gleak, nd), v.shape)
         rhs0 = _divide(v * cm, h) + _rows(params.gleak * params.vleak_mv, nd)
         v = _accumulate(rhs0, drive_e, structure, agg) / _accumulate(lhs0, cond_e, structure, agg)
     elif solver.method == "euler":
-        v = v + h * vector_field(structure, params, v, agg)
+        v = v + h * vector_field(structure, params, v, agg, sig)
     else:  # rk4
 
         def f(x):
-            return vector_field(structure, params, x, agg)
+            return vector_field(structure, params, x, agg, sig)
 
         k1 = f(v)
         k2 = f(v + 0.5 * h * k1)

@@ -161,9 +161,9 @@ def arm_closed_loop(
     controller, params, sim: Simulator, key, ticks: int, record: bool = False, score=None
 ):
     """The controller driving ``sim`` (the MJX arm or its surrogate) for ``ticks`` ticks from the
-    scene of ``key``: the final state; with ``record`` also per-tick ``obs`` and ``v_mv``; with
-    ``score`` (state -> scalar, applied after every tick) also the sum of the scores, kept in the
-    carry (memory stays per rollout, not per tick)."""
+    scene of ``key``: the final state; with ``record`` also per-tick ``obs``, ``v_mv`` and the
+    actuator ``target``; with ``score`` (state -> scalar, applied after every tick) also the sum of
+    the scores, kept in the carry (memory stays per rollout, not per tick)."""
 
     def tick(carry, _):
         s, v, total = carry
@@ -171,7 +171,7 @@ def arm_closed_loop(
         s = sim.step(s, action)
         if score is not None:
             total = total + score(s)
-        return (s, v, total), ({"obs": s.obs, "v_mv": v} if record else None)
+        return (s, v, total), ({"obs": s.obs, "v_mv": v, "target": s.target} if record else None)
 
     init = (sim.reset(key), controller_init(controller, params), jnp.zeros((), jnp.float32))
     (s, _, total), out = jax.lax.scan(tick, init, None, length=ticks)
