@@ -16,6 +16,9 @@ Implementations, the same semi-implicit step (``--unfolds`` sub-steps a tick), f
   externally set neurons (sensory, pulse, constant) are its inputs, the others its units, each gap
   junction two excitatory synapses (:func:`wormjax.interop.to_ncps_wiring`); one weight set for the
   whole batch (an ``LTCCell`` holds one), ``torch.inference_mode``, on the device JAX uses;
+* ``fused`` (GPU only, not run by default) - :func:`wormjax.dynamics.fused_simulate`: all T ticks in
+  one Pallas kernel, each particle's potentials and weights in registers throughout;
+  ``fused_per_neuron`` the same with one sigmoid per presynaptic neuron;
 * studies (not run by default): ``sparse_per_neuron`` (``sparse`` with one sigmoid per presynaptic
   neuron, ``Solver(sigmoid="per_neuron")``: the same numbers when, as in both networks here, every
   synapse leaving a neuron has the same mu and sigma), ``vmap`` (the sparse step of one particle
@@ -52,7 +55,14 @@ from wormjax.dynamics import Solver, ltc_step, reset_potentials, shared_sigmoid_
 
 DT_S = 0.01
 DEFAULT_IMPLS = ("sparse", "dense", "ncps")
-STUDY_IMPLS = ("sparse_per_neuron", "vmap", "segment_sum", "vmap_segment")
+STUDY_IMPLS = (
+    "fused",
+    "fused_per_neuron",
+    "sparse_per_neuron",
+    "vmap",
+    "segment_sum",
+    "vmap_segment",
+)
 
 
 def load_network(name: str) -> Circuit:
@@ -131,7 +141,20 @@ def jax_rollouts(structure, params, solver: Solver, u: jax.Array):
         body = lambda x, _: (dense_step(W, G, x, u, DT_S), None)  # noqa: E731
         return jax.lax.scan(body, v, None, length=T)[0]
 
+    def fused(sigmoid: str):
+        from wormjax.dynamics.fused import fused_simulate
+
+        s = Solver(solver.method, solver.unfolds, solver.aggregation, sigmoid)
+
+        def run(w, gap_w, v, T):
+            q = type(params)(**{**params.__dict__, "w": w, "gap_w": gap_w})
+            return fused_simulate(structure, q, v, np.asarray(u), DT_S, T, s)
+
+        return jax.jit(run, static_argnums=3)
+
     return {
+        "fused": fused("per_synapse"),
+        "fused_per_neuron": fused("per_neuron"),
         "sparse": sparse("ordered", True),
         "sparse_per_neuron": sparse("ordered", True, "per_neuron"),
         "vmap": sparse("ordered", False),
@@ -141,7 +164,7 @@ def jax_rollouts(structure, params, solver: Solver, u: jax.Array):
     }
 
 
-TRAILING = ("sparse", "sparse_per_neuron", "segment_sum")
+TRAILING = ("sparse", "sparse_per_neuron", "segment_sum", "fused", "fused_per_neuron")
 
 
 def time_call(fn, *args, repeats: int) -> float:
@@ -206,7 +229,9 @@ def measure(network: str, batches, impls, unfolds: int, repeats: int) -> list[di
     solver = Solver("semi_implicit", unfolds)
     v0 = reset_potentials(structure, params)
     u = jnp.full((structure.n_inputs,), -50.0, jnp.float32)
-    if "sparse_per_neuron" in impls and shared_sigmoid_problems(structure, params):
+    if any(i.startswith("fused") for i in impls) and jax.default_backend() != "gpu":
+        raise ValueError("the fused impls need a GPU (on a CPU Pallas only interprets)")
+    if any(i.endswith("per_neuron") for i in impls) and shared_sigmoid_problems(structure, params):
         raise ValueError(f"{network}: {shared_sigmoid_problems(structure, params)}")
     fns = jax_rollouts(structure, params, solver, u)
     common = {
@@ -232,6 +257,11 @@ def measure(network: str, batches, impls, unfolds: int, repeats: int) -> list[di
             err = float(jnp.max(jnp.abs(a - b)))
             if not err < 1e-3:
                 raise RuntimeError(f"{network}: dense and sparse steps differ by {err} mV")
+        for impl in (i for i in impls if i.startswith("fused")):
+            a = fns["sparse"](w.T, gw.T, v.T, 1)
+            err = float(jnp.max(jnp.abs(fns[impl](w.T, gw.T, v.T, 1) - a)))
+            if not err < 1e-3:
+                raise RuntimeError(f"{network}: {impl} and sparse steps differ by {err} mV")
         for impl in impls:
             if impl == "ncps":
                 ncps_ticks = int(max(5, min(200, 2**17 // batch)))

@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import sys
 import time
 from pathlib import Path
 
@@ -43,6 +44,11 @@ def _measure(robot: str, batch: int, ticks: int, repeats: int, substeps: int, in
             t0 = time.perf_counter()
             jax.block_until_ready(fn(inputs))
             best = min(best, time.perf_counter() - t0)
+        print(
+            f"  {robot} batch {batch} {impl}: first call {compile_s:.1f} s, best {best:.3f} s",
+            file=sys.stderr,
+            flush=True,
+        )
         rows.append(
             {
                 "benchmark": "mjx_closed_loop",
@@ -203,6 +209,9 @@ def main() -> None:
         kw = {"split": True} if args.split else {}
         new = ROBOTS[args.robot](b, args.ticks, args.repeats, **kw)
         rows += new
+        with open(args.out, "a", encoding="utf-8") as f:  # each batch as it ends
+            for r in new:
+                f.write(json.dumps(r) + "\n")
         if not args.json:
             bare = new[0]
             others = ", ".join(
@@ -216,9 +225,6 @@ def main() -> None:
                 f"{bare['first_call_s']:.1f} s), {others}; {bare['device']}",
                 flush=True,
             )
-    with open(args.out, "a", encoding="utf-8") as f:
-        for r in rows:
-            f.write(json.dumps(r) + "\n")
     if args.json:
         for r in rows:
             print(json.dumps(r))

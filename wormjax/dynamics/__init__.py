@@ -1,5 +1,6 @@
 """Pure-JAX dynamics of LTC circuits (Eq. 1 of the paper)."""
 
+from wormjax.dynamics.fused import fused_simulate
 from wormjax.dynamics.ltc import (
     AGGREGATIONS,
     SIGMOIDS,
@@ -22,6 +23,7 @@ __all__ = [
     "Solver",
     "clamp_constants",
     "force_inputs",
+    "fused_simulate",
     "ltc_step",
     "reset_potentials",
     "shared_sigmoid_problems",

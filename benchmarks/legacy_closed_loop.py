@@ -1,0 +1,150 @@
+"""Particle-steps per second of the legacy parking closed loop: LTC network + kinematic rover + cost.
+
+One particle-step is one 10 ms tick of one particle of the authors' ``opt_1.bnn`` in the authors'
+closed loop (:func:`wormjax.legacy.park_rollout`: the network step, the sensor and motor maps, the
+delayed command queues, the kinematic rover and the Eq. 2 cost), 2,200 ticks an evaluation, every
+particle with its own weights on the trailing axis, as the memetic search evaluates a population.
+
+Variants, each measured in the same run:
+
+* ``sigmoid``: ``per_synapse`` (the default solver) or ``per_neuron`` (one sigmoid per presynaptic
+  neuron; the same numbers here, since the authors' mu and sigma are network-wide);
+* ``chunk``: 0 evaluates the whole batch as one array; C > 0 evaluates it C particles at a time
+  (``lax.map`` over chunks), so the working set stays in cache on a CPU;
+* ``devices``: the batch split over this many devices (on a CPU, host devices made with
+  ``--cpu-devices``, one per core: XLA runs each device's part on its own thread).
+
+Usage: python benchmarks/legacy_closed_loop.py [--batch 256 1024 4096] [--chunk 0 256]
+       [--sigmoid per_synapse per_neuron] [--cpu-devices 2] [--json]
+
+The authors' C++ on the 2-core dev machine (the speed issue's own measurement, not repeated here):
+about 1 ms for one 2,200-step evaluation of opt_1 on one thread (1.9-2.3M particle-steps/s a core)
+and about 4.6M particle-steps/s inside their 2-thread optimiser.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+
+if __name__ == "__main__" and "--cpu-devices" in sys.argv:  # before jax is imported
+    n = sys.argv[sys.argv.index("--cpu-devices") + 1]
+    os.environ["XLA_FLAGS"] = (
+        os.environ.get("XLA_FLAGS", "") + f" --xla_force_host_platform_device_count={n}"
+    )
+
+import json  # noqa: E402
+import time  # noqa: E402
+from pathlib import Path  # noqa: E402
+
+import jax  # noqa: E402
+import jax.numpy as jnp  # noqa: E402
+from jax.sharding import NamedSharding, PartitionSpec  # noqa: E402
+
+from wormjax.circuit import compile_circuit  # noqa: E402
+from wormjax.data import authors_file, robot_trace_path  # noqa: E402
+from wormjax.dynamics import Solver  # noqa: E402
+from wormjax.io import read_bnn  # noqa: E402
+from wormjax.legacy import bind_park, park_rollout, park_schedule, read_trace  # noqa: E402
+from wormjax.optim.sharding import PARTICLES, population_mesh  # noqa: E402
+
+
+def rollout_fn(structure, params, schedule, solver: Solver, chunk: int, devices: int):
+    """Jitted ``w (synapses, batch) -> costs (batch,)``."""
+
+    def costs(w):
+        q = type(params)(**{**params.__dict__, "w": w})
+        return park_rollout(structure, q, schedule, solver=solver)[0]
+
+    def chunked(w):
+        if not chunk or w.shape[1] <= chunk:
+            return costs(w)
+        n = w.shape[1] // chunk
+        blocks = w.reshape(w.shape[0], n, chunk).transpose(1, 0, 2)  # (n, synapses, chunk)
+        return jax.lax.map(costs, blocks).reshape(-1)
+
+    if devices <= 1:
+        return jax.jit(chunked), None
+    mesh = population_mesh(devices)
+    split = NamedSharding(mesh, PartitionSpec(None, PARTICLES))
+    out = NamedSharding(mesh, PartitionSpec(PARTICLES))
+    # Each device evaluates its own particles: shard_map keeps the rollout per device.
+    fn = jax.shard_map(chunked, mesh=mesh, in_specs=PartitionSpec(None, PARTICLES),
+                       out_specs=PartitionSpec(PARTICLES))  # fmt: skip
+    return jax.jit(fn, in_shardings=split, out_shardings=out), split
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--batch", type=int, nargs="+", default=[256, 1024, 4096])
+    parser.add_argument("--chunk", type=int, nargs="+", default=[0, 256])
+    parser.add_argument(
+        "--sigmoid",
+        nargs="+",
+        default=["per_synapse", "per_neuron"],
+        choices=("per_synapse", "per_neuron"),
+    )
+    parser.add_argument("--devices", type=int, nargs="+", default=None,
+                        help="device counts to compare (default: 1 and all)")  # fmt: skip
+    parser.add_argument("--cpu-devices", type=int, default=0, help="host devices to create (CPU)")
+    parser.add_argument("--repeats", type=int, default=3)
+    parser.add_argument("--json", action="store_true")
+    parser.add_argument("--out", default=str(Path(__file__).with_name("results.jsonl")))
+    args = parser.parse_args()
+
+    structure, params = compile_circuit(bind_park(read_bnn(authors_file("opt_1.bnn"))))
+    schedule = park_schedule(read_trace(robot_trace_path()))
+    ticks = schedule.n_steps
+    dev = jax.devices()[0]
+    device = f"{dev.platform}:{getattr(dev, 'device_kind', '')} ({os.cpu_count()} cores)"
+    device_counts = args.devices or sorted({1, jax.device_count()})
+    if not args.json:
+        print(f"legacy closed loop, opt_1, {ticks} ticks an evaluation; {device}, "
+              f"{jax.device_count()} device(s), jax {jax.__version__}")  # fmt: skip
+        print(f"{'batch':>6} {'sigmoid':>12} {'chunk':>6} {'devices':>7} {'particle-steps/s':>17}")
+    records = []
+    for batch in args.batch:
+        w = params.w[:, None] * jax.random.uniform(
+            jax.random.key(batch), (params.w.shape[0], batch), minval=0.9, maxval=1.1
+        )
+        reference = None
+        for sigmoid in args.sigmoid:
+            for chunk in args.chunk:
+                for devices in device_counts:
+                    if chunk and (chunk >= batch or batch % (chunk * devices)):
+                        continue
+                    fn, sharding = rollout_fn(
+                        structure, params, schedule, Solver(sigmoid=sigmoid), chunk, devices
+                    )
+                    x = w if sharding is None else jax.device_put(w, sharding)
+                    cost = jax.block_until_ready(fn(x))
+                    if reference is None:
+                        reference = cost
+                    elif not bool(jnp.all(cost == reference)):  # every variant: the same numbers
+                        raise RuntimeError(f"batch {batch}: {sigmoid}/{chunk}/{devices} differs")
+                    best = float("inf")
+                    for _ in range(args.repeats):
+                        t0 = time.perf_counter()
+                        jax.block_until_ready(fn(x))
+                        best = min(best, time.perf_counter() - t0)
+                    rate = batch * ticks / best
+                    records.append(
+                        {"benchmark": "legacy_closed_loop", "network": "opt_1", "batch": batch,
+                         "sigmoid": sigmoid, "chunk": chunk, "devices": devices, "ticks": ticks,
+                         "seconds": best, "particle_steps_per_s": rate, "device": device,
+                         "jax": jax.__version__}
+                    )  # fmt: skip
+                    if not args.json:
+                        print(f"{batch:>6} {sigmoid:>12} {chunk:>6} {devices:>7} {rate:>17.4g}",
+                              flush=True)  # fmt: skip
+    with open(args.out, "a", encoding="utf-8") as f:
+        for r in records:
+            f.write(json.dumps(r) + "\n")
+    if args.json:
+        for r in records:
+            print(json.dumps(r))
+
+
+if __name__ == "__main__":
+    main()
