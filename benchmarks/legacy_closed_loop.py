@@ -71,7 +71,7 @@ def rollout_fn(structure, params, schedule, solver: Solver, chunk: int, devices:
     out = NamedSharding(mesh, PartitionSpec(PARTICLES))
     # Each device evaluates its own particles: shard_map keeps the rollout per device.
     fn = jax.shard_map(chunked, mesh=mesh, in_specs=PartitionSpec(None, PARTICLES),
-                       out_specs=PartitionSpec(PARTICLES))  # fmt: skip
+                       out_specs=PartitionSpec(PARTICLES), check_vma=False)  # fmt: skip
     return jax.jit(fn, in_shardings=split, out_shardings=out), split
 
 
