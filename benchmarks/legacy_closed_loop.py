@@ -11,11 +11,12 @@ Variants, each measured in the same run:
   neuron; the same numbers here, since the authors' mu and sigma are network-wide);
 * ``chunk``: 0 evaluates the whole batch as one array; C > 0 evaluates it C particles at a time
   (``lax.map`` over chunks), so the working set stays in cache on a CPU;
-* ``devices``: the batch split over this many devices (on a CPU, host devices made with
-  ``--cpu-devices``, one per core: XLA runs each device's part on its own thread).
+* ``devices``: the batch split over this many devices (on a CPU, one host device per core,
+  :func:`wormjax.optim.sharding.one_cpu_device_per_core`: XLA runs each device's part on its own
+  thread).
 
 Usage: python benchmarks/legacy_closed_loop.py [--batch 256 1024 4096] [--chunk 0 256]
-       [--sigmoid per_synapse per_neuron] [--cpu-devices 2] [--json]
+       [--sigmoid per_synapse per_neuron] [--devices 1 2] [--json]
 
 The authors' C++ on the 2-core dev machine (the speed issue's own measurement, not repeated here):
 about 1 ms for one 2,200-step evaluation of opt_1 on one thread (1.9-2.3M particle-steps/s a core)
@@ -25,29 +26,21 @@ and about 4.6M particle-steps/s inside their 2-thread optimiser.
 from __future__ import annotations
 
 import argparse
+import json
 import os
-import sys
+import time
+from pathlib import Path
 
-if __name__ == "__main__" and "--cpu-devices" in sys.argv:  # before jax is imported
-    n = sys.argv[sys.argv.index("--cpu-devices") + 1]
-    os.environ["XLA_FLAGS"] = (
-        os.environ.get("XLA_FLAGS", "") + f" --xla_force_host_platform_device_count={n}"
-    )
+import jax
+import jax.numpy as jnp
+from jax.sharding import NamedSharding, PartitionSpec
 
-import json  # noqa: E402
-import time  # noqa: E402
-from pathlib import Path  # noqa: E402
-
-import jax  # noqa: E402
-import jax.numpy as jnp  # noqa: E402
-from jax.sharding import NamedSharding, PartitionSpec  # noqa: E402
-
-from wormjax.circuit import compile_circuit  # noqa: E402
-from wormjax.data import authors_file, robot_trace_path  # noqa: E402
-from wormjax.dynamics import Solver  # noqa: E402
-from wormjax.io import read_bnn  # noqa: E402
-from wormjax.legacy import bind_park, park_rollout, park_schedule, read_trace  # noqa: E402
-from wormjax.optim.sharding import PARTICLES, population_mesh  # noqa: E402
+from wormjax.circuit import compile_circuit
+from wormjax.data import authors_file, robot_trace_path
+from wormjax.dynamics import Solver
+from wormjax.io import read_bnn
+from wormjax.legacy import bind_park, park_rollout, park_schedule, read_trace
+from wormjax.optim.sharding import PARTICLES, one_cpu_device_per_core, population_mesh
 
 
 def rollout_fn(structure, params, schedule, solver: Solver, chunk: int, devices: int):
@@ -87,11 +80,11 @@ def main() -> None:
     )
     parser.add_argument("--devices", type=int, nargs="+", default=None,
                         help="device counts to compare (default: 1 and all)")  # fmt: skip
-    parser.add_argument("--cpu-devices", type=int, default=0, help="host devices to create (CPU)")
     parser.add_argument("--repeats", type=int, default=3)
     parser.add_argument("--json", action="store_true")
     parser.add_argument("--out", default=str(Path(__file__).with_name("results.jsonl")))
     args = parser.parse_args()
+    one_cpu_device_per_core()
 
     structure, params = compile_circuit(bind_park(read_bnn(authors_file("opt_1.bnn"))))
     schedule = park_schedule(read_trace(robot_trace_path()))

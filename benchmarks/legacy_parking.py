@@ -6,7 +6,7 @@ target (or "-" if it does not within the limit), and the best cost at the limit.
 ``benchmarks/results.jsonl``.
 
 Usage: python benchmarks/legacy_parking.py [--seeds 0 1 2 3 4] [--limit-s 60] [--target 0.0845]
-       [--set memetic.pop_size=2048 ...]
+       [--set memetic.pop_size=2048 --set experiment.devices=2 ...]
 """
 
 from __future__ import annotations
@@ -20,8 +20,8 @@ import jax
 import numpy as np
 
 from wormjax.experiments.config import load_config
-from wormjax.experiments.runner import _initial_state, build_task
-from wormjax.optim import memetic
+from wormjax.experiments.runner import _initial_state, build_task, compile_memetic_round
+from wormjax.optim.sharding import one_cpu_device_per_core
 
 CONFIG = Path(__file__).parent.parent / "experiments" / "legacy_parking.toml"
 
@@ -35,6 +35,7 @@ def main() -> None:
     parser.add_argument("--out", default=str(Path(__file__).with_name("results.jsonl")))
     parser.add_argument("--label", default="")
     args = parser.parse_args()
+    one_cpu_device_per_core()  # so that --set experiment.devices=2 can use both cores of a CPU
     device = jax.devices()[0]
     machine = f"{device.platform}:{getattr(device, 'device_kind', '')}, jax {jax.__version__}"
     print(f"legacy parking from random weights, {machine}, overrides {args.set}")
@@ -45,12 +46,8 @@ def main() -> None:
     for seed in args.seeds:
         cfg = load_config(CONFIG, args.set + [f"experiment.seed={seed}"])
         task = build_task(cfg)
-        mc = cfg.memetic.optimizer_config()
-        state = _initial_state(task, cfg)
         t0 = time.perf_counter()
-        step = (
-            jax.jit(lambda s: memetic.run_round(s, task.population_cost, mc)).lower(state).compile()
-        )
+        state, step = compile_memetic_round(task, _initial_state(task, cfg), cfg)
         compile_s = time.perf_counter() - t0
         t0 = time.perf_counter()
         hit = None

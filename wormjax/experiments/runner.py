@@ -159,6 +159,23 @@ def build_task(config: ExperimentConfig):
     return LegacyParkingTask.build(circuit, trace)
 
 
+def compile_memetic_round(task, state, config: ExperimentConfig):
+    """``(state, round_fn)``: the memetic state placed on ``experiment.devices`` devices (split
+    along the particles, :mod:`wormjax.optim.sharding`; as it is for one device) and one memetic
+    round of ``task`` compiled for it (``round_fn(state) -> state``)."""
+    mc = config.memetic.optimizer_config()
+    jit_kw = {}
+    if config.experiment.devices != 1:
+        from wormjax.optim.sharding import memetic_shardings, population_mesh, shard_state
+
+        mesh = population_mesh(config.experiment.devices)
+        state = shard_state(state, mesh)
+        shardings = memetic_shardings(mesh)
+        jit_kw = dict(in_shardings=(shardings,), out_shardings=shardings)
+    round_fn = jax.jit(lambda s: memetic.run_round(s, task.population_cost, mc), **jit_kw)
+    return state, round_fn.lower(state).compile()
+
+
 def _initial_state(task: LegacyParkingTask, config: ExperimentConfig) -> memetic.MemeticState:
     mc = config.memetic.optimizer_config()
     key = jax.random.key(config.experiment.seed)
@@ -248,19 +265,7 @@ def run_experiment(
     # ---- memetic phase --------------------------------------------------------------------------
     if e.mode in ("memetic", "memetic+gradient") and phase == 0:
         t0 = time.perf_counter()
-        jit_kw = {}
-        if e.devices != 1:  # the population split over devices (wormjax.optim.sharding)
-            from wormjax.optim.sharding import memetic_shardings, population_mesh, shard_state
-
-            mesh = population_mesh(e.devices)
-            state = shard_state(state, mesh)
-            shardings = memetic_shardings(mesh)
-            jit_kw = dict(in_shardings=(shardings,), out_shardings=shardings)
-        round_fn = (
-            jax.jit(lambda s: memetic.run_round(s, task.population_cost, mc), **jit_kw)
-            .lower(state)
-            .compile()
-        )
+        state, round_fn = compile_memetic_round(task, state, config)
         times["compile_s"] += time.perf_counter() - t0
         t_search = time.perf_counter()
         bar = _progress(config.memetic.max_rounds, config.output.progress, "memetic")

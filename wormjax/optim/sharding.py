@@ -17,6 +17,7 @@ from one process; a per-host build (``jax.make_array_from_process_local_data``) 
 from __future__ import annotations
 
 import dataclasses
+import os
 
 import jax
 import numpy as np
@@ -24,12 +25,33 @@ from jax.sharding import Mesh, NamedSharding, PartitionSpec
 
 from wormjax.optim.memetic import MemeticState
 
-__all__ = ["PARTICLES", "population_mesh", "memetic_shardings", "shard_state"]
+__all__ = [
+    "PARTICLES",
+    "one_cpu_device_per_core",
+    "population_mesh",
+    "memetic_shardings",
+    "shard_state",
+]
 
 PARTICLES = "particles"
 """Name of the mesh axis the particles are split along."""
 _PER_PARTICLE = ("population", "cost")
 """The state's fields with a leading particle axis (the rest are replicated)."""
+
+
+def one_cpu_device_per_core() -> None:
+    """Ask XLA for one host (CPU) device per core, unless ``XLA_FLAGS`` already sets a count.
+
+    On a CPU JAX has one device by default and one computation runs mostly on one core; with a
+    device per core a population split over them (``experiment.devices``) uses every core, about
+    2x on the 2-core dev machine (BENCHMARKS.md). XLA reads the flag when JAX creates its backends,
+    so call this before the first computation (the CLI does); later calls change nothing. Devices
+    other than the CPU are unaffected.
+    """
+    flags = os.environ.get("XLA_FLAGS", "")
+    if "xla_force_host_platform_device_count" not in flags:
+        cores = os.cpu_count() or 1
+        os.environ["XLA_FLAGS"] = f"{flags} --xla_force_host_platform_device_count={cores}".strip()
 
 
 def population_mesh(n_devices: int = 0) -> Mesh:
