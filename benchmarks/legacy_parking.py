@@ -6,7 +6,7 @@ target (or "-" if it does not within the limit), and the best cost at the limit.
 ``benchmarks/results.jsonl``.
 
 Usage: python benchmarks/legacy_parking.py [--seeds 0 1 2 3 4] [--limit-s 60] [--target 0.0845]
-       [--set memetic.pop_size=2048 --set experiment.devices=2 ...]
+       [--set memetic.pop_size=2048 ...]
 """
 
 from __future__ import annotations
@@ -21,7 +21,6 @@ import numpy as np
 
 from wormjax.experiments.config import load_config
 from wormjax.experiments.runner import _initial_state, build_task, compile_memetic_round
-from wormjax.optim.sharding import one_cpu_device_per_core
 
 CONFIG = Path(__file__).parent.parent / "experiments" / "legacy_parking.toml"
 
@@ -35,7 +34,6 @@ def main() -> None:
     parser.add_argument("--out", default=str(Path(__file__).with_name("results.jsonl")))
     parser.add_argument("--label", default="")
     args = parser.parse_args()
-    one_cpu_device_per_core()  # so that --set experiment.devices=2 can use both cores of a CPU
     device = jax.devices()[0]
     machine = f"{device.platform}:{getattr(device, 'device_kind', '')}, jax {jax.__version__}"
     print(f"legacy parking from random weights, {machine}, overrides {args.set}")

@@ -3,8 +3,8 @@
 from __future__ import annotations
 
 from wormjax.experiments.config import ExperimentConfig
+from wormjax.experiments.memory import rollout_memory
 from wormjax.experiments.runner import build_task
-from wormjax.legacy.memory import rollout_memory
 
 
 def test_rollout_memory_is_flat_in_the_horizon_without_a_trajectory():

@@ -22,12 +22,6 @@ The ``bnn simulate`` and ``bnn park`` commands reproduce the authors' float32 si
 compiled without fused multiply-add, so on x86-64 these commands tell XLA not to use FMA
 (``--xla_cpu_max_isa=AVX``) unless ``XLA_FLAGS`` already sets ``xla_cpu_max_isa`` or ``--allow-fma``
 is given; with FMA the results differ from the authors' by float32 rounding (see README).
-
-On a CPU, JAX has one device by default, and one XLA computation runs mostly on one core. The CLI
-asks for one host device per core (``--xla_force_host_platform_device_count``, unless ``XLA_FLAGS``
-already sets it), so ``experiment.devices = 2`` splits a population over two cores the way it splits
-one over two GPUs (BENCHMARKS.md: about 2x on the 2-core dev machine). With the default
-``experiment.devices = 1`` nothing changes.
 """
 
 from __future__ import annotations
@@ -743,9 +737,6 @@ def main(argv: Sequence[str] | None = None) -> int:
     if hasattr(signal, "SIGPIPE"):  # `wormjax bnn info FILE | head` ends quietly
         signal.signal(signal.SIGPIPE, signal.SIG_DFL)
     args = _parser().parse_args(argv)
-    from wormjax.optim.sharding import one_cpu_device_per_core
-
-    one_cpu_device_per_core()
     if os.environ.get("WORMJAX_DISTRIBUTED") == "1":  # multi-host: see wormjax.optim.sharding
         import jax
 

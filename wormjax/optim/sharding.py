@@ -43,10 +43,16 @@ def one_cpu_device_per_core() -> None:
     """Ask XLA for one host (CPU) device per core, unless ``XLA_FLAGS`` already sets a count.
 
     On a CPU JAX has one device by default and one computation runs mostly on one core; with a
-    device per core a population split over them (``experiment.devices``) uses every core, about
-    2x on the 2-core dev machine (BENCHMARKS.md). XLA reads the flag when JAX creates its backends,
-    so call this before the first computation (the CLI does); later calls change nothing. Devices
-    other than the CPU are unaffected.
+    device per core, work split over them with no collective inside (``shard_map`` of a population
+    evaluation, as ``benchmarks/legacy_closed_loop.py`` does) uses every core: about 2x on the
+    2-core dev machine (BENCHMARKS.md). XLA reads the flag when JAX creates its backends, so call
+    this before the first computation; later calls change nothing. Devices other than the CPU are
+    unaffected.
+
+    Caution: a whole memetic round split over host devices (``experiment.devices = 2`` on a CPU)
+    contains XLA collectives (the elite selection gathers the costs), and on the 2-core dev machine
+    XLA's in-process CPU collectives stalled in 3 of 5 such runs (one device's thread never reached
+    an all-gather; XLA ends the process after 40 s). The CLI therefore does not call this.
     """
     flags = os.environ.get("XLA_FLAGS", "")
     if "xla_force_host_platform_device_count" not in flags:
