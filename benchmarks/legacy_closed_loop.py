@@ -10,7 +10,8 @@ Variants, each measured in the same run:
 * ``sigmoid``: ``per_synapse`` (the default solver) or ``per_neuron`` (one sigmoid per presynaptic
   neuron; the same numbers here, since the authors' mu and sigma are network-wide);
 * ``chunk``: 0 evaluates the whole batch as one array; C > 0 evaluates it C particles at a time
-  (``lax.map`` over chunks), so the working set stays in cache on a CPU;
+  (``lax.map`` over chunks), so the working set stays in cache on a CPU
+  (:func:`wormjax.optim.sharding.split_population`);
 * ``devices``: the batch split over this many devices (on a CPU, one host device per core,
   :func:`wormjax.optim.sharding.one_cpu_device_per_core`: XLA runs each device's part on its own
   thread).
@@ -40,32 +41,26 @@ from wormjax.data import authors_file, robot_trace_path
 from wormjax.dynamics import Solver
 from wormjax.io import read_bnn
 from wormjax.legacy import bind_park, park_rollout, park_schedule, read_trace
-from wormjax.optim.sharding import PARTICLES, one_cpu_device_per_core, population_mesh
+from wormjax.optim.sharding import (
+    PARTICLES,
+    one_cpu_device_per_core,
+    population_mesh,
+    split_population,
+)
 
 
 def rollout_fn(structure, params, schedule, solver: Solver, chunk: int, devices: int):
-    """Jitted ``w (synapses, batch) -> costs (batch,)``."""
+    """Jitted ``w (synapses, batch) -> costs (batch,)``, and the input sharding (or None)."""
 
     def costs(w):
         q = type(params)(**{**params.__dict__, "w": w})
         return park_rollout(structure, q, schedule, solver=solver)[0]
 
-    def chunked(w):
-        if not chunk or w.shape[1] <= chunk:
-            return costs(w)
-        n = w.shape[1] // chunk
-        blocks = w.reshape(w.shape[0], n, chunk).transpose(1, 0, 2)  # (n, synapses, chunk)
-        return jax.lax.map(costs, blocks).reshape(-1)
-
-    if devices <= 1:
-        return jax.jit(chunked), None
-    mesh = population_mesh(devices)
-    split = NamedSharding(mesh, PartitionSpec(None, PARTICLES))
-    out = NamedSharding(mesh, PartitionSpec(PARTICLES))
-    # Each device evaluates its own particles: shard_map keeps the rollout per device.
-    fn = jax.shard_map(chunked, mesh=mesh, in_specs=PartitionSpec(None, PARTICLES),
-                       out_specs=PartitionSpec(PARTICLES), check_vma=False)  # fmt: skip
-    return jax.jit(fn, in_shardings=split, out_shardings=out), split
+    mesh = population_mesh(devices) if devices > 1 else None
+    fn = jax.jit(split_population(costs, mesh, chunk))
+    if mesh is None:
+        return fn, None
+    return fn, NamedSharding(mesh, PartitionSpec(None, PARTICLES))
 
 
 def main() -> None:

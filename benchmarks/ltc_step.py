@@ -10,7 +10,9 @@ Implementations, the same semi-implicit step (``--unfolds`` sub-steps a tick), f
 
 * ``sparse`` - wormjax's step (:func:`wormjax.dynamics.ltc_step`): particles on the trailing axis,
   sums over the static edge list in insertion order; every particle has its own weights (``w``,
-  ``gap_w``), as in a memetic population;
+  ``gap_w``), as in a memetic population. Evaluated as the library evaluates a population
+  (:func:`wormjax.optim.sharding.split_population`): on a CPU split over one host device per core
+  and 256 particles at a time on each (cache-sized), on a GPU whole;
 * ``dense``  - the same step on dense N x N masked matrices in JAX, vmapped; per-particle weights;
 * ``ncps``   - ``ncps.torch.LTCCell`` (PyTorch) with the same neurons, synapses and unfolds: the
   externally set neurons (sensory, pulse, constant) are its inputs, the others its units, each gap
@@ -19,7 +21,8 @@ Implementations, the same semi-implicit step (``--unfolds`` sub-steps a tick), f
 * ``fused`` (GPU only, not run by default) - :func:`wormjax.dynamics.fused_simulate`: all T ticks in
   one Pallas kernel, each particle's potentials and weights in registers throughout;
   ``fused_per_neuron`` the same with one sigmoid per presynaptic neuron;
-* studies (not run by default): ``sparse_per_neuron`` (``sparse`` with one sigmoid per presynaptic
+* studies (not run by default): ``sparse_single`` (``sparse`` on one device, the whole batch at
+  once), ``sparse_per_neuron`` (``sparse`` with one sigmoid per presynaptic
   neuron, ``Solver(sigmoid="per_neuron")``: the same numbers when, as in both networks here, every
   synapse leaving a neuron has the same mu and sigma), ``vmap`` (the sparse step of one particle
   under ``jax.vmap``), ``segment_sum`` (trailing layout, ``jax.ops.segment_sum`` sums),
@@ -52,10 +55,12 @@ import numpy as np
 
 from wormjax.circuit import Circuit, compile_circuit
 from wormjax.dynamics import Solver, ltc_step, reset_potentials, shared_sigmoid_problems
+from wormjax.optim.sharding import one_cpu_device_per_core, population_mesh, split_population
 
 DT_S = 0.01
 DEFAULT_IMPLS = ("sparse", "dense", "ncps")
 STUDY_IMPLS = (
+    "sparse_single",
     "fused",
     "fused_per_neuron",
     "sparse_per_neuron",
@@ -119,12 +124,27 @@ def dense_step_factory(structure, params, solver: Solver):
     return to_dense, step
 
 
+CPU_CHUNK = 256
+"""Particles a CPU device evaluates at a time in ``sparse`` (fits the 2-core dev machine's cache)."""
+
+
+def population_plan(batch: int) -> tuple[int, int]:
+    """(devices, chunk) ``sparse`` uses for ``batch``: every device when the batch splits evenly,
+    and on a CPU chunks of :data:`CPU_CHUNK` where they split evenly."""
+    n = jax.device_count()
+    devices = n if batch % n == 0 else 1
+    per_device = batch // devices
+    cpu = jax.default_backend() == "cpu"
+    chunk = CPU_CHUNK if cpu and per_device > CPU_CHUNK and per_device % CPU_CHUNK == 0 else 0
+    return devices, chunk
+
+
 def jax_rollouts(structure, params, solver: Solver, u: jax.Array):
     """``{impl: jitted fn(w, gap_w, v, T)}`` of the JAX implementations; ``w``, ``gap_w`` and ``v``
     are (items, batch) for the trailing-axis impls and (batch, items) for the vmapped ones."""
     to_dense, dense_step = dense_step_factory(structure, params, solver)
 
-    def sparse(aggregation: str, trailing: bool, sigmoid: str = "per_synapse"):
+    def sparse(aggregation: str, trailing: bool, sigmoid: str = "per_synapse", split=False):
         s = Solver(solver.method, solver.unfolds, aggregation, sigmoid)
 
         def one(w, gap_w, v, T):
@@ -132,6 +152,14 @@ def jax_rollouts(structure, params, solver: Solver, u: jax.Array):
             body = lambda x, _: (ltc_step(structure, q, x, u, DT_S, s), None)  # noqa: E731
             return jax.lax.scan(body, v, None, length=T)[0]
 
+        def population(w, gap_w, v, T):
+            devices, chunk = population_plan(w.shape[-1])
+            mesh = population_mesh(devices) if devices > 1 else None
+            rollout = lambda *a: one(*a, T)  # noqa: E731
+            return split_population(rollout, mesh, chunk)(w, gap_w, v)
+
+        if split:
+            return jax.jit(population, static_argnums=3)
         if trailing:  # the step itself handles (items, batch) arrays
             return jax.jit(one, static_argnums=3)
         return jax.jit(jax.vmap(one, in_axes=(0, 0, 0, None)), static_argnums=3)
@@ -155,8 +183,9 @@ def jax_rollouts(structure, params, solver: Solver, u: jax.Array):
     return {
         "fused": fused("per_synapse"),
         "fused_per_neuron": fused("per_neuron"),
-        "sparse": sparse("ordered", True),
-        "sparse_per_neuron": sparse("ordered", True, "per_neuron"),
+        "sparse": sparse("ordered", True, split=True),
+        "sparse_single": sparse("ordered", True),
+        "sparse_per_neuron": sparse("ordered", True, "per_neuron", split=True),
         "vmap": sparse("ordered", False),
         "segment_sum": sparse("segment_sum", True),
         "vmap_segment": sparse("segment_sum", False),
@@ -164,7 +193,14 @@ def jax_rollouts(structure, params, solver: Solver, u: jax.Array):
     }
 
 
-TRAILING = ("sparse", "sparse_per_neuron", "segment_sum", "fused", "fused_per_neuron")
+TRAILING = (
+    "sparse",
+    "sparse_single",
+    "sparse_per_neuron",
+    "segment_sum",
+    "fused",
+    "fused_per_neuron",
+)
 
 
 def time_call(fn, *args, repeats: int) -> float:
@@ -313,6 +349,7 @@ def main() -> None:
     parser.add_argument("--json", action="store_true", help="print only the JSON lines")
     parser.add_argument("--out", default=str(Path(__file__).with_name("results.jsonl")))
     args = parser.parse_args()
+    one_cpu_device_per_core()  # CPU: one device per core, for sparse's split evaluation
     records = []
     for network in args.network:
         records += measure(network, args.batch, args.impl, args.unfolds, args.repeats)

@@ -1,4 +1,5 @@
-"""A memetic population split over 4 (forced host) CPU devices gives the one-device run's result."""
+"""A memetic population split over 4 (forced host) CPU devices gives the one-device run's result;
+so does a population evaluated by split_population."""
 
 from __future__ import annotations
 
@@ -35,7 +36,17 @@ SCRIPT = textwrap.dedent(
     c = config_from_dict({"memetic": {"pop_size": 16}})
     state = shard_state(_initial_state(build_task(c), c), population_mesh(4))
     shards = [s.data.shape for s in state.population.addressable_shards]
-    print(json.dumps({"results": {str(k): v for k, v in results.items()}, "shards": shards}))
+    # split_population: a population's costs over 4 devices, 2 particles at a time on each
+    from wormjax.optim.sharding import split_population
+    task = build_task(c)
+    pop = state.population
+    whole = jax.jit(task.population_cost)(np.asarray(pop))
+    cost_t = lambda p_t: task.population_cost(p_t.T)  # particles on the trailing axis
+    split = jax.jit(split_population(cost_t, population_mesh(4), chunk=2))(np.asarray(pop).T)
+    split_shards = [s.data.shape for s in split.addressable_shards]
+    print(json.dumps({"results": {str(k): v for k, v in results.items()}, "shards": shards,
+                      "split_equal": bool(np.array_equal(whole, split)),
+                      "split_shards": split_shards}))
     """
 )
 
@@ -54,6 +65,7 @@ def test_population_split_over_four_devices_equals_one_device(tmp_path):
     assert out["shards"] == [[4, 50]] * 4  # 16 particles of 50 weights, 4 on each device
     one, four, every = (out["results"][k] for k in ("1", "4", "0"))
     assert one == four == every  # best vector and every round's best cost, bit for bit
+    assert out["split_equal"] and out["split_shards"] == [[4]] * 4  # costs stay split
 
 
 def test_devices_must_split_the_population(tmp_path):
@@ -65,3 +77,24 @@ def test_devices_must_split_the_population(tmp_path):
         config_from_dict({"experiment": {"devices": 3}, "memetic": {"pop_size": 16}})
     with pytest.raises(ConfigError, match="experiment.devices"):
         config_from_dict({"experiment": {"devices": -1}})
+
+
+def test_split_population_in_chunks_on_one_device():
+    import jax
+    import jax.numpy as jnp
+    import numpy as np
+    import pytest
+
+    from wormjax.optim.sharding import split_population
+
+    def fn(w, v):  # particles on the last axis; pytree output
+        return {"sum": jnp.sum(w * v[None], axis=0), "w2": w * 2.0}
+
+    w = jnp.arange(24.0).reshape(3, 8)
+    v = jnp.linspace(0.0, 1.0, 8)
+    whole = fn(w, v)
+    chunked = jax.jit(split_population(fn, None, chunk=2))(w, v)
+    for k in whole:
+        np.testing.assert_array_equal(np.asarray(whole[k]), np.asarray(chunked[k]))
+    with pytest.raises(ValueError, match="chunks of 3"):
+        split_population(fn, None, chunk=3)(w, v)

@@ -7,11 +7,14 @@ device evaluates its own particles; the elite selection and resampling gather wh
 JAX's sharding-invariant random numbers the search is the same computation on any number of devices
 (``tests/test_sharding.py`` checks that 4 CPU devices give the one-device run's result).
 
-Multi-host is not supported yet: the CLI calls ``jax.distributed.initialize()`` when
-``WORMJAX_DISTRIBUTED=1`` (coordinator address, process count and id from
-``JAX_COORDINATOR_ADDRESS``, ``JAX_NUM_PROCESSES``, ``JAX_PROCESS_ID``), and the mesh then spans every
-host's devices, but :func:`shard_state` uses ``jax.device_put``, which needs all devices addressable
-from one process; a per-host build (``jax.make_array_from_process_local_data``) is still to do.
+Several hosts: after ``jax.distributed.initialize()`` the mesh spans every process's devices and
+:func:`shard_state` gives each process only its own devices' shards; a compiled round then runs on
+all hosts at once (``tests/test_multihost.py``: two CPU processes of two devices each give the
+one-device result). The CLI calls ``jax.distributed.initialize()`` when ``WORMJAX_DISTRIBUTED=1``
+(coordinator address, process count and id from ``JAX_COORDINATOR_ADDRESS``, ``JAX_NUM_PROCESSES``,
+``JAX_PROCESS_ID``), but its shell (metrics, checkpoints, export) still reads results as one process
+does, so a multi-host ``wormjax run`` is not supported yet: drive the rounds from your own script
+(as the test does) and read replicated results with ``x.addressable_data(0)``.
 """
 
 from __future__ import annotations
@@ -20,6 +23,7 @@ import dataclasses
 import os
 
 import jax
+import jax.numpy as jnp
 import numpy as np
 from jax.sharding import Mesh, NamedSharding, PartitionSpec
 
@@ -31,6 +35,7 @@ __all__ = [
     "population_mesh",
     "memetic_shardings",
     "shard_state",
+    "split_population",
 ]
 
 PARTICLES = "particles"
@@ -90,6 +95,11 @@ def memetic_shardings(mesh: Mesh) -> MemeticState:
 def shard_state(state: MemeticState, mesh: Mesh) -> MemeticState:
     """``state`` placed on ``mesh`` (the population split along its particle axis).
 
+    Each process supplies only the shards its own devices hold, taken from its copy of ``state``
+    (``jax.make_array_from_callback``), so this works on one host and across hosts alike: under
+    ``jax.distributed`` every process builds the same initial state from the same seed and the mesh
+    spans every host's devices.
+
     Raises:
         ValueError: If the population does not split evenly over the mesh.
     """
@@ -98,4 +108,65 @@ def shard_state(state: MemeticState, mesh: Mesh) -> MemeticState:
         raise ValueError(
             f"a population of {state.population.shape[0]} does not split over {n} devices"
         )
-    return jax.device_put(state, memetic_shardings(mesh))
+
+    def place(x, sharding):
+        if isinstance(x, jax.Array) and jax.dtypes.issubdtype(x.dtype, jax.dtypes.prng_key):
+            data = np.asarray(jax.random.key_data(x))  # typed keys: place their raw data
+            impl = jax.random.key_impl(x)
+            placed = jax.make_array_from_callback(data.shape, sharding, lambda i: data[i])
+            return jax.random.wrap_key_data(placed, impl=impl)
+        host = np.asarray(x)
+        return jax.make_array_from_callback(host.shape, sharding, lambda i: host[i])
+
+    return jax.tree.map(place, state, memetic_shardings(mesh))
+
+
+def split_population(fn, mesh: Mesh | None = None, chunk: int = 0):
+    """``fn`` applied to a population in pieces, with no collective between the pieces.
+
+    ``fn(*arrays)`` takes and returns arrays (or pytrees of arrays) whose LAST axis is the
+    particle axis (wormjax's trailing layout, e.g. ``w`` (synapses, batch) -> costs (batch,)). The
+    returned function gives the same result for the whole population, computed:
+
+    * split over the devices of ``mesh`` (``shard_map``: each device evaluates its own particles,
+      nothing is exchanged; the output stays split along the particles), and
+    * on each device ``chunk`` particles at a time (``lax.map``; 0: all at once), which keeps the
+      working set in cache on a CPU (BENCHMARKS.md: about 2x at batch 4096 on the dev machine).
+
+    The batch must split evenly into devices x chunks. Not jitted itself.
+    """
+
+    def chunked(*arrays):
+        batch = jax.tree.leaves(arrays)[0].shape[-1]
+        if not chunk or batch <= chunk:
+            return fn(*arrays)
+        if batch % chunk:
+            raise ValueError(f"a batch of {batch} particles does not split into chunks of {chunk}")
+        n = batch // chunk
+
+        def to_blocks(x):  # (..., batch) -> (n, ..., chunk)
+            return jnp.moveaxis(x.reshape(x.shape[:-1] + (n, chunk)), -2, 0)
+
+        def from_blocks(y):  # (n, ..., chunk) -> (..., batch)
+            return jnp.moveaxis(y, 0, -2).reshape(y.shape[1:-1] + (batch,))
+
+        out = jax.lax.map(lambda xs: fn(*xs), jax.tree.map(to_blocks, arrays))
+        return jax.tree.map(from_blocks, out)
+
+    if mesh is None or mesh.devices.size == 1:
+        return chunked
+
+    def spec(x):
+        return PartitionSpec(*([None] * (x.ndim - 1) + [PARTICLES]))
+
+    def split(*arrays):
+        out_shape = jax.eval_shape(fn, *arrays)  # the pieces' output ranks equal the whole's
+        return jax.shard_map(
+            chunked,
+            mesh=mesh,
+            in_specs=jax.tree.map(spec, arrays),
+            out_specs=jax.tree.map(spec, out_shape),
+            check_vma=False,
+        )(*arrays)
+
+    return split
