@@ -46,6 +46,7 @@ import argparse
 import json
 import os
 import platform
+import sys
 import time
 from pathlib import Path
 
@@ -258,8 +259,8 @@ def jax_device_name() -> str:
     return f"gpu:{d.device_kind}" if d.platform == "gpu" else f"{d.platform}:{_cpu_name()}"
 
 
-def measure(network: str, batches, impls, unfolds: int, repeats: int) -> list[dict]:
-    """One record per (batch, impl) for ``network``."""
+def measure(network: str, batches, impls, unfolds: int, repeats: int, stream=None) -> list[dict]:
+    """One record per (batch, impl) for ``network``; ``stream(record)`` is called on each."""
     circuit = load_network(network)
     structure, params = compile_circuit(circuit)
     solver = Solver("semi_implicit", unfolds)
@@ -316,6 +317,8 @@ def measure(network: str, batches, impls, unfolds: int, repeats: int) -> list[di
                 {**common, "impl": impl, "batch": batch, "particle_steps_per_s": rate,
                  "device": device, **rec}
             )  # fmt: skip
+            if stream is not None:  # each record as it is measured: nothing lost on a timeout
+                stream(records[-1])
     return records
 
 
@@ -351,14 +354,19 @@ def main() -> None:
     args = parser.parse_args()
     one_cpu_device_per_core()  # CPU: one device per core, for sparse's split evaluation
     records = []
+
+    def stream(record):
+        with open(args.out, "a", encoding="utf-8") as f:
+            f.write(json.dumps(record) + "\n")
+        if args.json:
+            print(json.dumps(record), flush=True)
+        else:
+            print(f"  {record['network']} batch {record['batch']} {record['impl']}: "
+                  f"{record['particle_steps_per_s']:.4g}", file=sys.stderr, flush=True)  # fmt: skip
+
     for network in args.network:
-        records += measure(network, args.batch, args.impl, args.unfolds, args.repeats)
-    with open(args.out, "a", encoding="utf-8") as f:
-        for r in records:
-            f.write(json.dumps(r) + "\n")
+        records += measure(network, args.batch, args.impl, args.unfolds, args.repeats, stream)
     if args.json:
-        for r in records:
-            print(json.dumps(r))
         return
     print(f"LTC step, semi-implicit, {args.unfolds} unfold(s) a tick, float32; {jax_device_name()}")
     print_table(records, args.impl)
