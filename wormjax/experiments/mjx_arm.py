@@ -161,8 +161,8 @@ def arm_closed_loop(
     controller, params, sim: Simulator, key, ticks: int, record: bool = False, score=None
 ):
     """The controller driving ``sim`` (the MJX arm or its surrogate) for ``ticks`` ticks from the
-    scene of ``key``: the final state; with ``record`` also per-tick ``obs``, ``v_mv`` and the
-    actuator ``target``; with ``score`` (state -> scalar, applied after every tick) also the sum of
+    scene of ``key``: the final state; with ``record`` also per-tick ``obs``, ``v_mv`` and (MJX only)
+    the actuator ``target``; with ``score`` (state -> scalar, applied after every tick) also the sum of
     the scores, kept in the carry (memory stays per rollout, not per tick)."""
 
     def tick(carry, _):
@@ -171,7 +171,12 @@ def arm_closed_loop(
         s = sim.step(s, action)
         if score is not None:
             total = total + score(s)
-        return (s, v, total), ({"obs": s.obs, "v_mv": v, "target": s.target} if record else None)
+        if not record:
+            return (s, v, total), None
+        out = {"obs": s.obs, "v_mv": v}
+        if hasattr(s, "target"):  # the MJX arm's actuator targets (the surrogate has none)
+            out["target"] = s.target
+        return (s, v, total), out
 
     init = (sim.reset(key), controller_init(controller, params), jnp.zeros((), jnp.float32))
     (s, _, total), out = jax.lax.scan(tick, init, None, length=ticks)
