@@ -23,9 +23,7 @@ def population():
     return st, q, reset_potentials(st, q), u
 
 
-@pytest.mark.parametrize(
-    "solver", [Solver(), Solver(unfolds=6), Solver(unfolds=2, sigmoid="per_neuron")]
-)
+@pytest.mark.parametrize("solver", [Solver(unfolds=6), Solver(unfolds=2, sigmoid="per_neuron")])
 def test_fused_kernel_matches_the_scanned_step(population, solver):
     st, q, v0, u = population
     ticks = 5

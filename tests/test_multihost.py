@@ -10,6 +10,8 @@ import subprocess
 import sys
 import textwrap
 
+import pytest
+
 SCRIPT = textwrap.dedent(
     """
     import json, sys
@@ -62,6 +64,7 @@ def _result(proc) -> dict:
     return json.loads(out.strip().splitlines()[-1])
 
 
+@pytest.mark.slow  # three processes, 15 s on 2 cores; the default run keeps the 4-device test
 def test_two_hosts_give_the_one_device_result():
     port = _free_port()
     hosts = [_spawn(i, 2, port, devices=2) for i in range(2)]
