@@ -6,13 +6,15 @@ target (or "-" if it does not within the limit), and the best cost at the limit.
 ``benchmarks/results.jsonl``.
 
 Usage: python benchmarks/legacy_parking.py [--seeds 0 1 2 3 4] [--limit-s 60] [--target 0.0845]
-       [--set memetic.pop_size=2048 ...]
+       [--set memetic.pop_size=2048 ...] [--host-devices 2 --set experiment.devices=2 [--gloo]]
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import os
+import socket
 import time
 from pathlib import Path
 
@@ -33,7 +35,29 @@ def main() -> None:
     parser.add_argument("--set", action="append", default=[])
     parser.add_argument("--out", default=str(Path(__file__).with_name("results.jsonl")))
     parser.add_argument("--label", default="")
+    parser.add_argument(
+        "--host-devices",
+        type=int,
+        default=0,
+        help="CPU: split into this many host devices (use with --set experiment.devices=N)",
+    )
+    parser.add_argument(
+        "--gloo",
+        action="store_true",
+        help="CPU: gloo collectives (one-process jax.distributed) instead of XLA's in-process ones",
+    )
     args = parser.parse_args()
+    if args.host_devices:  # before JAX creates its backends
+        os.environ["XLA_FLAGS"] = (
+            os.environ.get("XLA_FLAGS", "")
+            + f" --xla_force_host_platform_device_count={args.host_devices}"
+        )
+    if args.gloo:
+        with socket.socket() as s:
+            s.bind(("localhost", 0))
+            port = s.getsockname()[1]
+        jax.config.update("jax_cpu_collectives_implementation", "gloo")
+        jax.distributed.initialize(f"localhost:{port}", num_processes=1, process_id=0)
     device = jax.devices()[0]
     machine = f"{device.platform}:{getattr(device, 'device_kind', '')}, jax {jax.__version__}"
     print(f"legacy parking from random weights, {machine}, overrides {args.set}")
