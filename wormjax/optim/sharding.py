@@ -15,6 +15,10 @@ one-device result). The CLI calls ``jax.distributed.initialize()`` when ``WORMJA
 ``JAX_PROCESS_ID``), but its shell (metrics, checkpoints, export) still reads results as one process
 does, so a multi-host ``wormjax run`` is not supported yet: drive the rounds from your own script
 (as the test does) and read replicated results with ``x.addressable_data(0)``.
+
+:func:`split_population` is the collective-free counterpart for evaluating a population (no
+selection): each device evaluates its own particles, in cache-sized chunks; with
+:func:`one_cpu_device_per_core` it uses every core of a CPU (BENCHMARKS.md).
 """
 
 from __future__ import annotations
