@@ -29,12 +29,12 @@ from __future__ import annotations
 import argparse
 import json
 import os
-import time
 from pathlib import Path
 
 import jax
 import jax.numpy as jnp
 from jax.sharding import NamedSharding, PartitionSpec
+from timing import best_of
 
 from wormjax.circuit import compile_circuit
 from wormjax.data import authors_file, robot_trace_path
@@ -106,16 +106,12 @@ def main() -> None:
                         structure, params, schedule, Solver(sigmoid=sigmoid), chunk, devices
                     )
                     x = w if sharding is None else jax.device_put(w, sharding)
-                    cost = jax.block_until_ready(fn(x))
+                    run = lambda f=fn, a=x: jax.block_until_ready(f(a))  # noqa: E731
+                    cost, _, best = best_of(run, args.repeats)
                     if reference is None:
                         reference = cost
                     elif not bool(jnp.all(cost == reference)):  # every variant: the same numbers
                         raise RuntimeError(f"batch {batch}: {sigmoid}/{chunk}/{devices} differs")
-                    best = float("inf")
-                    for _ in range(args.repeats):
-                        t0 = time.perf_counter()
-                        jax.block_until_ready(fn(x))
-                        best = min(best, time.perf_counter() - t0)
                     rate = batch * ticks / best
                     records.append(
                         {"benchmark": "legacy_closed_loop", "network": "opt_1", "batch": batch,

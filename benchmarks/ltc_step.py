@@ -47,12 +47,12 @@ import json
 import os
 import platform
 import sys
-import time
 from pathlib import Path
 
 import jax
 import jax.numpy as jnp
 import numpy as np
+from timing import best_of
 
 from wormjax.circuit import Circuit, compile_circuit
 from wormjax.dynamics import Solver, ltc_step, reset_potentials, shared_sigmoid_problems
@@ -204,17 +204,6 @@ TRAILING = (
 )
 
 
-def time_call(fn, *args, repeats: int) -> float:
-    """Best wall time of ``repeats`` calls of ``fn(*args)`` after one warm-up (compiling) call."""
-    jax.block_until_ready(fn(*args))
-    best = float("inf")
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        jax.block_until_ready(fn(*args))
-        best = min(best, time.perf_counter() - t0)
-    return best
-
-
 def ncps_rate(circuit: Circuit, batch: int, unfolds: int, repeats: int, ticks: int):
     """(particle-steps/s, ticks, torch version, device) of ncps' ``LTCCell`` on ``circuit``'s wiring,
     on the GPU when JAX has one (and torch sees CUDA), else the CPU."""
@@ -239,12 +228,7 @@ def ncps_rate(circuit: Circuit, batch: int, unfolds: int, repeats: int, ticks: i
             torch.cuda.synchronize()
         return h
 
-    run()
-    best = float("inf")
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        run()
-        best = min(best, time.perf_counter() - t0)
+    best = best_of(run, repeats)[2]
     name = f"gpu:{torch.cuda.get_device_name(dev)}" if use_gpu else f"cpu:{_cpu_name()}"
     threads = "" if use_gpu else f", {torch.get_num_threads()} torch threads"
     return batch * ticks / best, ticks, f"torch {torch.__version__}{threads}", name
@@ -306,7 +290,8 @@ def measure(network: str, batches, impls, unfolds: int, repeats: int, stream=Non
                 rec = {"ticks": t, "weights": "shared", "software": extra}
             else:
                 args = (w.T, gw.T, v.T) if impl in TRAILING else (w, gw, v)
-                seconds = time_call(fns[impl], *args, ticks, repeats=repeats)
+                run = lambda f=fns[impl], a=args: jax.block_until_ready(f(*a, ticks))  # noqa: E731
+                seconds = best_of(run, repeats)[2]
                 rate, device = batch * ticks / seconds, jax_device_name()
                 rec = {
                     "ticks": ticks,

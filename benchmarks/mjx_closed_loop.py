@@ -22,13 +22,12 @@ from __future__ import annotations
 import argparse
 import json
 import sys
-import time
 from pathlib import Path
 
 import jax
 import jax.numpy as jnp
-import numpy as np
 from mujoco import mjx
+from timing import best_of
 
 
 def _measure(robot: str, batch: int, ticks: int, repeats: int, substeps: int, inputs, fns):
@@ -36,14 +35,8 @@ def _measure(robot: str, batch: int, ticks: int, repeats: int, substeps: int, in
     rows = []
     device = jax.devices()[0]
     for impl, fn in fns:
-        t0 = time.perf_counter()
-        jax.block_until_ready(fn(inputs))
-        compile_s = time.perf_counter() - t0
-        best = np.inf
-        for _ in range(repeats):
-            t0 = time.perf_counter()
-            jax.block_until_ready(fn(inputs))
-            best = min(best, time.perf_counter() - t0)
+        run = lambda f=fn: jax.block_until_ready(f(inputs))  # noqa: E731
+        _, compile_s, best = best_of(run, repeats)
         print(
             f"  {robot} batch {batch} {impl}: first call {compile_s:.1f} s, best {best:.3f} s",
             file=sys.stderr,
