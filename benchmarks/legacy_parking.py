@@ -13,7 +13,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
 import socket
 import time
 from pathlib import Path
@@ -23,6 +22,7 @@ import numpy as np
 
 from wormjax.experiments.config import load_config
 from wormjax.experiments.runner import _initial_state, build_task, compile_memetic_round
+from wormjax.optim.sharding import one_cpu_device_per_core
 
 CONFIG = Path(__file__).parent.parent / "experiments" / "legacy_parking.toml"
 
@@ -48,10 +48,7 @@ def main() -> None:
     )
     args = parser.parse_args()
     if args.host_devices:  # before JAX creates its backends
-        os.environ["XLA_FLAGS"] = (
-            os.environ.get("XLA_FLAGS", "")
-            + f" --xla_force_host_platform_device_count={args.host_devices}"
-        )
+        one_cpu_device_per_core(args.host_devices)
     if args.gloo:
         with socket.socket() as s:
             s.bind(("localhost", 0))

@@ -31,7 +31,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from wormjax.circuit.compiled import CircuitParams, CircuitStructure
-from wormjax.dynamics.ltc import Solver, _sigmoid_sources
+from wormjax.dynamics.ltc import Solver, _sigmoid_sources, sigmoid_conductance
 
 __all__ = ["fused_simulate"]
 
@@ -149,15 +149,12 @@ def _kernel(w_ref, gap_w_ref, v_ref, out_ref, *, structure, consts, u, h, n_tick
     else:
         shape = None
 
-    def sigmoid(x, m, s):
-        return 1.0 / (1.0 + jnp.exp(-s * (x - m)))
-
     def substep(v):
         if shape is not None:
-            g_of = {j: sigmoid(v[j], *ms) for j, ms in shape.items()}
+            g_of = {j: sigmoid_conductance(v[j], *ms) for j, ms in shape.items()}
             g = [g_of[pre[k]] for k in range(n_syn)]
         else:
-            g = [sigmoid(v[pre[k]], f(mu[k]), f(sigma[k])) for k in range(n_syn)]
+            g = [sigmoid_conductance(v[pre[k]], f(mu[k]), f(sigma[k])) for k in range(n_syn)]
         wg = [w[k] * g[k] for k in range(n_syn)]
         cond = wg + gap_w + gap_w
         drive = [wg[k] * f(erev[k]) for k in range(n_syn)]

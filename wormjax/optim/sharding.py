@@ -48,8 +48,9 @@ _PER_PARTICLE = ("population", "cost")
 """The state's fields with a leading particle axis (the rest are replicated)."""
 
 
-def one_cpu_device_per_core() -> None:
-    """Ask XLA for one host (CPU) device per core, unless ``XLA_FLAGS`` already sets a count.
+def one_cpu_device_per_core(count: int = 0) -> None:
+    """Ask XLA for one host (CPU) device per core (or ``count`` of them, if given), unless
+    ``XLA_FLAGS`` already sets a count.
 
     On a CPU JAX has one device by default and one computation runs mostly on one core; with a
     device per core, work split over them with no collective inside (``shard_map`` of a population
@@ -65,8 +66,8 @@ def one_cpu_device_per_core() -> None:
     """
     flags = os.environ.get("XLA_FLAGS", "")
     if "xla_force_host_platform_device_count" not in flags:
-        cores = os.cpu_count() or 1
-        os.environ["XLA_FLAGS"] = f"{flags} --xla_force_host_platform_device_count={cores}".strip()
+        n = count or os.cpu_count() or 1
+        os.environ["XLA_FLAGS"] = f"{flags} --xla_force_host_platform_device_count={n}".strip()
 
 
 def population_mesh(n_devices: int = 0) -> Mesh:
