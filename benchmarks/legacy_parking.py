@@ -72,7 +72,8 @@ def main() -> None:
         hit = None
         while time.perf_counter() - t0 < args.limit_s:
             state = step(state)
-            if hit is None and float(state.best_cost) <= args.target:
+            best = float(state.best_cost)  # waits for the round: every round, not only to the hit
+            if hit is None and best <= args.target:
                 hit = time.perf_counter() - t0
         search_s = time.perf_counter() - t0
         rate = int(state.n_evaluations) / search_s

@@ -1,5 +1,6 @@
-"""A memetic population split over 4 (forced host) CPU devices gives the one-device run's result;
-so does a population evaluated by split_population."""
+"""A memetic population split over 4 (forced host) CPU devices gives the one-device run's result
+(`wormjax run`, which uses the collective-free SplitRound there, and SplitRound itself field by
+field); so does a population evaluated by split_population."""
 
 from __future__ import annotations
 
@@ -44,9 +45,31 @@ SCRIPT = textwrap.dedent(
     cost_t = lambda p_t: task.population_cost(p_t.T)  # particles on the trailing axis
     split = jax.jit(split_population(cost_t, population_mesh(4), chunk=2))(np.asarray(pop).T)
     split_shards = [s.data.shape for s in split.addressable_shards]
+    # SplitRound (the CPU's collective-free round) against run_round on one device, with the
+    # adaptive, log-uniform step: every field of the state after each round, bit for bit
+    from wormjax.optim import memetic
+    from wormjax.optim.sharding import SplitRound
+    c2 = config_from_dict({"experiment": {"seed": 4}, "memetic": {
+        "pop_size": 16, "local_steps": 2, "adapt_step": True, "log_uniform_step": True}})
+    mc = c2.memetic.optimizer_config()
+    one = _initial_state(task, c2)
+    mesh = population_mesh(4)
+    split_round = SplitRound(task.population_cost, mc, mesh).compile(shard_state(one, mesh))
+    whole_round = jax.jit(lambda s: memetic.run_round(s, task.population_cost, mc))
+    many = shard_state(one, mesh)
+    round_equal = []
+    for _ in range(3):
+        one, many = whole_round(one), split_round(many)
+        fields = [(getattr(one, f), getattr(many, f)) for f in one.__dataclass_fields__]
+        round_equal.append(all(
+            np.array_equal(np.asarray(jax.random.key_data(a) if f == "key" else a),
+                           np.asarray(jax.random.key_data(b) if f == "key" else b))
+            for f, (a, b) in zip(one.__dataclass_fields__, fields)))
+    many_shards = [s.data.shape for s in many.population.addressable_shards]
     print(json.dumps({"results": {str(k): v for k, v in results.items()}, "shards": shards,
                       "split_equal": bool(np.array_equal(whole, split)),
-                      "split_shards": split_shards}))
+                      "split_shards": split_shards, "round_equal": round_equal,
+                      "accepted": int(one.accepted), "many_shards": many_shards}))
     """
 )
 
@@ -66,6 +89,9 @@ def test_population_split_over_four_devices_equals_one_device(tmp_path):
     one, four, every = (out["results"][k] for k in ("1", "4", "0"))
     assert one == four == every  # best vector and every round's best cost, bit for bit
     assert out["split_equal"] and out["split_shards"] == [[4]] * 4  # costs stay split
+    # the collective-free round (what `wormjax run` uses on CPU devices) equals one device's
+    assert out["round_equal"] == [True] * 3 and out["accepted"] > 0
+    assert out["many_shards"] == [[4, 50]] * 4  # and leaves the population split
 
 
 def test_devices_must_split_the_population(tmp_path):
@@ -98,3 +124,36 @@ def test_split_population_in_chunks_on_one_device():
         np.testing.assert_array_equal(np.asarray(whole[k]), np.asarray(chunked[k]))
     with pytest.raises(ValueError, match="chunks of 3"):
         split_population(fn, None, chunk=3)(w, v)
+
+
+def test_wormjax_run_makes_the_host_devices_a_config_asks_for(tmp_path):
+    """`experiment.devices = 2` on a CPU with no device count in XLA_FLAGS: the CLI asks XLA for
+    2 host devices before JAX starts, and the run equals the one-device run (in this process)."""
+    from wormjax.cli import main
+
+    config = tmp_path / "c.toml"
+    config.write_text(
+        "[experiment]\nseed = 1\n[task]\nnetwork = 'opt_1'\n"
+        "[memetic]\npop_size = 8\nmax_rounds = 2\nlocal_steps = 2\n"
+        "[output]\nplots = false\nprogress = false\n"
+    )
+    flags = " ".join(f for f in os.environ.get("XLA_FLAGS", "").split() if "device_count" not in f)
+    two, one = tmp_path / "two", tmp_path / "one"
+    done = subprocess.run(
+        [sys.executable, "-m", "wormjax", "run", str(config), "--out", str(two)]
+        + ["--set", "experiment.devices=2"],
+        env=dict(os.environ, XLA_FLAGS=flags),
+        capture_output=True,
+        text=True,
+        timeout=600,
+    )
+    assert done.returncode == 0, done.stderr[-3000:]
+    assert main(["run", str(config), "--out", str(one)]) == 0
+
+    def read(run):
+        costs = [json.loads(line)["best_cost"] for line in open(run / "metrics.jsonl")]
+        env = json.loads((run / "environment.json").read_text())
+        return env["device_count"], (run / "best.npy").read_bytes(), costs
+
+    (n_two, *result_two), (_, *result_one) = read(two), read(one)
+    assert n_two == 2 and result_two == result_one

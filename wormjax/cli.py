@@ -360,6 +360,37 @@ def _cmd_analyze_pathways(args: argparse.Namespace) -> None:
     print(f"{len(paths)} sensory -> motor pathway(s)")
 
 
+def _request_host_devices(args: argparse.Namespace) -> None:
+    """``experiment.devices`` = N > 1 on a CPU needs N host devices, which XLA makes only when JAX
+    starts: ask for them (:func:`wormjax.optim.sharding.one_cpu_device_per_core`) before anything
+    runs, for the largest N of the run's configs (every stage of a schedule). Other devices
+    (GPUs) are unaffected."""
+    from pathlib import Path
+
+    from wormjax.experiments.config import load_config
+    from wormjax.experiments.schedule import has_schedule, saved_schedule, stage_configs
+
+    if args.resume:
+        run = Path(args.resume)
+        if (run / "schedule.toml").is_file():
+            configs = [c for _, c in stage_configs(*saved_schedule(run))]
+        elif (run / "config.toml").is_file():
+            configs = [load_config(run / "config.toml")]
+        else:
+            return  # resuming reports what is missing
+    elif not args.config:
+        return
+    elif has_schedule(args.config):
+        configs = [c for _, c in stage_configs(args.config, args.set)]
+    else:
+        configs = [load_config(args.config, args.set)]
+    devices = max(c.experiment.devices for c in configs)
+    if devices > 1:
+        from wormjax.optim.sharding import one_cpu_device_per_core
+
+        one_cpu_device_per_core(devices)
+
+
 def _cmd_run(args: argparse.Namespace) -> None:
     import time
     from pathlib import Path
@@ -369,6 +400,8 @@ def _cmd_run(args: argparse.Namespace) -> None:
     started = time.perf_counter()
     try:
         from wormjax.experiments.schedule import has_schedule, run_schedule
+
+        _request_host_devices(args)
 
         if args.resume:
             from wormjax.experiments.runner import resume_experiment
@@ -418,6 +451,11 @@ def _cmd_run(args: argparse.Namespace) -> None:
         f"evaluations, {s['gradient_steps']} gradient steps; compile {s['compile_s']:.2f} s, "
         f"search {s['search_s']:.2f} s, to best.bnn {s['to_best_bnn_s']:.2f} s"
     )
+    import jax
+
+    if jax.process_count() > 1 and jax.process_index() != 0:
+        print(f"process {jax.process_index()} of {jax.process_count()}: process 0 wrote the run")
+        return
     print(f"wrote {result.run_dir}")
 
 
@@ -728,6 +766,28 @@ def _cmd_report(args: argparse.Namespace) -> None:
         print(f"wrote {path}", file=sys.stderr)
 
 
+def _start_distributed() -> None:
+    """``jax.distributed.initialize`` from ``JAX_COORDINATOR_ADDRESS`` (host:port of process 0),
+    ``JAX_NUM_PROCESSES`` and ``JAX_PROCESS_ID``, with gloo collectives between CPU processes."""
+    import jax
+
+    env = {
+        k: os.environ.get(k)
+        for k in ("JAX_COORDINATOR_ADDRESS", "JAX_NUM_PROCESSES", "JAX_PROCESS_ID")
+    }
+    missing = [k for k, v in env.items() if not v]
+    if missing:
+        raise _CliError(f"WORMJAX_DISTRIBUTED=1 needs {', '.join(missing)}")
+    try:
+        count, index = int(env["JAX_NUM_PROCESSES"]), int(env["JAX_PROCESS_ID"])
+    except ValueError:
+        raise _CliError("JAX_NUM_PROCESSES and JAX_PROCESS_ID must be integers") from None
+    jax.config.update("jax_cpu_collectives_implementation", "gloo")
+    jax.distributed.initialize(
+        env["JAX_COORDINATOR_ADDRESS"], num_processes=count, process_id=index
+    )
+
+
 def _format_warning(message, category, filename, lineno, line=None) -> str:
     return f"wormjax: warning: {message}\n"
 
@@ -737,16 +797,14 @@ def main(argv: Sequence[str] | None = None) -> int:
     if hasattr(signal, "SIGPIPE"):  # `wormjax bnn info FILE | head` ends quietly
         signal.signal(signal.SIGPIPE, signal.SIG_DFL)
     args = _parser().parse_args(argv)
-    if os.environ.get("WORMJAX_DISTRIBUTED") == "1":  # multi-host: see wormjax.optim.sharding
-        import jax
-
-        jax.distributed.initialize()
     if getattr(args, "authors_arithmetic", False) and not args.allow_fma:
         _use_authors_arithmetic()
     warnings.formatwarning = _format_warning
     from wormjax.io.errors import CircuitFileError
 
     try:
+        if os.environ.get("WORMJAX_DISTRIBUTED") == "1":  # multi-host: wormjax.optim.sharding
+            _start_distributed()
         args.run(args)
     except (_CliError, CircuitFileError) as exc:
         print(f"wormjax: error: {exc}", file=sys.stderr)

@@ -5,6 +5,10 @@ phase) saved under ``RUN/checkpoints/<step>``. orbax writes each checkpoint into
 renames it when complete, so a process killed mid-write (even with SIGKILL) leaves the previous complete
 checkpoints readable; :func:`latest_step` ignores unfinished ones. PRNG keys are stored as their raw
 key data and rebuilt on restore.
+
+Under ``jax.distributed`` only process 0 (the writer) touches the folder: every process takes part in
+gathering a split state (:func:`wormjax.optim.sharding.host_value`), process 0 writes it, and on
+restore process 0 reads the checkpoint and broadcasts it to the others.
 """
 
 from __future__ import annotations
@@ -19,6 +23,8 @@ import jax
 import numpy as np
 import orbax.checkpoint as ocp
 
+from wormjax.optim.sharding import host_value, is_writer
+
 __all__ = ["Checkpoints"]
 
 
@@ -27,16 +33,30 @@ def _is_key(x: Any) -> bool:
 
 
 class Checkpoints:
-    """Save and restore run checkpoints in ``folder`` (a thin, synchronous orbax wrapper)."""
+    """Save and restore run checkpoints in ``folder`` (a thin, synchronous orbax wrapper).
+
+    Every process of a multi-process run makes one; only process 0's reads and writes files (see
+    the module docstring), and every process must call :meth:`save` and :meth:`restore` alike."""
 
     def __init__(self, folder: str | Path, keep: int = 3) -> None:
         self.folder = Path(folder).absolute()
+        self._writer = is_writer()
+        self._manager = None
+        if not self._writer:
+            return
         self._set_aside_incomplete()
+        alone = {}
+        if jax.process_count() > 1:  # only this process saves: no barrier with the others
+            self.folder.mkdir(parents=True, exist_ok=True)  # orbax's create=True would wait
+            alone["multiprocessing_options"] = ocp.options.MultiprocessingOptions(
+                primary_host=jax.process_index(), active_processes={jax.process_index()}
+            )
         options = ocp.CheckpointManagerOptions(
             max_to_keep=keep,
-            create=True,
+            create=not alone,
             enable_async_checkpointing=False,
             cleanup_tmp_directories=True,
+            **alone,
         )
         self._manager = ocp.CheckpointManager(self.folder, options=options)
 
@@ -59,16 +79,17 @@ class Checkpoints:
     def save(self, step: int, tree: Any) -> None:
         """Save ``tree`` (arrays, PRNG keys and Python scalars) as checkpoint ``step``; a step that
         is already saved is left as it is (the runner saves the same state again at the end)."""
-        if step in self._manager.all_steps():
+        raw = jax.tree_util.tree_map(host_value, tree)  # every process: may gather
+        if not self._writer or step in self._manager.all_steps():
             return
-        raw = jax.tree_util.tree_map(
-            lambda x: np.asarray(jax.random.key_data(x)) if _is_key(x) else np.asarray(x), tree
-        )
         self._manager.save(step, args=ocp.args.StandardSave(raw), force=True)
         self._manager.wait_until_finished()
 
     def latest_step(self) -> int | None:
-        """The newest complete checkpoint, or None."""
+        """The newest complete checkpoint, or None (process 0 of several: the others have no
+        view of the folder)."""
+        if not self._writer:
+            raise RuntimeError("latest_step: only process 0 reads the checkpoint folder")
         self._manager.reload()
         return self._manager.latest_step()
 
@@ -78,12 +99,27 @@ class Checkpoints:
         Without ``step``: the newest checkpoint that reads back completely; one that does not (a
         write cut short by a crash that left a step folder behind) is skipped with a warning.
         """
+        keys = jax.tree_util.tree_map(_is_key, template)
+        abstract = jax.tree_util.tree_map(host_value, template)
+        raw = self._read(abstract, step) if self._writer else abstract
+        if jax.process_count() > 1:  # process 0's checkpoint, to every process
+            from jax.experimental import multihost_utils
+
+            raw = multihost_utils.broadcast_one_to_all(raw)
+        return jax.tree_util.tree_map(
+            lambda r, t, k: (
+                jax.random.wrap_key_data(np.asarray(r), impl=jax.random.key_impl(t))
+                if k
+                else jax.numpy.asarray(r, dtype=np.asarray(host_value(t)).dtype)
+            ),
+            raw,
+            template,
+            keys,
+        )
+
+    def _read(self, abstract: Any, step: int | None) -> Any:
         self._manager.reload()
         steps = sorted(self._manager.all_steps(), reverse=True) if step is None else [step]
-        keys = jax.tree_util.tree_map(_is_key, template)
-        abstract = jax.tree_util.tree_map(
-            lambda x: np.asarray(jax.random.key_data(x)) if _is_key(x) else np.asarray(x), template
-        )
         raw = None
         for candidate in steps:
             try:
@@ -96,16 +132,8 @@ class Checkpoints:
                 )
         if raw is None:
             raise FileNotFoundError(f"{self.folder}: no complete checkpoint to resume from")
-        return jax.tree_util.tree_map(
-            lambda r, t, k: (
-                jax.random.wrap_key_data(r, impl=jax.random.key_impl(t))
-                if k
-                else jax.numpy.asarray(r, dtype=np.asarray(t).dtype)
-            ),
-            raw,
-            template,
-            keys,
-        )
+        return raw
 
     def close(self) -> None:
-        self._manager.close()
+        if self._manager is not None:
+            self._manager.close()

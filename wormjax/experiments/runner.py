@@ -37,6 +37,7 @@ from wormjax.experiments.config import (
 from wormjax.experiments.tasks import LegacyParkingTask
 from wormjax.optim import gradient as grad_lib
 from wormjax.optim import memetic
+from wormjax.optim.sharding import host_value, is_writer
 
 __all__ = [
     "RunResult",
@@ -79,8 +80,20 @@ def default_run_dir(config: ExperimentConfig) -> Path:
 
 def make_run_dir(config: ExperimentConfig, out: str | Path | None = None) -> Path:
     """Create the run folder (:func:`default_run_dir` unless ``out`` is given) and write the
-    resolved config and the environment record."""
+    resolved config and the environment record. Of several processes (``jax.distributed``) only
+    process 0 writes, and ``out`` is required (the same folder on every process).
+
+    Raises:
+        ConfigError: several processes and no ``out``.
+        FileExistsError: the folder already holds a run.
+    """
+    if out is None and jax.process_count() > 1:
+        raise ConfigError(
+            f"a run over {jax.process_count()} processes needs --out RUN_DIR (the same on each)"
+        )
     run_dir = Path(out) if out is not None else default_run_dir(config)
+    if not is_writer():
+        return run_dir
     if (run_dir / "config.toml").exists():
         raise FileExistsError(
             f"{run_dir} already holds a run; use --resume {run_dir} to continue it"
@@ -96,6 +109,7 @@ def make_run_dir(config: ExperimentConfig, out: str | Path | None = None) -> Pat
         "cpu_count": os.cpu_count(),
         "device": f"{device.platform}:{getattr(device, 'device_kind', '')}",
         "device_count": jax.device_count(),
+        "process_count": jax.process_count(),
         "seed": config.experiment.seed,
         "command": sys.argv,
         "xla_flags": os.environ.get("XLA_FLAGS", ""),
@@ -162,18 +176,46 @@ def build_task(config: ExperimentConfig):
 def compile_memetic_round(task, state, config: ExperimentConfig):
     """``(state, round_fn)``: the memetic state placed on ``experiment.devices`` devices (split
     along the particles, :mod:`wormjax.optim.sharding`; as it is for one device) and one memetic
-    round of ``task`` compiled for it (``round_fn(state) -> state``)."""
-    mc = config.memetic.optimizer_config()
-    jit_kw = {}
-    if config.experiment.devices != 1:
-        from wormjax.optim.sharding import memetic_shardings, population_mesh, shard_state
+    round of ``task`` compiled for it (``round_fn(state) -> state``).
 
-        mesh = population_mesh(config.experiment.devices)
-        state = shard_state(state, mesh)
-        shardings = memetic_shardings(mesh)
-        jit_kw = dict(in_shardings=(shardings,), out_shardings=shardings)
-    round_fn = jax.jit(lambda s: memetic.run_round(s, task.population_cost, mc), **jit_kw)
+    On several devices of a CPU in one process the round is a
+    :class:`~wormjax.optim.sharding.SplitRound` (no collective: XLA's in-process CPU collectives
+    can stall); on GPUs, or across hosts, XLA partitions the jitted round itself. Both give the
+    one-device result."""
+    mc = config.memetic.optimizer_config()
+    if config.experiment.devices == 1:
+        round_fn = jax.jit(lambda s: memetic.run_round(s, task.population_cost, mc))
+        return state, round_fn.lower(state).compile()
+    from wormjax.optim.sharding import (
+        SplitRound,
+        memetic_shardings,
+        population_mesh,
+        shard_state,
+    )
+
+    mesh = population_mesh(config.experiment.devices)
+    state = shard_state(state, mesh)
+    if mesh.devices.flat[0].platform == "cpu" and jax.process_count() == 1:
+        return state, SplitRound(task.population_cost, mc, mesh).compile(state)
+    shardings = memetic_shardings(mesh)
+    round_fn = jax.jit(
+        lambda s: memetic.run_round(s, task.population_cost, mc),
+        in_shardings=(shardings,),
+        out_shardings=shardings,
+    )
     return state, round_fn.lower(state).compile()
+
+
+def _host_state(state: memetic.MemeticState) -> memetic.MemeticState:
+    """``state`` with NumPy arrays on this process (the key kept as it is): one gather a round
+    when the population is split over several processes (every process calls this)."""
+    return state.replace(
+        **{
+            f.name: host_value(getattr(state, f.name))
+            for f in dataclasses.fields(state)
+            if f.name != "key"
+        }
+    )
 
 
 def _initial_state(task: LegacyParkingTask, config: ExperimentConfig) -> memetic.MemeticState:
@@ -201,19 +243,24 @@ def _initial_state(task: LegacyParkingTask, config: ExperimentConfig) -> memetic
 
 
 class _Metrics:
+    """``metrics.jsonl``, one line a round or step (process 0 of several writes it; the others
+    write nothing)."""
+
     def __init__(self, path: Path) -> None:
-        self._file = open(path, "a", encoding="utf-8")
+        self._file = open(path, "a", encoding="utf-8") if is_writer() else None
 
     def write(self, row: dict[str, Any]) -> None:
-        self._file.write(json.dumps(row) + "\n")
-        self._file.flush()
+        if self._file is not None:
+            self._file.write(json.dumps(row) + "\n")
+            self._file.flush()
 
     def close(self) -> None:
-        self._file.close()
+        if self._file is not None:
+            self._file.close()
 
 
 def _progress(total: int, enabled: bool, desc: str):
-    if not enabled:
+    if not enabled or not is_writer():
         return None
     from tqdm import tqdm
 
@@ -268,43 +315,46 @@ def run_experiment(
         state, round_fn = compile_memetic_round(task, state, config)
         times["compile_s"] += time.perf_counter() - t0
         t_search = time.perf_counter()
+        host = _host_state(state)  # what the loop reads, on this process
         bar = _progress(config.memetic.max_rounds, config.output.progress, "memetic")
         if bar is not None:
-            bar.update(int(state.round))
+            bar.update(int(host.round))
         while (
-            int(state.round) < config.memetic.max_rounds
-            and int(state.stale_rounds) < mc.patience
-            and float(state.best_cost) > target
+            int(host.round) < config.memetic.max_rounds
+            and int(host.stale_rounds) < mc.patience
+            and float(host.best_cost) > target
             and elapsed() < deadline
         ):
             t_round = time.perf_counter()
-            evals_before = int(state.n_evaluations)
+            evals_before = int(host.n_evaluations)
             state = round_fn(state)
-            best = float(state.best_cost)
+            host = _host_state(state)
+            best = float(host.best_cost)
             dt = time.perf_counter() - t_round
-            evals = int(state.n_evaluations) - evals_before
-            finite = np.asarray(state.cost)[np.isfinite(np.asarray(state.cost))]
+            evals = int(host.n_evaluations) - evals_before
+            finite = host.cost[np.isfinite(host.cost)]
             row = {
                 "phase": "memetic",
-                "round": int(state.round),
+                "round": int(host.round),
                 "best_cost": best,
                 "mean_cost": float(finite.mean()) if finite.size else None,
-                "evaluations": int(state.n_evaluations),
+                "evaluations": int(host.n_evaluations),
                 "evals_per_s": evals / dt,
-                "nan_costs": int(state.n_nan),
-                "step_size": float(state.step_size),
+                "nan_costs": int(host.n_nan),
+                "step_size": float(host.step_size),
                 "elapsed_s": elapsed(),
             }
             metrics.write(row)
             if bar is not None:
                 bar.update(1)
                 bar.set_postfix(best=f"{best:.4g}", evals_s=f"{evals / dt:.0f}")
-            if int(state.round) % config.checkpoint.every_rounds == 0:
-                ckpt.save(int(state.round), _checkpoint_tree(0, state, gstate, elapsed()))
+            if int(host.round) % config.checkpoint.every_rounds == 0:
+                ckpt.save(int(host.round), _checkpoint_tree(0, state, gstate, elapsed()))
         if bar is not None:
             bar.close()
-        ckpt.save(int(state.round), _checkpoint_tree(0, state, gstate, elapsed()))
-        gstate = grad_lib.init(state.best, optimizer)
+        ckpt.save(int(host.round), _checkpoint_tree(0, state, gstate, elapsed()))
+        state = host  # the rest of the run reads it on this process
+        gstate = grad_lib.init(jnp.asarray(state.best), optimizer)
         phase = 1 if e.mode == "memetic+gradient" else 2
     elif e.mode == "gradient" and phase == 0:
         start = state.population[0] if config.task.init != "network" else task.initial_vector()
@@ -362,14 +412,17 @@ def run_experiment(
 
 
 def _write_outputs(task, config, run_dir, best, best_cost, state, gstate, times, started):
+    """The run's outputs and summary (files from process 0 of several only)."""
     from wormjax.io import bnn_incompatibilities, write_bnn, write_circuit_json
 
     circuit = task.to_circuit(best)
     circuit = dataclasses.replace(circuit, name=f"{config.experiment.name}_best")
-    write_circuit_json(circuit, run_dir / "best.json")
-    np.save(run_dir / "best.npy", np.asarray(task.full_vector(best)))
     wrote_bnn = not bnn_incompatibilities(circuit)
-    if wrote_bnn:
+    write = is_writer()
+    if write:
+        write_circuit_json(circuit, run_dir / "best.json")
+        np.save(run_dir / "best.npy", np.asarray(task.full_vector(best)))
+    if write and wrote_bnn:
         write_bnn(circuit, run_dir / "best.bnn", digits=9)
     times["to_best_bnn_s"] = time.perf_counter() - started
     summary = {
@@ -382,6 +435,8 @@ def _write_outputs(task, config, run_dir, best, best_cost, state, gstate, times,
         "best_bnn": wrote_bnn,
         **times,
     }
+    if not write:
+        return summary
     if config.output.plots:
         from wormjax.viz.training import plot_training
 

@@ -28,8 +28,9 @@ import numpy as np
 
 from wormjax.experiments.config import ConfigError, apply_overrides, config_from_dict
 from wormjax.io.toml_file import read_toml
+from wormjax.optim.sharding import is_writer
 
-__all__ = ["has_schedule", "stage_configs", "run_schedule"]
+__all__ = ["has_schedule", "stage_configs", "saved_schedule", "run_schedule"]
 
 
 def has_schedule(path: str | Path) -> bool:
@@ -78,6 +79,13 @@ def _finished(stage_dir: Path):
     return RunResult(stage_dir, summary["best_cost"], np.load(stage_dir / "best.npy"), summary)
 
 
+def saved_schedule(run_dir: str | Path) -> tuple[Path, list[str]]:
+    """``(RUN_DIR/schedule.toml, the overrides it ran with)``: what ``--resume RUN_DIR`` continues."""
+    run_dir = Path(run_dir)
+    sets = run_dir / "schedule_overrides.txt"
+    return run_dir / "schedule.toml", sets.read_text().splitlines() if sets.exists() else []
+
+
 def run_schedule(
     path: str | Path | None,
     run_dir: str | Path,
@@ -93,8 +101,7 @@ def run_schedule(
     run_dir = Path(run_dir)
     saved, saved_sets = run_dir / "schedule.toml", run_dir / "schedule_overrides.txt"
     if resume:
-        path = saved
-        overrides = saved_sets.read_text().splitlines() if saved_sets.exists() else []
+        path, overrides = saved_schedule(run_dir)
     elif saved.exists():
         raise FileExistsError(
             f"{run_dir} already holds a schedule; use --resume {run_dir} to continue it"
@@ -105,7 +112,7 @@ def run_schedule(
         if until not in names:
             raise ConfigError(f"{path}: no stage named {until!r}; stages: {names}")
         stages = stages[: names.index(until) + 1]
-    if not resume:
+    if not resume and is_writer():  # process 0 of several writes the folder
         run_dir.mkdir(parents=True, exist_ok=True)
         shutil.copyfile(path, saved)
         if overrides:

@@ -18,6 +18,12 @@ The interface follows the ask/tell style of JAX evolution-strategy libraries: :f
 :func:`ask` (proposals of one local step), :func:`tell` (accept or reject them), :func:`resample`
 (end of a round), and :func:`run_round`, which composes them with a cost function into one jit-able
 round. All state is explicit (:class:`MemeticState`), randomness comes from its key.
+
+A round is itself two pure functions: :func:`local_search` (steps 1, per particle: nothing in it
+depends on other particles, and a slice of the population gives the whole population's rows) and
+:func:`finish_round` (steps 2-3, over the whole population).
+:class:`wormjax.optim.sharding.SplitRound` runs the first on each device's own particles
+with no collective and the second on one device.
 """
 
 from __future__ import annotations
@@ -37,6 +43,9 @@ __all__ = [
     "ask",
     "tell",
     "resample",
+    "LocalSearch",
+    "local_search",
+    "finish_round",
     "run_round",
 ]
 
@@ -175,20 +184,32 @@ def init(key: jax.Array, start: jax.Array, config: MemeticConfig) -> MemeticStat
     return init_from_population(key_state, start[None] * (1.0 + noise), config)
 
 
-def ask(key: jax.Array, state: MemeticState, config: MemeticConfig) -> jax.Array:
+def ask(
+    key: jax.Array, state: MemeticState, config: MemeticConfig, offset: int | jax.Array = 0
+) -> jax.Array:
     """Proposals of one hill-climbing step: each particle with 1..max_changed entries moved by up to
-    +-step_size, clipped to the bounds; shape (pop, dim)."""
-    pop, dim = state.population.shape
+    +-step_size, clipped to the bounds; shape (pop, dim).
+
+    ``state.population`` may be the rows ``offset .. offset + n`` of a population of
+    ``config.pop_size`` (one device's share): the random draws are made for the whole population and
+    those rows kept, so the proposals equal the whole population's rows."""
+    n, dim = state.population.shape
+    pop = config.pop_size
     key_n, key_which, key_delta, key_scale = jax.random.split(key, 4)
-    n_changed = jax.random.randint(key_n, (pop, 1), 1, min(config.max_changed, dim) + 1)
+
+    def rows(x):  # the share's rows of a whole-population draw
+        return x if n == pop else jax.lax.dynamic_slice_in_dim(x, offset, n, axis=0)
+
+    n_changed = rows(jax.random.randint(key_n, (pop, 1), 1, min(config.max_changed, dim) + 1))
     # a random permutation rank per entry: change the entries whose rank is below n_changed
-    rank = jnp.argsort(jax.random.uniform(key_which, (pop, dim)), axis=1).argsort(axis=1)
+    rank = jnp.argsort(rows(jax.random.uniform(key_which, (pop, dim))), axis=1).argsort(axis=1)
     scale = state.step_size
+    dtype = state.population.dtype
     if config.log_uniform_step:
         lo = jnp.log(jnp.minimum(config.min_step_size, state.step_size))
-        u = jax.random.uniform(key_scale, (pop, 1), state.population.dtype)
+        u = rows(jax.random.uniform(key_scale, (pop, 1), dtype))
         scale = jnp.exp(lo + u * (jnp.log(state.step_size) - lo))
-    delta = scale * jax.random.uniform(key_delta, (pop, dim), state.population.dtype, -1.0, 1.0)
+    delta = scale * rows(jax.random.uniform(key_delta, (pop, dim), dtype, -1.0, 1.0))
     return _clip(state.population + jnp.where(rank < n_changed, delta, 0.0), config)
 
 
@@ -196,15 +217,26 @@ def _finite(cost: jax.Array) -> jax.Array:
     return jnp.where(jnp.isnan(cost), jnp.inf, cost)
 
 
+def _accept(candidates, cost, population, current):
+    """``(population, cost, better, nan)``: each candidate that lowers its particle's cost replaces
+    it (NaN costs count as +inf); ``better`` and ``nan`` are per particle."""
+    nan = jnp.isnan(cost)
+    cost = _finite(cost)
+    better = cost < current
+    return (
+        jnp.where(better[:, None], candidates, population),
+        jnp.where(better, cost, current),
+        better,
+        nan,
+    )
+
+
 def tell(
     candidates: jax.Array, cost: jax.Array, state: MemeticState, config: MemeticConfig
 ) -> MemeticState:
     """Keep each proposal that lowers its particle's cost; update the best."""
-    n_nan = jnp.sum(jnp.isnan(cost)).astype(jnp.int32)
-    cost = _finite(cost)
-    better = cost < state.cost
-    population = jnp.where(better[:, None], candidates, state.population)
-    new_cost = jnp.where(better, cost, state.cost)
+    population, new_cost, better, nan = _accept(candidates, cost, state.population, state.cost)
+    n_nan = jnp.sum(nan).astype(jnp.int32)
     i = jnp.argmin(new_cost)
     improved = new_cost[i] < state.best_cost
     return state.replace(
@@ -239,38 +271,123 @@ def resample(key: jax.Array, state: MemeticState, config: MemeticConfig) -> Meme
     return state.replace(population=population, cost=cost)
 
 
-def run_round(
-    state: MemeticState, cost_fn: Callable[[jax.Array], jax.Array], config: MemeticConfig
-) -> MemeticState:
-    """One round (module docstring). ``cost_fn`` maps a population (pop, dim) to costs (pop,); it is
-    called once to score particles not yet evaluated and once per local step. Jit the caller."""
-    key, key_round = jax.random.split(state.key)
-    previous_best = state.best_cost
-    # score particles whose cost is unknown (the first round, and copies made by resampling)
-    unknown = jnp.isinf(state.cost)
-    state = tell(
-        state.population, jnp.where(unknown, cost_fn(state.population), state.cost), state, config
-    )
-    state = state.replace(accepted=jnp.zeros((), jnp.int32))
-
-    def step(s, k):
-        candidates = ask(k, s, config)
-        return tell(candidates, cost_fn(candidates), s, config), None
-
+def _round_keys(key: jax.Array, config: MemeticConfig):
+    """``(next state key, the local steps' keys (local_steps,), the resampling key)`` of a round."""
+    key, key_round = jax.random.split(key)
     keys = jax.random.split(key_round, config.local_steps + 1)
-    state, _ = jax.lax.scan(step, state, keys[:-1])
+    return key, keys[:-1], keys[-1]
+
+
+@jax.tree_util.register_dataclass
+@dataclass(frozen=True)
+class LocalSearch:
+    """What a round's local search leaves, per particle (leading axis: the particles searched).
+
+    Attributes:
+        population: The particles after the local steps, shape (n, dim).
+        cost: Their costs (finite or +inf), shape (n,).
+        reached: When each particle reached its cost, shape (n,) int32: 0 when scored at the start
+            of the round, k after local step k, -1 if it already had it before the round.
+        nan: NaN costs met, shape (n,) int32.
+        accepted: Local-step proposals accepted, shape (n,) int32.
+    """
+
+    population: jax.Array
+    cost: jax.Array
+    reached: jax.Array
+    nan: jax.Array
+    accepted: jax.Array
+
+
+def local_search(
+    state: MemeticState,
+    cost_fn: Callable[[jax.Array], jax.Array],
+    config: MemeticConfig,
+    offset: int | jax.Array = 0,
+) -> LocalSearch:
+    """Step 1 of a round: score the particles whose cost is unknown (the first round, and copies
+    made by resampling), then ``local_steps`` hill-climbing steps (:func:`ask`, keep what lowers
+    the cost). ``cost_fn`` maps particles (n, dim) to costs (n,).
+
+    Per particle throughout: ``state.population`` and ``state.cost`` may be rows ``offset ..
+    offset + n`` of the population (one device's share, see :func:`ask`), and the result is then
+    those rows of the whole population's."""
+    _, step_keys, _ = _round_keys(state.key, config)
+    n = state.population.shape[0]
+    unknown = jnp.isinf(state.cost)
+    population, cost, better, nan = _accept(
+        state.population,
+        jnp.where(unknown, cost_fn(state.population), state.cost),
+        state.population,
+        state.cost,
+    )
+    found = LocalSearch(
+        population=population,
+        cost=cost,
+        reached=jnp.where(better, 0, -1).astype(jnp.int32),
+        nan=nan.astype(jnp.int32),
+        accepted=jnp.zeros((n,), jnp.int32),
+    )
+
+    def step(f, k_and_index):
+        k, index = k_and_index
+        candidates = ask(k, state.replace(population=f.population), config, offset)
+        population, cost, better, nan = _accept(
+            candidates, cost_fn(candidates), f.population, f.cost
+        )
+        return LocalSearch(
+            population=population,
+            cost=cost,
+            reached=jnp.where(better, index, f.reached),
+            nan=f.nan + nan,
+            accepted=f.accepted + better,
+        ), None
+
+    indices = jnp.arange(1, config.local_steps + 1, dtype=jnp.int32)
+    found, _ = jax.lax.scan(step, found, (step_keys, indices))
+    return found
+
+
+def finish_round(state: MemeticState, found: LocalSearch, config: MemeticConfig) -> MemeticState:
+    """Steps 2-3 of a round, over the whole population: keep the best particle seen (the first
+    to reach the lowest cost, as a step-by-step :func:`tell` keeps it), adapt the step size,
+    :func:`resample`, count. ``found`` is :func:`local_search` of ``state`` (all particles)."""
+    next_key, _, resample_key = _round_keys(state.key, config)
+    lowest = jnp.min(found.cost)
+    at_lowest = found.cost == lowest
+    first = jnp.min(jnp.where(at_lowest, found.reached, config.local_steps + 1))
+    i = jnp.argmax(at_lowest & (found.reached == first))
+    improved = lowest < state.best_cost
+    accepted = jnp.sum(found.accepted).astype(jnp.int32)
+    state = state.replace(
+        population=found.population,
+        cost=found.cost,
+        best=jnp.where(improved, found.population[i], state.best),
+        best_cost=jnp.where(improved, lowest, state.best_cost),
+        n_evaluations=state.n_evaluations + config.pop_size * (config.local_steps + 1),
+        n_nan=state.n_nan + jnp.sum(found.nan).astype(jnp.int32),
+        accepted=accepted,
+    )
     if config.adapt_step:
-        rate = state.accepted / (config.local_steps * config.pop_size)
+        rate = accepted / (config.local_steps * config.pop_size)
         step_size = jnp.clip(
             state.step_size * jnp.where(rate > 0.2, 1.5, 0.82),
             config.min_step_size,
             config.step_size,
         ).astype(state.step_size.dtype)
         state = state.replace(step_size=step_size)
-    state = resample(keys[-1], state, config)
-    improved = state.best_cost < previous_best
+    state = resample(resample_key, state, config)
     return state.replace(
         round=state.round + 1,
         stale_rounds=jnp.where(improved, 0, state.stale_rounds + 1),
-        key=key,
+        key=next_key,
     )
+
+
+def run_round(
+    state: MemeticState, cost_fn: Callable[[jax.Array], jax.Array], config: MemeticConfig
+) -> MemeticState:
+    """One round (module docstring): :func:`local_search`, then :func:`finish_round`. ``cost_fn``
+    maps a population (pop, dim) to costs (pop,); it is called once to score particles not yet
+    evaluated and once per local step. Jit the caller."""
+    return finish_round(state, local_search(state, cost_fn, config), config)

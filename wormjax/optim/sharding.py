@@ -10,11 +10,19 @@ JAX's sharding-invariant random numbers the search is the same computation on an
 Several hosts: after ``jax.distributed.initialize()`` the mesh spans every process's devices and
 :func:`shard_state` gives each process only its own devices' shards; a compiled round then runs on
 all hosts at once (``tests/test_multihost.py``: two CPU processes of two devices each give the
-one-device result). The CLI calls ``jax.distributed.initialize()`` when ``WORMJAX_DISTRIBUTED=1``
-(coordinator address, process count and id from ``JAX_COORDINATOR_ADDRESS``, ``JAX_NUM_PROCESSES``,
-``JAX_PROCESS_ID``), but its shell (metrics, checkpoints, export) still reads results as one process
-does, so a multi-host ``wormjax run`` is not supported yet: drive the rounds from your own script
-(as the test does) and read replicated results with ``x.addressable_data(0)``.
+one-device result). ``wormjax run`` does this when ``WORMJAX_DISTRIBUTED=1`` (coordinator address,
+process count and id from ``JAX_COORDINATOR_ADDRESS``, ``JAX_NUM_PROCESSES``, ``JAX_PROCESS_ID``;
+gloo collectives on CPUs): every process runs the same command with the same ``--out``, reads
+results through :func:`host_value`, and only process 0 (:func:`is_writer`) writes the run folder
+(metrics, checkpoints, outputs); on ``--resume`` process 0 reads the checkpoint and sends it to
+the others.
+
+:class:`SplitRound` is a whole round with no collective: each device runs the round's local
+search (:func:`wormjax.optim.memetic.local_search`) on its own particles, the results are copied to
+one device once a round, and :func:`~wormjax.optim.memetic.finish_round` (best, step size,
+resampling) runs there; the same result as one device, bit for bit. ``wormjax run`` uses it on a
+CPU with ``experiment.devices`` > 1 (with one host device per core from
+:func:`one_cpu_device_per_core`), where XLA's in-process collectives can stall.
 
 :func:`split_population` is the collective-free counterpart for evaluating a population (no
 selection): each device evaluates its own particles, in cache-sized chunks; with
@@ -31,7 +39,8 @@ import jax.numpy as jnp
 import numpy as np
 from jax.sharding import Mesh, NamedSharding, PartitionSpec
 
-from wormjax.optim.memetic import MemeticState
+from wormjax.optim import memetic
+from wormjax.optim.memetic import MemeticConfig, MemeticState
 
 __all__ = [
     "PARTICLES",
@@ -39,7 +48,10 @@ __all__ = [
     "population_mesh",
     "memetic_shardings",
     "shard_state",
+    "SplitRound",
     "split_population",
+    "host_value",
+    "is_writer",
 ]
 
 PARTICLES = "particles"
@@ -59,10 +71,11 @@ def one_cpu_device_per_core(count: int = 0) -> None:
     this before the first computation; later calls change nothing. Devices other than the CPU are
     unaffected.
 
-    Caution: a whole memetic round split over host devices (``experiment.devices = 2`` on a CPU)
-    contains XLA collectives (the elite selection gathers the costs), and on the 2-core dev machine
-    XLA's in-process CPU collectives stalled in 3 of 5 such runs (one device's thread never reached
-    an all-gather; XLA ends the process after 40 s). The CLI therefore does not call this.
+    A whole memetic round partitioned by XLA over host devices contains collectives (the elite
+    selection gathers the costs), and on the 2-core dev machine XLA's in-process CPU collectives
+    stalled in 3 of 5 such runs (one device's thread never reached an all-gather; XLA ends the
+    process after 40 s); :class:`SplitRound` has none. ``wormjax run`` calls this with the
+    config's ``experiment.devices`` when it is above 1.
     """
     flags = os.environ.get("XLA_FLAGS", "")
     if "xla_force_host_platform_device_count" not in flags:
@@ -126,6 +139,73 @@ def shard_state(state: MemeticState, mesh: Mesh) -> MemeticState:
     return jax.tree.map(place, state, memetic_shardings(mesh))
 
 
+def _specs(shardings):
+    return jax.tree.map(lambda s: s.spec, shardings)
+
+
+class SplitRound:
+    """One memetic round of ``cost_fn`` over the devices of ``mesh``, with no collective.
+
+    ``round_fn = SplitRound(cost_fn, config, mesh)``; ``round_fn(state)`` takes and
+    returns a state placed by :func:`shard_state`, as a round jitted with
+    :func:`memetic_shardings` does, and gives the same state bit for bit as
+    :func:`wormjax.optim.memetic.run_round` on one device:
+
+    1. each device runs :func:`~wormjax.optim.memetic.local_search` on its own particles
+       (``shard_map``; the random draws are the whole population's rows, nothing is exchanged);
+    2. the population, its costs and the counters are copied to the mesh's first device (a
+       device-to-device copy, not a collective), where
+       :func:`~wormjax.optim.memetic.finish_round` keeps the best, adapts the step and resamples;
+    3. the new state is split over the devices again.
+
+    One process only (the copy needs every shard addressable); across hosts jit the round with
+    :func:`memetic_shardings` instead. ``cost_fn`` maps particles (n, dim) to costs (n,) and is
+    traced for one device's share, ``config.pop_size / devices`` particles.
+    """
+
+    def __init__(self, cost_fn, config: MemeticConfig, mesh: Mesh) -> None:
+        n = mesh.devices.size
+        if config.pop_size % n:
+            raise ValueError(f"a population of {config.pop_size} does not split over {n} devices")
+        share = config.pop_size // n
+
+        def local(state: MemeticState) -> memetic.LocalSearch:
+            offset = jax.lax.axis_index(PARTICLES) * share
+            return memetic.local_search(state, cost_fn, config, offset)
+
+        self._shardings = memetic_shardings(mesh)
+        self._home = mesh.devices.flat[0]
+        self._local = jax.jit(
+            jax.shard_map(
+                local,
+                mesh=mesh,
+                in_specs=(_specs(self._shardings),),
+                out_specs=PartitionSpec(PARTICLES),
+                check_vma=False,
+            )
+        )
+        self._finish = jax.jit(lambda s, f: memetic.finish_round(s, f, config))
+
+    def compile(self, state: MemeticState) -> SplitRound:
+        """Compile both parts for ``state``'s shapes ahead of the first round; returns ``self``."""
+        found = jax.eval_shape(self._local, state)
+        self._local = self._local.lower(state).compile()
+        home = jax.sharding.SingleDeviceSharding(self._home)
+
+        def on_home(x):
+            return jax.ShapeDtypeStruct(x.shape, x.dtype, sharding=home)
+
+        self._finish = self._finish.lower(
+            jax.tree.map(on_home, state), jax.tree.map(on_home, found)
+        ).compile()
+        return self
+
+    def __call__(self, state: MemeticState) -> MemeticState:
+        found = self._local(state)
+        state, found = jax.device_put((state, found), self._home)
+        return jax.device_put(self._finish(state, found), self._shardings)
+
+
 def split_population(fn, mesh: Mesh | None = None, chunk: int = 0):
     """``fn`` applied to a population in pieces, with no collective between the pieces.
 
@@ -175,3 +255,24 @@ def split_population(fn, mesh: Mesh | None = None, chunk: int = 0):
         )(*arrays)
 
     return split
+
+
+def host_value(x) -> np.ndarray:
+    """``x`` as a NumPy array on this process: typed PRNG keys as their key data; an array split
+    over several processes' devices gathered from all of them (``process_allgather``: a collective,
+    so under ``jax.distributed`` every process must call this for the same arrays in the same
+    order); a replicated one read from a local copy."""
+    if isinstance(x, jax.Array) and jax.dtypes.issubdtype(x.dtype, jax.dtypes.prng_key):
+        x = jax.random.key_data(x)
+    if not isinstance(x, jax.Array) or x.is_fully_addressable:
+        return np.asarray(x)
+    if x.is_fully_replicated:
+        return np.asarray(x.addressable_data(0))
+    from jax.experimental import multihost_utils
+
+    return np.asarray(multihost_utils.process_allgather(x, tiled=True))
+
+
+def is_writer() -> bool:
+    """Whether this process writes a run's files: the only process, or process 0 of several."""
+    return jax.process_index() == 0
