@@ -66,10 +66,21 @@ SCRIPT = textwrap.dedent(
                            np.asarray(jax.random.key_data(b) if f == "key" else b))
             for f, (a, b) in zip(one.__dataclass_fields__, fields)))
     many_shards = [s.data.shape for s in many.population.addressable_shards]
+    # the round XLA partitions itself (what GPUs and several hosts run), two rounds
+    from wormjax.optim.sharding import memetic_shardings
+    shardings = memetic_shardings(mesh)
+    partitioned = jax.jit(lambda s: memetic.run_round(s, task.population_cost, mc),
+                          in_shardings=(shardings,), out_shardings=shardings)
+    ref, part = _initial_state(task, c2), shard_state(_initial_state(task, c2), mesh)
+    for _ in range(2):
+        ref, part = whole_round(ref), partitioned(part)
+    partitioned_equal = bool(np.array_equal(np.asarray(ref.best), np.asarray(part.best))
+                             and float(ref.best_cost) == float(part.best_cost))
     print(json.dumps({"results": {str(k): v for k, v in results.items()}, "shards": shards,
                       "split_equal": bool(np.array_equal(whole, split)),
                       "split_shards": split_shards, "round_equal": round_equal,
-                      "accepted": int(one.accepted), "many_shards": many_shards}))
+                      "accepted": int(one.accepted), "many_shards": many_shards,
+                      "partitioned_equal": partitioned_equal}))
     """
 )
 
@@ -92,6 +103,7 @@ def test_population_split_over_four_devices_equals_one_device(tmp_path):
     # the collective-free round (what `wormjax run` uses on CPU devices) equals one device's
     assert out["round_equal"] == [True] * 3 and out["accepted"] > 0
     assert out["many_shards"] == [[4, 50]] * 4  # and leaves the population split
+    assert out["partitioned_equal"]  # so does the XLA-partitioned round
 
 
 def test_devices_must_split_the_population(tmp_path):
