@@ -23,13 +23,9 @@ import jax
 import numpy as np
 import orbax.checkpoint as ocp
 
-from wormjax.optim.sharding import host_value, is_writer
+from wormjax.optim.sharding import host_value, is_key, is_writer
 
 __all__ = ["Checkpoints"]
-
-
-def _is_key(x: Any) -> bool:
-    return isinstance(x, jax.Array) and jax.dtypes.issubdtype(x.dtype, jax.dtypes.prng_key)
 
 
 class Checkpoints:
@@ -99,7 +95,6 @@ class Checkpoints:
         Without ``step``: the newest checkpoint that reads back completely; one that does not (a
         write cut short by a crash that left a step folder behind) is skipped with a warning.
         """
-        keys = jax.tree_util.tree_map(_is_key, template)
         abstract = jax.tree_util.tree_map(host_value, template)
         raw = self._read(abstract, step) if self._writer else abstract
         if jax.process_count() > 1:  # process 0's checkpoint, to every process
@@ -107,14 +102,14 @@ class Checkpoints:
 
             raw = multihost_utils.broadcast_one_to_all(raw)
         return jax.tree_util.tree_map(
-            lambda r, t, k: (
+            lambda r, a, t: (
                 jax.random.wrap_key_data(np.asarray(r), impl=jax.random.key_impl(t))
-                if k
-                else jax.numpy.asarray(r, dtype=np.asarray(host_value(t)).dtype)
+                if is_key(t)
+                else jax.numpy.asarray(r, dtype=a.dtype)
             ),
             raw,
+            abstract,
             template,
-            keys,
         )
 
     def _read(self, abstract: Any, step: int | None) -> Any:

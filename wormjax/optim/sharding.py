@@ -50,6 +50,7 @@ __all__ = [
     "shard_state",
     "SplitRound",
     "split_population",
+    "is_key",
     "host_value",
     "is_writer",
 ]
@@ -128,13 +129,11 @@ def shard_state(state: MemeticState, mesh: Mesh) -> MemeticState:
         )
 
     def place(x, sharding):
-        if isinstance(x, jax.Array) and jax.dtypes.issubdtype(x.dtype, jax.dtypes.prng_key):
-            data = np.asarray(jax.random.key_data(x))  # typed keys: place their raw data
-            impl = jax.random.key_impl(x)
-            placed = jax.make_array_from_callback(data.shape, sharding, lambda i: data[i])
-            return jax.random.wrap_key_data(placed, impl=impl)
-        host = np.asarray(x)
-        return jax.make_array_from_callback(host.shape, sharding, lambda i: host[i])
+        host = host_value(x)  # typed keys: their raw data, placed and wrapped again
+        placed = jax.make_array_from_callback(host.shape, sharding, lambda i: host[i])
+        return (
+            jax.random.wrap_key_data(placed, impl=jax.random.key_impl(x)) if is_key(x) else placed
+        )
 
     return jax.tree.map(place, state, memetic_shardings(mesh))
 
@@ -257,12 +256,17 @@ def split_population(fn, mesh: Mesh | None = None, chunk: int = 0):
     return split
 
 
+def is_key(x) -> bool:
+    """Whether ``x`` is an array of typed PRNG keys (``jax.random.key``)."""
+    return isinstance(x, jax.Array) and jax.dtypes.issubdtype(x.dtype, jax.dtypes.prng_key)
+
+
 def host_value(x) -> np.ndarray:
     """``x`` as a NumPy array on this process: typed PRNG keys as their key data; an array split
     over several processes' devices gathered from all of them (``process_allgather``: a collective,
     so under ``jax.distributed`` every process must call this for the same arrays in the same
     order); a replicated one read from a local copy."""
-    if isinstance(x, jax.Array) and jax.dtypes.issubdtype(x.dtype, jax.dtypes.prng_key):
+    if is_key(x):
         x = jax.random.key_data(x)
     if not isinstance(x, jax.Array) or x.is_fully_addressable:
         return np.asarray(x)
