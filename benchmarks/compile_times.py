@@ -19,8 +19,8 @@ import jax
 
 from wormjax.experiments.config import ExperimentConfig, config_from_dict
 from wormjax.experiments.runner import _initial_state, build_task
-from wormjax.legacy import park_rollout
 from wormjax.optim import memetic
+from wormjax.tasks.legacy_parking import park_rollout
 
 
 def _compile_s(fn, *args) -> float:

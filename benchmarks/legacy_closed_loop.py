@@ -1,7 +1,7 @@
 """Particle-steps per second of the legacy parking closed loop: LTC network + kinematic rover + cost.
 
 One particle-step is one 10 ms tick of one particle of the authors' ``opt_1.bnn`` in the authors'
-closed loop (:func:`wormjax.legacy.park_rollout`: the network step, the sensor and motor maps, the
+closed loop (:func:`wormjax.tasks.legacy_parking.park_rollout`: the network step, the sensor and motor maps, the
 delayed command queues, the kinematic rover and the Eq. 2 cost), 2,200 ticks an evaluation, every
 particle with its own weights on the trailing axis, as the memetic search evaluates a population.
 
@@ -40,13 +40,13 @@ from wormjax.circuit import compile_circuit
 from wormjax.data import authors_file, robot_trace_path
 from wormjax.dynamics import Solver
 from wormjax.io import read_bnn
-from wormjax.legacy import bind_park, park_rollout, park_schedule, read_trace
 from wormjax.optim.sharding import (
     PARTICLES,
     one_cpu_device_per_core,
     population_mesh,
     split_population,
 )
+from wormjax.tasks.legacy_parking import bind_park, park_rollout, park_schedule, read_trace
 
 
 def rollout_fn(structure, params, schedule, solver: Solver, chunk: int, devices: int):

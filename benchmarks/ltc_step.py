@@ -76,7 +76,7 @@ def load_network(name: str) -> Circuit:
     if name == "opt_1":
         from wormjax.data import authors_file
         from wormjax.io import read_bnn
-        from wormjax.legacy import bind_park
+        from wormjax.tasks.legacy_parking import bind_park
 
         return bind_park(read_bnn(authors_file("opt_1.bnn")))
     if name == "do39":

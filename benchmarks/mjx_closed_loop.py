@@ -94,10 +94,10 @@ def _bare(start, substeps: int, ticks: int, ctrl):
 
 def rover_loops(batch: int, ticks: int):
     """``(substeps, inputs, [(impl, jitted fn)])`` of the rover: bare MJX and the closed loop."""
-    from wormjax.controllers.parking import make_controller
-    from wormjax.envs.p3at import wheel_speeds
-    from wormjax.envs.parking import ParkingConfig, make_task, reset
-    from wormjax.experiments.mjx_parking import closed_loop
+    from wormjax.tasks.parking.controller import make_controller
+    from wormjax.tasks.parking.env import ParkingConfig, make_task, reset
+    from wormjax.tasks.parking.p3at import wheel_speeds
+    from wormjax.tasks.parking.task import closed_loop
 
     env = make_task(ParkingConfig())
     controller = make_controller()
@@ -130,8 +130,8 @@ def arm_loops(batch: int, ticks: int, split: bool = False):
     an untimed call), so the physics does the same work (the same motion, the same grasp contacts)
     with no controller and no environment code. With ``split`` also ``env_only``: the arm's step at
     a constant (zero) command, no controller."""
-    from wormjax.envs.arm import ACTION_SIZES
-    from wormjax.experiments.mjx_arm import (
+    from wormjax.tasks.arm.env import ACTION_SIZES
+    from wormjax.tasks.arm.task import (
         MjxArmTask,
         arm_closed_loop,
     )

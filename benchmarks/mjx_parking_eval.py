@@ -17,8 +17,8 @@ import time
 
 import jax
 
-from wormjax.experiments.mjx_parking import MjxParkingTask, evaluate_scenes
 from wormjax.experiments.runner import load_params_vector
+from wormjax.tasks.parking.task import MjxParkingTask, evaluate_scenes
 
 
 def main() -> None:

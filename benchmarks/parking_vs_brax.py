@@ -9,7 +9,7 @@ Methods (``--methods``):
   a tanh-normal action distribution; ARS: a linear map), on :class:`BraxSurrogateParkingEnv` or
   :class:`BraxParkingEnv` (from the flag);
 * ``es_circuit`` / ``ars_circuit``: Brax's ES and ARS with the parking circuit as their policy
-  (:mod:`wormjax.interop.brax`).
+  (:mod:`wormjax.tasks.parking.brax_policy`).
 
 Every method gets ``--env-steps`` steps of the environment (the circuit under Brax gets its 100
 settle ticks per episode on top, as frozen steps that Brax counts: they move nothing). Brax's agents
@@ -48,16 +48,16 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from wormjax.controllers.parking import SETTLE_TICKS, make_controller  # noqa: E402
-from wormjax.envs.brax_parking import BraxParkingEnv, BraxSurrogateParkingEnv  # noqa: E402
-from wormjax.envs.parking import ParkingConfig, make_task, parked  # noqa: E402
-from wormjax.experiments.mjx_parking import manoeuvre_ticks  # noqa: E402
-from wormjax.interop.brax import (  # noqa: E402
+from wormjax.tasks.parking.brax_env import BraxParkingEnv, BraxSurrogateParkingEnv  # noqa: E402
+from wormjax.tasks.parking.brax_policy import (  # noqa: E402
     ars_circuit_factory,
     es_circuit_factory,
     parking_circuit_network,
     wrap_for_parking_circuit,
 )
+from wormjax.tasks.parking.controller import SETTLE_TICKS, make_controller  # noqa: E402
+from wormjax.tasks.parking.env import ParkingConfig, make_task, parked  # noqa: E402
+from wormjax.tasks.parking.task import manoeuvre_ticks  # noqa: E402
 
 METHODS = ("memetic", "es_mlp", "ars_linear", "es_circuit", "ars_circuit")
 MLPS = ("es_mlp", "ars_linear")

@@ -8,7 +8,7 @@ import mujoco
 import numpy as np
 import pytest
 
-from wormjax.envs import arm
+from wormjax.tasks.arm import env as arm
 
 
 @pytest.fixture(scope="module")
@@ -104,7 +104,7 @@ def test_reset_draws_scenes_in_their_boxes(task):
 
 # ---- the controller and its training stages (kinematic surrogate: cheap) -----------------------
 from wormjax.circuit.compiled import count_trainable  # noqa: E402
-from wormjax.experiments.mjx_arm import MjxArmTask, command_order_ok, evaluate_arm  # noqa: E402
+from wormjax.tasks.arm.task import MjxArmTask, command_order_ok, evaluate_arm  # noqa: E402
 
 
 @pytest.fixture(scope="module")
@@ -211,7 +211,7 @@ def test_schedule_runs_stages_in_sequence_and_resumes(tmp_path):
 
 def test_controller_names_a_neuron_without_encoding():
     from wormjax.circuit.circuit import Role
-    from wormjax.controllers.arm import arm_circuit, make_arm_controller
+    from wormjax.tasks.arm.controller import arm_circuit, make_arm_controller
 
     bad = arm_circuit().add_neuron("thermometer", Role.SENSORY)
     with pytest.raises(ValueError, match="no encoding for input neuron 'thermometer'"):
@@ -219,7 +219,7 @@ def test_controller_names_a_neuron_without_encoding():
 
 
 def test_balanced_error_does_not_reward_staying_off():
-    from wormjax.experiments.mjx_arm import balanced_error
+    from wormjax.tasks.arm.task import balanced_error
 
     label = jnp.zeros((100, 2)).at[:10, 0].set(1.0)
     assert float(balanced_error(label, label)) == 0.0
@@ -271,8 +271,8 @@ def shipped_episodes():
     from brax.envs.wrappers.training import EpisodeWrapper, VmapWrapper
 
     from wormjax.controllers.base import controller_init, controller_step
-    from wormjax.envs.brax_arm import BraxArmEnv
-    from wormjax.experiments.mjx_arm import arm_closed_loop
+    from wormjax.tasks.arm.brax_env import BraxArmEnv
+    from wormjax.tasks.arm.task import arm_closed_loop
 
     task = MjxArmTask.build("mjx", scenes=1)
     ctl = task.controller

@@ -9,7 +9,13 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 
-from wormjax.baselines import (
+from wormjax.tasks.legacy_parking import (
+    LTCParkPolicy,
+    park_closed_loop,
+    park_open_loop,
+    park_rollout,
+)
+from wormjax.tasks.rnn_baselines import (
     PAPER_LAYOUT,
     PAPER_MODELS,
     PAPER_PARAMS,
@@ -19,15 +25,14 @@ from wormjax.baselines import (
     count_params,
     paper_layout_params,
 )
-from wormjax.baselines.dataset import record_imitation_data
-from wormjax.baselines.store import load_baseline, save_baseline
-from wormjax.baselines.train import TrainConfig, train_baseline
-from wormjax.evaluation.noise import (
+from wormjax.tasks.rnn_baselines.dataset import record_imitation_data
+from wormjax.tasks.rnn_baselines.noise import (
     closed_loop_costs,
     layer_deviation_variance,
     output_error_variance,
 )
-from wormjax.legacy import LTCParkPolicy, park_closed_loop, park_open_loop, park_rollout
+from wormjax.tasks.rnn_baselines.store import load_baseline, save_baseline
+from wormjax.tasks.rnn_baselines.train import TrainConfig, train_baseline
 
 OPT_1_COST = 0.0844822377  # the authors' simulator (reference README)
 
@@ -83,9 +88,9 @@ def data(legacy_task):
 @pytest.fixture(scope="module")
 def legacy_task():
     from wormjax.data import resolve_network, robot_trace_path
-    from wormjax.experiments.tasks import LegacyParkingTask
     from wormjax.io import load_circuit
-    from wormjax.legacy import read_trace
+    from wormjax.tasks.legacy_parking import read_trace
+    from wormjax.tasks.legacy_parking.task import LegacyParkingTask
 
     return LegacyParkingTask.build(
         load_circuit(resolve_network("opt_1")), read_trace(robot_trace_path())
@@ -135,7 +140,7 @@ def trained(data):
 
 
 def test_training_lowers_the_loss_and_the_model_saves_and_loads(data, trained, tmp_path):
-    from wormjax.baselines.train import normalized_mse
+    from wormjax.tasks.rnn_baselines.train import normalized_mse
 
     b = trained.baseline
     u, y = jnp.asarray(data.inputs_mv), jnp.asarray(data.outputs)
@@ -152,7 +157,7 @@ def test_training_lowers_the_loss_and_the_model_saves_and_loads(data, trained, t
 
 
 def test_narx_teacher_forcing_feeds_back_the_targets(data):
-    from wormjax.baselines import Normalizer
+    from wormjax.tasks.rnn_baselines import Normalizer
 
     norm = Normalizer.fit(data.inputs_mv, data.outputs)
     b = Baseline(BaselineSpec.parse("NARX-3D-4-3"), 4, 2, norm)

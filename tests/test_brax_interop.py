@@ -1,15 +1,15 @@
-"""The parking circuit as a Brax policy (wormjax.interop.brax) on the kinematic surrogate env."""
+"""The parking circuit as a Brax policy (wormjax.tasks.parking.brax_policy) on the kinematic surrogate env."""
 
 import jax
 import jax.numpy as jnp
 import numpy as np
 import pytest
 
-from wormjax.controllers.parking import make_controller
-from wormjax.envs.brax_parking import BraxSurrogateParkingEnv
-from wormjax.envs.parking_reference import load_reference
-from wormjax.experiments.mjx_parking import kinematic_rollout
-from wormjax.interop.brax import parking_circuit_network, wrap_for_parking_circuit
+from wormjax.tasks.parking.brax_env import BraxSurrogateParkingEnv
+from wormjax.tasks.parking.brax_policy import parking_circuit_network, wrap_for_parking_circuit
+from wormjax.tasks.parking.controller import make_controller
+from wormjax.tasks.parking.reference import load_reference
+from wormjax.tasks.parking.task import kinematic_rollout
 
 TICKS = 300
 
@@ -66,7 +66,7 @@ def test_brax_agents_train_the_circuit(controller, agent):
     from brax.training.agents.ars import train as ars
     from brax.training.agents.es import train as es
 
-    from wormjax.interop.brax import ars_circuit_factory, es_circuit_factory
+    from wormjax.tasks.parking.brax_policy import ars_circuit_factory, es_circuit_factory
 
     env = wrap_for_parking_circuit(BraxSurrogateParkingEnv(), controller, settle_ticks=5)
     common = dict(num_timesteps=200, episode_length=25, num_eval_envs=2, num_evals=2, seed=0)

@@ -20,7 +20,7 @@ from wormjax.circuit import compile_circuit
 from wormjax.data import authors_file, robot_trace_path
 from wormjax.dynamics import reset_potentials, simulate
 from wormjax.io import read_bnn
-from wormjax.legacy import bind_park, park_rollout, park_schedule, read_trace
+from wormjax.tasks.legacy_parking import bind_park, park_rollout, park_schedule, read_trace
 oracle = sys.argv[1]
 out = {}
 for net in ("opt_1", "npark", "noopt"):

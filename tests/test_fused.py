@@ -10,7 +10,7 @@ from wormjax.circuit import compile_circuit
 from wormjax.data import authors_file
 from wormjax.dynamics import Solver, fused_simulate, ltc_step, reset_potentials
 from wormjax.io import read_bnn
-from wormjax.legacy import bind_park
+from wormjax.tasks.legacy_parking import bind_park
 
 
 @pytest.fixture(scope="module")

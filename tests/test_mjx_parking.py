@@ -12,24 +12,24 @@ import numpy as np
 import pytest
 
 from wormjax.circuit.circuit import Circuit, Role
-from wormjax.controllers.parking import (
+from wormjax.design import compose
+from wormjax.tasks.parking.controller import (
     controller_sizes,
     controller_step,
     make_controller,
     parking_circuit,
     settle,
 )
-from wormjax.design import compose
-from wormjax.envs.p3at import load_street_model, wheel_speeds
-from wormjax.envs.parking import ParkingConfig, episode_metrics, make_task, reset, reset_scene
-from wormjax.envs.parking_reference import (
+from wormjax.tasks.parking.env import ParkingConfig, episode_metrics, make_task, reset, reset_scene
+from wormjax.tasks.parking.p3at import load_street_model, wheel_speeds
+from wormjax.tasks.parking.reference import (
     PRIMITIVES,
     load_reference,
     reference_path,
     scripted_action,
     scripted_init,
 )
-from wormjax.experiments.mjx_parking import MjxParkingTask, closed_loop, episode_ticks
+from wormjax.tasks.parking.task import MjxParkingTask, closed_loop, episode_ticks
 
 ROOT = Path(__file__).parent.parent
 RESULTS = ROOT / "experiments" / "results" / "mjx_parking"
@@ -80,7 +80,7 @@ def scripted_episodes():
             sc, a = scripted_action(sc, s.obs)
             return (step(env, s, a), sc), None
 
-        from wormjax.envs.parking import step
+        from wormjax.tasks.parking.env import step
 
         s = reset_scene(env, shift, gap)
         (s, _), _ = jax.lax.scan(tick, (s, scripted_init()), None, length=episode_ticks(env))
@@ -205,7 +205,7 @@ def test_short_kinematic_training_lowers_the_cost():
 def test_brax_interface_runs_under_brax_wrappers():
     from brax.envs.wrappers.training import EpisodeWrapper, VmapWrapper
 
-    from wormjax.envs.brax_parking import BraxParkingEnv
+    from wormjax.tasks.parking.brax_env import BraxParkingEnv
 
     env = VmapWrapper(EpisodeWrapper(BraxParkingEnv(), episode_length=20, action_repeat=1))
     state = jax.jit(env.reset)(jax.random.split(jax.random.key(0), 2))
@@ -321,7 +321,7 @@ def test_brax_es_trains_on_the_environment():
     """Brax's own ES agent (default MLP policy) runs on the environment unchanged (tiny settings)."""
     from brax.training.agents.es import train as es
 
-    from wormjax.envs.brax_parking import BraxParkingEnv
+    from wormjax.tasks.parking.brax_env import BraxParkingEnv
 
     _, params, metrics = es.train(
         BraxParkingEnv(),

@@ -9,7 +9,7 @@ from wormjax.circuit import compile_circuit
 from wormjax.data import PARK_NETWORKS, authors_file, robot_trace_path
 from wormjax.dynamics import reset_potentials, simulate
 from wormjax.io import read_bnn
-from wormjax.legacy import (
+from wormjax.tasks.legacy_parking import (
     DT_S,
     TRAJECTORY_COLUMNS,
     bind_park,
@@ -143,7 +143,7 @@ def test_trajectory_columns_are_the_oracle_columns(oracle):
 
 
 def test_eq2_cost_is_a_plain_function_of_the_rollout(schedule):
-    from wormjax.legacy import read_trace, trajectory_cost
+    from wormjax.tasks.legacy_parking import read_trace, trajectory_cost
 
     st, p = compiled("opt_1", park=True)
     cost, traj = park_rollout(st, p, schedule, record=True)

@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 from mujoco import mjx
 
-from wormjax.envs.p3at import load_street_model, wheel_speeds
+from wormjax.tasks.parking.p3at import load_street_model, wheel_speeds
 
 
 def yaw(qpos):

@@ -7,7 +7,7 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 
-from wormjax.envs.parking import make_task, reset, step
+from wormjax.tasks.parking.env import make_task, reset, step
 
 
 @pytest.fixture(scope="module")

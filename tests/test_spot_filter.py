@@ -3,7 +3,7 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 
-from wormjax.envs.spot_filter import filter_init, filter_update, spot_found
+from wormjax.tasks.parking.spot_filter import filter_init, filter_update, spot_found
 
 
 def run(ranges, window):

@@ -8,7 +8,7 @@ from wormjax.data import authors_file
 from wormjax.design import build_circuit, load_task
 from wormjax.dynamics import reset_potentials, simulate
 from wormjax.io import read_bnn
-from wormjax.legacy import bind_park
+from wormjax.tasks.legacy_parking import bind_park
 from wormjax.viz import draw_circuit, plot_bifurcation, plot_traces
 
 PARKING = Path(__file__).parent.parent / "experiments" / "parking_trajectory.toml"

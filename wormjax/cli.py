@@ -70,7 +70,7 @@ def _load(args: argparse.Namespace):
 
 def _cmd_info(args: argparse.Namespace) -> None:
     from wormjax.circuit import Role, SynapseType, count_trainable, trainable_mask
-    from wormjax.legacy import park_binding_problems
+    from wormjax.tasks.legacy_parking import park_binding_problems
 
     circuit = _load(args)
     print(f"network: {circuit.name or args.file}")
@@ -109,7 +109,7 @@ def _cmd_simulate(args: argparse.Namespace) -> None:
     from wormjax.circuit import compile_circuit
     from wormjax.dynamics import reset_potentials, simulate
     from wormjax.io.tables import write_csv_table
-    from wormjax.legacy import DT_S
+    from wormjax.tasks.legacy_parking import DT_S
 
     if args.steps < 0:
         raise _CliError(f"--steps must be >= 0, got {args.steps}")
@@ -135,7 +135,13 @@ def _cmd_park(args: argparse.Namespace) -> None:
     from wormjax.circuit import compile_circuit
     from wormjax.data import robot_trace_path
     from wormjax.io.tables import write_csv_table
-    from wormjax.legacy import bind_park, park_rollout, park_schedule, park_table, read_trace
+    from wormjax.tasks.legacy_parking import (
+        bind_park,
+        park_rollout,
+        park_schedule,
+        park_table,
+        read_trace,
+    )
 
     circuit = _load(args)
     try:
@@ -175,7 +181,7 @@ def _load_any(spec: str, lenient: bool = False, park: bool = False):
     else:
         circuit = _load_network(spec, lenient)
     if park:
-        from wormjax.legacy import bind_park
+        from wormjax.tasks.legacy_parking import bind_park
 
         try:
             circuit = bind_park(circuit)
@@ -228,14 +234,14 @@ def _cmd_plot_traces(args: argparse.Namespace) -> None:
 
     from wormjax.circuit import compile_circuit
     from wormjax.dynamics import reset_potentials, simulate
-    from wormjax.legacy import DT_S
+    from wormjax.tasks.legacy_parking import DT_S
     from wormjax.viz import plot_traces
 
     circuit = _load_any(args.file, args.lenient, args.park)
     structure, params = compile_circuit(circuit)
     if args.park:
         from wormjax.data import robot_trace_path
-        from wormjax.legacy import park_rollout, park_schedule, read_trace
+        from wormjax.tasks.legacy_parking import park_rollout, park_schedule, read_trace
 
         schedule = park_schedule(read_trace(robot_trace_path()), n_steps=args.steps)
         cost, traj = park_rollout(structure, params, schedule, record=True)
@@ -437,13 +443,12 @@ def _cmd_run(args: argparse.Namespace) -> None:
     except (FileExistsError, FileNotFoundError) as exc:
         raise _CliError(str(exc)) from None
     s = result.summary
-    if s.get("kind") == "rnn_baselines":
-        for row in s["table1"]:
-            if row["rmsd_v"] is not None:
-                print(
-                    f"{row['model']:<22} {row['params']:>7} params  rmsd v {row['rmsd_v']:.3e} m/s"
-                    f"  w {row['rmsd_w']:.3e} rad/s"
-                )
+    from wormjax import registry
+
+    spec = registry.get(result.kind)
+    if result.best_vector is None:  # a task with its own run (the RNN baselines)
+        for line in spec.report(s) if spec.report else []:
+            print(line)
         print(f"wrote {result.run_dir} ({s['total_s']:.0f} s)")
         return
     print(
@@ -459,32 +464,41 @@ def _cmd_run(args: argparse.Namespace) -> None:
     print(f"wrote {result.run_dir}")
 
 
-def _mjx_task_and_vector(config_path, params):
+def _task_and_vector(config_path, params):
+    """``(config, task, vector)``: the task of a config (a schedule: its last stage, which trains
+    the whole controller) that ``evaluate`` / ``render`` can try on scenes, and the trained vector
+    in ``params`` (a ``.npy`` or a folder with ``best.npy``)."""
+    from wormjax import registry
     from wormjax.experiments.config import ConfigError, load_config
-    from wormjax.experiments.runner import build_task, checked_stage_vector, load_params_vector
+    from wormjax.experiments.runner import build_task, checked_stage_vector
     from wormjax.experiments.schedule import has_schedule, stage_configs
+    from wormjax.tasks.base import Evaluates, load_params_vector
 
     try:
         if has_schedule(config_path):  # a schedule: its last stage trains the whole controller
             config = stage_configs(config_path)[-1][1]
         else:
             config = load_config(config_path)
-    except ConfigError as exc:
-        raise _CliError(str(exc)) from None
-    if config.task.kind not in ("mjx_parking", "mjx_arm"):
-        raise _CliError(
-            f"{config_path}: task.kind is {config.task.kind!r}; evaluate needs mjx_parking or "
-            "mjx_arm"
-        )
-    try:
+        spec = registry.get(config.task.kind)
+        if spec.build is None:
+            raise _CliError(f"{config_path}: task {spec.name!r} trains no controller to evaluate")
         full = load_params_vector(params)
-    except FileNotFoundError as exc:
-        raise _CliError(str(exc)) from None
-    task = build_task(config)
-    try:
+        task = build_task(config)
+        if not isinstance(task, Evaluates):
+            raise _CliError(f"{config_path}: task {spec.name!r} has no scenes to evaluate")
         return config, task, checked_stage_vector(task, full, params)
-    except ConfigError as exc:
+    except (ConfigError, FileNotFoundError) as exc:
         raise _CliError(str(exc)) from None
+
+
+def _eval_options(args: argparse.Namespace):
+    from wormjax.tasks.base import EvalOptions
+
+    return EvalOptions(
+        scene=getattr(args, "scene", None),
+        simulator=args.simulator,
+        every=getattr(args, "every", 10),
+    )
 
 
 def _cmd_evaluate(args: argparse.Namespace) -> None:
@@ -492,15 +506,11 @@ def _cmd_evaluate(args: argparse.Namespace) -> None:
 
     if args.scenes < 1:
         raise _CliError(f"--scenes must be >= 1, got {args.scenes}")
-    config, task, x = _mjx_task_and_vector(args.config, args.params)
-    if config.task.kind == "mjx_arm":
-        from wormjax.experiments.mjx_arm import evaluate_arm
-
-        result = evaluate_arm(task, x, args.scenes, args.seed, simulator=args.simulator)
-    else:
-        from wormjax.experiments.mjx_parking import evaluate_scenes
-
-        result = evaluate_scenes(task, x, args.scenes, args.seed, scene=args.scene)
+    _, task, x = _task_and_vector(args.config, args.params)
+    try:
+        result = task.evaluate(x, args.scenes, args.seed, _eval_options(args))
+    except ValueError as exc:
+        raise _CliError(str(exc)) from None
     if not args.json:
         for k, v in result.items():
             print(f"{k}: {v}")
@@ -510,42 +520,14 @@ def _cmd_evaluate(args: argparse.Namespace) -> None:
 def _cmd_render(args: argparse.Namespace) -> None:
     from pathlib import Path
 
-    import jax
-
-    from wormjax.viz.parking import plot_command_neurons
-
     run_dir = Path(args.run_dir)
     if not (run_dir / "config.toml").is_file():
         raise _CliError(f"{run_dir} holds no run (no config.toml)")
-    config, task, x = _mjx_task_and_vector(run_dir / "config.toml", run_dir)
-    key = jax.random.key(args.seed)
-    if config.task.kind == "mjx_arm":
-        from wormjax.viz.arm import animate_arm_episode, plot_arm_episode
-
-        metrics, traj = task.episode(x, key, simulator=args.simulator)
-        verdict = "placed" if metrics["success"] else "not placed"
-        title = (
-            f"{args.simulator}, scene seed {args.seed}: {verdict}, "
-            f"{metrics['place_error_m']:.3f} m from B"
-        )
-        outs = [
-            plot_arm_episode(traj, run_dir / "episode.png", title=title),
-            plot_command_neurons(traj, task.controller, run_dir / "commands.png", title=title),
-            animate_arm_episode(traj, run_dir / "episode.gif", every=args.every),
-        ]
-    else:
-        from wormjax.viz.parking import animate_episode, plot_parking_episode
-
-        metrics, traj, final = task.episode(x, key)
-        title = (
-            f"scene seed {args.seed}: position error {metrics['position_error_m']:.3f} m, "
-            f"heading error {metrics['heading_error_deg']:.1f} deg"
-        )
-        outs = [
-            plot_parking_episode(traj, task.env, final, run_dir / "episode.png", title=title),
-            plot_command_neurons(traj, task.controller, run_dir / "commands.png", title=title),
-            animate_episode(traj, task.env, final, run_dir / "episode.gif", every=args.every),
-        ]
+    _, task, x = _task_and_vector(run_dir / "config.toml", run_dir)
+    try:
+        outs = task.render(x, args.seed, run_dir, _eval_options(args))
+    except ValueError as exc:
+        raise _CliError(str(exc)) from None
     for o in outs:
         print(f"wrote {o}")
 
@@ -674,12 +656,13 @@ def _parser() -> argparse.ArgumentParser:
     )
     p.add_argument("--scenes", type=int, default=100)
     p.add_argument("--seed", type=int, default=0, help="seed the scenes are drawn from")
-    p.add_argument("--scene", choices=("parking", "avoidance"), default="parking")
+    p.add_argument(
+        "--scene",
+        help="the task's kind of scene (parking: parking or avoidance; default the first)",
+    )
     p.add_argument(
         "--simulator",
-        choices=("mjx", "surrogate"),
-        default="mjx",
-        help="arm only: MJX or the kinematic surrogate",
+        help="the task's simulator (arm: mjx or surrogate; default mjx)",
     )
     p.add_argument("--json", action="store_true", help="print only the JSON line")
     p.set_defaults(run=_cmd_evaluate)
@@ -692,9 +675,7 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--every", type=int, default=10, help="ticks per animation frame")
     p.add_argument(
         "--simulator",
-        choices=("mjx", "surrogate"),
-        default="mjx",
-        help="the arm's simulator (default mjx; parking runs always render in MJX)",
+        help="the task's simulator (arm: mjx or surrogate; default mjx; parking: mjx)",
     )
     p.set_defaults(run=_cmd_render)
 
@@ -727,6 +708,20 @@ def _parser() -> argparse.ArgumentParser:
 _SHIPPED_TABLE1 = "experiments/results/table1"
 
 
+def _baselines_run_config(run_dir: str):
+    """The config of an ``rnn_baselines`` run folder."""
+    from pathlib import Path
+
+    from wormjax.experiments.config import load_run_config
+
+    if not Path(run_dir).is_dir():
+        raise FileNotFoundError(
+            f"{run_dir}: no such run folder (give an rnn_baselines RUN_DIR; the default, the shipped "
+            f"{_SHIPPED_TABLE1}, is relative to the repository root)"
+        )
+    return load_run_config(run_dir, kind="rnn_baselines")
+
+
 def _cmd_report(args: argparse.Namespace) -> None:
     import json
     from pathlib import Path
@@ -734,15 +729,15 @@ def _cmd_report(args: argparse.Namespace) -> None:
     from wormjax.experiments.config import ConfigError
 
     try:
-        from wormjax.evaluation import report as rep
+        from wormjax.tasks.rnn_baselines import report as rep
 
-        config = rep.load_run_config(args.run_dir)
+        config = _baselines_run_config(args.run_dir)
         if args.what == "all":
-            print(f"wrote {rep.write_report(args.run_dir, args.out, progress=True)}")
+            print(f"wrote {rep.write_report(config, args.run_dir, args.out, progress=True)}")
             return
         if args.what == "table1":
-            from wormjax.evaluation.table1 import table1_markdown
-            from wormjax.experiments.baselines import table1_rows
+            from wormjax.tasks.rnn_baselines.run import table1_rows
+            from wormjax.tasks.rnn_baselines.table1 import table1_markdown
 
             rows = table1_rows(config, args.run_dir)
             text = table1_markdown(rows)

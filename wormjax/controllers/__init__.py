@@ -1,19 +1,12 @@
-"""Controllers built from design operators for the simulated robots."""
+"""Circuit controllers: a compiled circuit with its sensor encoding and motor read-out
+(:mod:`wormjax.controllers.base`). Each task builds its own controller in its package under
+:mod:`wormjax.tasks`."""
 
-from wormjax.controllers.parking import (
-    ParkingController,
+from wormjax.controllers.base import (
+    CircuitController,
+    build_controller,
     controller_init,
-    controller_sizes,
     controller_step,
-    make_controller,
-    parking_circuit,
 )
 
-__all__ = [
-    "ParkingController",
-    "controller_init",
-    "controller_sizes",
-    "controller_step",
-    "make_controller",
-    "parking_circuit",
-]
+__all__ = ["CircuitController", "build_controller", "controller_init", "controller_step"]

@@ -1,5 +1,7 @@
-"""Simulated environments (MuJoCo / MJX): the Pioneer 3-AT and its parking street (in progress)."""
+"""Task-independent pieces for simulated environments: where the MJCF models are, and Brax's ``Env``
+interface over a functional ``reset``/``step``. Each robot task keeps its own environment in its
+package under :mod:`wormjax.tasks`."""
 
-from wormjax.envs.p3at import load_street_model, wheel_speeds
+from wormjax.envs.mjcf import robots_dir
 
-__all__ = ["load_street_model", "wheel_speeds"]
+__all__ = ["robots_dir"]

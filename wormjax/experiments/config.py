@@ -15,16 +15,17 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from wormjax import registry
 from wormjax.io.toml_file import read_toml
 from wormjax.optim.memetic import MemeticConfig
+from wormjax.tasks.base import TaskConfig
+from wormjax.tasks.legacy_parking.spec import LegacyParkingConfig
 
 __all__ = [
     "ConfigError",
     "ExperimentSection",
-    "TaskSection",
     "MemeticSection",
     "GradientSection",
-    "BaselinesSection",
     "CheckpointSection",
     "OutputSection",
     "ExperimentConfig",
@@ -33,17 +34,10 @@ __all__ = [
     "config_from_dict",
     "apply_overrides",
     "config_to_toml",
+    "load_run_config",
 ]
 
 MODES = ("memetic", "gradient", "memetic+gradient")
-
-
-TASK_KINDS = ("legacy_parking", "mjx_parking", "mjx_arm", "rnn_baselines")
-STAGES = {
-    "mjx_parking": ("kinematic", "mjx"),
-    "mjx_arm": ("triggers", "commands", "motor", "kinematic", "mjx"),
-}
-"""The training stages of the staged task kinds (``task.stage``)."""
 
 
 class ConfigError(ValueError):
@@ -62,31 +56,6 @@ class ExperimentSection:
     max_seconds: float = 0.0
     target_cost: float = -1.0
     devices: int = 1
-
-
-@dataclass(frozen=True)
-class TaskSection:
-    """The task.
-
-    ``kind``: ``legacy_parking`` (the authors' kinematic rover; ``network``, ``trace``) or
-    ``mjx_parking`` (the MJX rover's parking controller; ``stage`` ``kinematic`` or ``mjx``,
-    ``scenes`` training scenes drawn from the seed), ``mjx_arm`` (the arm's controller, staged), or
-    ``rnn_baselines`` (Table I: RNNs trained to imitate ``network`` in the legacy loop; settings in
-    ``[baselines]``).
-    ``init``: ``random`` (every particle uniform in [init_low, init_high]), ``random_start`` (one
-    uniform draw, copied with +-init_noise, as the authors' optimiser), ``network`` (the network
-    file's or design's own weights, copied with +-init_noise), ``params`` (the vector in
-    ``init_params``: a run folder or its ``best.npy``, copied with +-init_noise)."""
-
-    kind: str = "legacy_parking"
-    network: str = "opt_1"
-    trace: str = ""
-    init: str = "random"
-    init_low: float = 0.0
-    init_high: float = 2.0
-    stage: str = "kinematic"
-    scenes: int = 4
-    init_params: str = ""
 
 
 @dataclass(frozen=True)
@@ -116,33 +85,6 @@ class GradientSection:
 
 
 @dataclass(frozen=True)
-class BaselinesSection:
-    """The ``rnn_baselines`` task (Table I and the noise experiments).
-
-    Imitation data: ``train_episodes`` and ``test_episodes`` closed-loop episodes of the DO network,
-    each from a start jittered by up to ``start_xy_m`` / ``start_theta_rad`` and with
-    ``record_noise_mv`` of white sensor noise. Training: ``steps`` Adam steps of ``batch`` episodes
-    at ``learning_rate`` for each of ``models`` (empty: the seven of Table I); ``narx_training`` ``series_parallel`` (recorded
-    outputs fed back) or ``parallel`` (its own). Noise sweep (``wormjax report noise``):
-    ``noise_stds_mv`` (mV), ``noise_seeds`` draws per held-out episode, on the first
-    ``noise_episodes`` held-out episodes."""
-
-    models: tuple[str, ...] = ()
-    train_episodes: int = 48
-    test_episodes: int = 16
-    start_xy_m: float = 0.03
-    start_theta_rad: float = 0.03
-    record_noise_mv: float = 0.5
-    steps: int = 800
-    batch: int = 16
-    learning_rate: float = 0.003
-    narx_training: str = "series_parallel"
-    noise_stds_mv: tuple[float, ...] = (0.0, 1.0, 2.0, 5.0, 10.0, 20.0)
-    noise_seeds: int = 16
-    noise_episodes: int = 4
-
-
-@dataclass(frozen=True)
 class CheckpointSection:
     """Checkpoint every ``every_rounds`` rounds (or gradient steps); keep the newest ``keep``."""
 
@@ -162,10 +104,9 @@ class OutputSection:
 @dataclass(frozen=True)
 class ExperimentConfig:
     experiment: ExperimentSection = field(default_factory=ExperimentSection)
-    task: TaskSection = field(default_factory=TaskSection)
+    task: TaskConfig = field(default_factory=LegacyParkingConfig)
     memetic: MemeticSection = field(default_factory=MemeticSection)
     gradient: GradientSection = field(default_factory=GradientSection)
-    baselines: BaselinesSection = field(default_factory=BaselinesSection)
     checkpoint: CheckpointSection = field(default_factory=CheckpointSection)
     output: OutputSection = field(default_factory=OutputSection)
 
@@ -207,57 +148,92 @@ def _coerce(value: Any, hint: Any) -> Any:
     return value
 
 
+_OLD_TASK_DEFAULTS = {
+    "network": "opt_1",
+    "trace": "",
+    "stage": "kinematic",
+    "scenes": 4,
+}
+"""Keys every ``[task]`` table had before each task got its own config (resolved configs of older
+runs list them all): dropped where they do not apply and hold these defaults."""
+
+
+def _section(cls: type, value: dict[str, Any], name: str, source: str) -> Any:
+    """The dataclass ``cls`` of table ``[name]`` (keys and types checked)."""
+    hints = typing.get_type_hints(cls)
+    fields = [f.name for f in dataclasses.fields(cls)]
+    for key, v in value.items():
+        if key not in fields:
+            raise _unknown(key, fields, f"{name}.", source)
+        if not _type_ok(v, hints[key]):
+            raise ConfigError(
+                f"{source}: '{name}.{key}' must be {_type_name(hints[key])}, got {v!r}"
+            )
+    try:
+        return cls(**{k: _coerce(v, hints[k]) for k, v in value.items()})
+    except (TypeError, ValueError) as exc:
+        raise ConfigError(f"{source}: [{name}] {exc}") from None
+
+
+def _task_table(raw: dict[str, Any], source: str) -> tuple[Any, dict[str, Any]]:
+    """``(spec, [task] table)`` of a parsed config: the registered task of ``task.kind``, with the
+    tables older configs kept apart (``[baselines]``) read in and the old universal keys that do
+    not apply dropped."""
+    table = raw.get("task", {})
+    if not isinstance(table, dict):
+        raise ConfigError(f"{source}: 'task' must be a table ([task])")
+    kind = table.get("kind", "legacy_parking")
+    try:
+        spec = registry.get(kind)
+    except KeyError as exc:
+        raise ConfigError(f"{source}: 'task.kind': {exc.args[0]}") from None
+    table = dict(table)
+    for name in spec.tables:
+        extra = raw.get(name, {})
+        if not isinstance(extra, dict):
+            raise ConfigError(f"{source}: '{name}' must be a table ([{name}])")
+        for key, value in extra.items():
+            if key in table and table[key] != value:
+                raise ConfigError(f"{source}: '{name}.{key}' and 'task.{key}' differ; keep one")
+            table[key] = value
+    keys = spec.keys
+    for key, default in _OLD_TASK_DEFAULTS.items():
+        if key not in keys and table.get(key, default) == default:
+            table.pop(key, None)
+    return spec, table
+
+
 def config_from_dict(raw: dict[str, Any], source: str = "<config>") -> ExperimentConfig:
-    """Build a config from nested dicts (parsed TOML); raises :class:`ConfigError`."""
+    """Build a config from nested dicts (parsed TOML); raises :class:`ConfigError`.
+
+    ``[task]`` is read into the config dataclass of the task ``task.kind`` names
+    (:mod:`wormjax.registry`)."""
     sections = {f.name: f for f in dataclasses.fields(ExperimentConfig)}
-    built = {}
+    spec, task_table = _task_table(raw, source)
+    built = {"task": _section(spec.config, task_table, "task", source)}
     for name, value in raw.items():
+        if name == "task" or name in spec.tables:
+            continue
         if name not in sections:
             raise _unknown(name, list(sections), "", source)
         if not isinstance(value, dict):
             raise ConfigError(f"{source}: '{name}' must be a table ([{name}])")
-        cls = sections[name].default_factory  # type: ignore[misc]
-        hints = typing.get_type_hints(cls)
-        fields = [f.name for f in dataclasses.fields(cls)]
-        for key, v in value.items():
-            if key not in fields:
-                raise _unknown(key, fields, f"{name}.", source)
-            if not _type_ok(v, hints[key]):
-                raise ConfigError(
-                    f"{source}: '{name}.{key}' must be {_type_name(hints[key])}, got {v!r}"
-                )
-        try:
-            built[name] = cls(**{k: _coerce(v, hints[k]) for k, v in value.items()})
-        except (TypeError, ValueError) as exc:
-            raise ConfigError(f"{source}: [{name}] {exc}") from None
+        built[name] = _section(sections[name].default_factory, value, name, source)  # type: ignore[misc]
     config = ExperimentConfig(**built)
-    _validate(config, source)
+    _validate(config, spec, source)
     return config
 
 
-def _validate(config: ExperimentConfig, source: str) -> None:
+def _validate(config: ExperimentConfig, spec: Any, source: str) -> None:
     e, t = config.experiment, config.task
     if e.mode not in MODES:
         raise ConfigError(f"{source}: 'experiment.mode' is {e.mode!r}; choose one of {MODES}")
-    if t.kind not in TASK_KINDS:
-        raise ConfigError(f"{source}: 'task.kind' is {t.kind!r}; available: {list(TASK_KINDS)}")
-    if t.init not in ("random", "random_start", "network", "params"):
+    for key, message in t.problems():
+        raise ConfigError(f"{source}: 'task.{key}' {message}")
+    if spec.build is not None and e.mode != "memetic" and not spec.differentiable:
         raise ConfigError(
-            f"{source}: 'task.init' is {t.init!r}; choose random, random_start, network or params"
+            f"{source}: 'experiment.mode' must be memetic for {spec.name} (its cost has no gradient)"
         )
-    if t.init == "params" and not t.init_params:
-        raise ConfigError(f"{source}: 'task.init' is 'params' but 'task.init_params' is empty")
-    if t.kind in STAGES:
-        if t.stage not in STAGES[t.kind]:
-            raise ConfigError(
-                f"{source}: 'task.stage' is {t.stage!r}; choose one of {STAGES[t.kind]}"
-            )
-        if t.scenes < 1:
-            raise ConfigError(f"{source}: 'task.scenes' must be >= 1")
-        if e.mode != "memetic":
-            raise ConfigError(f"{source}: 'experiment.mode' must be memetic for {t.kind}")
-    if t.kind == "rnn_baselines":
-        _validate_baselines(config.baselines, source)
     if e.devices < 0:
         raise ConfigError(f"{source}: 'experiment.devices' must be >= 0 (0: all local devices)")
     if e.devices > 1 and config.memetic.pop_size % e.devices:
@@ -275,36 +251,6 @@ def _validate(config: ExperimentConfig, source: str) -> None:
         config.memetic.optimizer_config()
     except ValueError as exc:
         raise ConfigError(f"{source}: [memetic] {exc}") from None
-
-
-def _validate_baselines(b: BaselinesSection, source: str) -> None:
-    from wormjax.baselines.models import BaselineSpec
-
-    for name in b.models:
-        try:
-            BaselineSpec.parse(name)
-        except ValueError as exc:
-            raise ConfigError(f"{source}: 'baselines.models': {exc}") from None
-    if b.narx_training not in ("series_parallel", "parallel"):
-        raise ConfigError(
-            f"{source}: 'baselines.narx_training' is {b.narx_training!r}; series_parallel or parallel"
-        )
-    if len(set(b.models)) != len(b.models):
-        raise ConfigError(f"{source}: 'baselines.models' names a model twice")
-    for key in (
-        "train_episodes",
-        "test_episodes",
-        "steps",
-        "batch",
-        "noise_seeds",
-        "noise_episodes",
-    ):
-        if getattr(b, key) < 1:
-            raise ConfigError(f"{source}: 'baselines.{key}' must be >= 1")
-    if b.noise_episodes > b.test_episodes:
-        raise ConfigError(f"{source}: 'baselines.noise_episodes' exceeds 'baselines.test_episodes'")
-    if any(x < 0 for x in b.noise_stds_mv) or min(b.start_xy_m, b.record_noise_mv) < 0:
-        raise ConfigError(f"{source}: [baselines] noise levels and jitter must be >= 0")
 
 
 def apply_overrides(
@@ -355,3 +301,22 @@ def config_to_toml(config: ExperimentConfig) -> str:
             lines.append(f"{key} = {_toml_value(value)}")
         lines.append("")
     return "\n".join(lines)
+
+
+def load_run_config(run_dir: str | Path, kind: str | None = None) -> ExperimentConfig:
+    """The resolved config of a run folder (its ``config.toml``); with ``kind``, only a run of
+    that task.
+
+    Raises:
+        FileNotFoundError: no such folder, or no ``config.toml`` in it.
+        ConfigError: the run's task is not ``kind``.
+    """
+    path = Path(run_dir) / "config.toml"
+    if not Path(run_dir).is_dir():
+        raise FileNotFoundError(f"{run_dir}: no such run folder")
+    if not path.is_file():
+        raise FileNotFoundError(f"{run_dir}: no config.toml (not a run folder)")
+    config = load_config(path)
+    if kind is not None and config.task.kind != kind:
+        raise ConfigError(f"{path}: task.kind is {config.task.kind!r}, not {kind}")
+    return config

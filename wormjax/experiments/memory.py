@@ -3,7 +3,7 @@
 :func:`compiled_memory` reads a compiled executable's ``memory_analysis()`` (the figures XLA
 allocates for; on the CPU ``Device.memory_stats()`` is empty, so this is the measure that works
 everywhere). :func:`rollout_memory` applies it to the legacy closed loop
-(:func:`wormjax.legacy.park_rollout`) and :func:`mjx_rollout_memory` to the MJX rover's closed loop,
+(:func:`wormjax.tasks.legacy_parking.park_rollout`) and :func:`mjx_rollout_memory` to the MJX rover's closed loop,
 for a horizon and a batch. Without a recorded trajectory the working memory (``temp_bytes``) and the
 output do not depend on the horizon: the scan carries the state, not its history. The legacy loop's
 arguments grow with it only through the precomputed schedule (a few bytes a step: clocks and flags).
@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import jax
 
-from wormjax.legacy.park import park_rollout, park_schedule
+from wormjax.tasks.legacy_parking.park import park_rollout, park_schedule
 
 __all__ = ["compiled_memory", "rollout_memory", "mjx_rollout_memory"]
 
@@ -41,7 +41,7 @@ def rollout_memory(
     """Compiled memory of one rollout call, bytes.
 
     Args:
-        task: A :class:`wormjax.experiments.tasks.LegacyParkingTask` (network, trace).
+        task: A :class:`wormjax.tasks.legacy_parking.task.LegacyParkingTask` (network, trace).
         n_steps: Horizon, ticks.
         batch: Particles (parameters on trailing axes); 1: one particle.
         record: Also return the per-step trajectory.
@@ -63,12 +63,12 @@ def mjx_rollout_memory(
     ticks: int, batch: int = 1, record: bool = False, run: bool = False
 ) -> dict[str, int]:
     """Compiled memory of the MJX rover's closed loop (the parking controller and environment of
-    :mod:`wormjax.experiments.mjx_parking`, default configs) for ``ticks`` control ticks of
+    :mod:`wormjax.tasks.parking.task`, default configs) for ``ticks`` control ticks of
     ``batch`` scenes (vmapped), bytes; ``record`` also returns the per-tick observations, actions
     and potentials; ``run`` as in :func:`compiled_memory`."""
-    from wormjax.controllers.parking import make_controller
-    from wormjax.envs.parking import ParkingConfig, make_task, reset
-    from wormjax.experiments.mjx_parking import closed_loop
+    from wormjax.tasks.parking.controller import make_controller
+    from wormjax.tasks.parking.env import ParkingConfig, make_task, reset
+    from wormjax.tasks.parking.task import closed_loop
 
     env = make_task(ParkingConfig())
     controller = make_controller()

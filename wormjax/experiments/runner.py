@@ -27,6 +27,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
+from wormjax import registry
 from wormjax.experiments.checkpoint import Checkpoints
 from wormjax.experiments.config import (
     ConfigError,
@@ -34,16 +35,15 @@ from wormjax.experiments.config import (
     config_to_toml,
     load_config,
 )
-from wormjax.experiments.tasks import LegacyParkingTask
 from wormjax.optim import gradient as grad_lib
 from wormjax.optim import memetic
 from wormjax.optim.sharding import host_value, is_writer
+from wormjax.tasks.base import Task, load_params_vector
 
 __all__ = [
     "RunResult",
     "make_run_dir",
     "build_task",
-    "load_params_vector",
     "run_experiment",
     "resume_experiment",
 ]
@@ -52,12 +52,14 @@ __all__ = [
 @dataclass(frozen=True)
 class RunResult:
     """What a run produced (also written to ``summary.json``); ``best_vector`` is the whole trainable
-    vector (what ``best.npy`` holds), for a staged task too."""
+    vector (what ``best.npy`` holds), for a staged task too; ``None`` for a task with its own run
+    that trains no such vector (the RNN baselines)."""
 
     run_dir: Path
-    best_cost: float
-    best_vector: np.ndarray
+    best_cost: float | None
+    best_vector: np.ndarray | None
     summary: dict[str, Any]
+    kind: str = "legacy_parking"
 
 
 def _versions() -> dict[str, str]:
@@ -119,18 +121,6 @@ def make_run_dir(config: ExperimentConfig, out: str | Path | None = None) -> Pat
     return run_dir
 
 
-def load_params_vector(spec: str | Path) -> np.ndarray:
-    """A trained vector: a ``.npy`` file, or a run / results folder holding ``best.npy``."""
-    path = Path(spec)
-    if path.is_dir():
-        path = path / "best.npy"
-    if not path.is_file():
-        raise FileNotFoundError(
-            f"no parameter vector at {spec} (expected a .npy or a folder with best.npy)"
-        )
-    return np.load(path)
-
-
 def checked_stage_vector(task, full: np.ndarray, source: str) -> jax.Array:
     """The task's (stage's) vector from a whole trainable vector ``full`` read from ``source``.
 
@@ -145,32 +135,16 @@ def checked_stage_vector(task, full: np.ndarray, source: str) -> jax.Array:
     return task.stage_vector(full)
 
 
-def build_task(config: ExperimentConfig):
-    """The task a config names (a :class:`LegacyParkingTask` or a :class:`MjxParkingTask`)."""
-    if config.task.kind == "mjx_parking":
-        from wormjax.experiments.mjx_parking import MjxParkingTask
+def build_task(config: ExperimentConfig) -> Task:
+    """The task a config names (:func:`wormjax.registry.load`), built for the experiment's seed.
 
-        return MjxParkingTask.build(
-            stage=config.task.stage, scenes=config.task.scenes, seed=config.experiment.seed
-        )
-    if config.task.kind == "mjx_arm":
-        from wormjax.experiments.mjx_arm import MjxArmTask
-
-        t = config.task
-        base = load_params_vector(t.init_params) if t.init == "params" else None
-        try:
-            return MjxArmTask.build(
-                stage=t.stage, scenes=t.scenes, seed=config.experiment.seed, base=base
-            )
-        except ValueError as exc:
-            raise ConfigError(f"task.init_params {t.init_params}: {exc}") from None
-    from wormjax.data import resolve_network, robot_trace_path
-    from wormjax.io import load_circuit
-    from wormjax.legacy import read_trace
-
-    circuit = load_circuit(resolve_network(config.task.network))
-    trace = read_trace(config.task.trace or robot_trace_path())
-    return LegacyParkingTask.build(circuit, trace)
+    Raises:
+        ConfigError: the task could not be built from the config (the message names the key).
+    """
+    try:
+        return registry.load(config.task, config.experiment.seed)
+    except (ValueError, TypeError) as exc:
+        raise ConfigError(str(exc)) from None
 
 
 def compile_memetic_round(task, state, config: ExperimentConfig):
@@ -218,12 +192,12 @@ def _host_state(state: memetic.MemeticState) -> memetic.MemeticState:
     )
 
 
-def _initial_state(task: LegacyParkingTask, config: ExperimentConfig) -> memetic.MemeticState:
+def _initial_state(task: Task, config: ExperimentConfig) -> memetic.MemeticState:
     mc = config.memetic.optimizer_config()
     key = jax.random.key(config.experiment.seed)
     key_init, key_state = jax.random.split(key)
     t = config.task
-    dtype = task.params.w.dtype
+    dtype = task.dtype
     if t.init == "random":
         pop = jax.random.uniform(key_init, (mc.pop_size, task.dim), dtype, t.init_low, t.init_high)
         return memetic.init_from_population(key_state, pop, mc)
@@ -283,10 +257,10 @@ def run_experiment(
 ) -> RunResult:
     """Run (or, with ``resume``, continue) the experiment of ``config`` in ``run_dir``."""
     started = time.perf_counter() if started is None else started
-    if config.task.kind == "rnn_baselines":
-        from wormjax.experiments.baselines import run_baselines
-
-        return run_baselines(config, run_dir, resume=resume)
+    spec = registry.get(config.task.kind)
+    if spec.run is not None:  # a task that trains something other than one vector
+        summary = spec.run(config, run_dir, resume)
+        return RunResult(run_dir, summary.get("best_cost"), None, summary, spec.name)
     task = build_task(config)
     mc = config.memetic.optimizer_config()
     gc = config.gradient
@@ -408,7 +382,9 @@ def run_experiment(
         candidates.append((float(gstate.best_cost), np.asarray(gstate.best)))
     best_cost, best = min(candidates, key=lambda c: c[0])
     summary = _write_outputs(task, config, run_dir, best, best_cost, state, gstate, times, started)
-    return RunResult(run_dir, best_cost, np.asarray(task.full_vector(best)), summary)
+    return RunResult(
+        run_dir, best_cost, np.asarray(task.full_vector(best)), summary, config.task.kind
+    )
 
 
 def _write_outputs(task, config, run_dir, best, best_cost, state, gstate, times, started):

@@ -72,11 +72,12 @@ def stage_configs(path: str | Path, overrides: list[str] | None = None, run_dir=
     return out
 
 
-def _finished(stage_dir: Path):
+def _finished(stage_dir: Path, kind: str):
     from wormjax.experiments.runner import RunResult
 
     summary = json.loads((stage_dir / "summary.json").read_text(encoding="utf-8"))
-    return RunResult(stage_dir, summary["best_cost"], np.load(stage_dir / "best.npy"), summary)
+    vector = np.load(stage_dir / "best.npy")
+    return RunResult(stage_dir, summary["best_cost"], vector, summary, kind)
 
 
 def saved_schedule(run_dir: str | Path) -> tuple[Path, list[str]]:
@@ -121,7 +122,7 @@ def run_schedule(
     for folder, config in stages:
         stage_dir = run_dir / folder
         if (stage_dir / "summary.json").exists():
-            results.append(_finished(stage_dir))
+            results.append(_finished(stage_dir, config.task.kind))
         elif (stage_dir / "config.toml").exists():
             results.append(resume_experiment(stage_dir))
         else:

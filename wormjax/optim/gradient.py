@@ -1,7 +1,7 @@
 """Gradient fine-tuning with optax: back-propagation through the rollout.
 
 The cost is differentiated with ``jax.value_and_grad`` through the whole closed loop (or with
-truncated back-propagation, see :func:`wormjax.legacy.park_rollout`), the gradient is clipped by its
+truncated back-propagation, see :func:`wormjax.tasks.legacy_parking.park_rollout`), the gradient is clipped by its
 global norm, and the parameters are kept inside [lower, upper] after each update. A step whose cost or
 gradient is not finite is not applied: it is counted in ``GradientState.n_nan`` and reported.
 """

@@ -1,1 +1,0 @@
-"""Evaluations of the paper: Table I, the noise experiments, and the report that collects them."""
