@@ -5,8 +5,15 @@
 from wormjax.controllers.base import (
     CircuitController,
     build_controller,
+    circuit_policy,
     controller_init,
     controller_step,
 )
 
-__all__ = ["CircuitController", "build_controller", "controller_init", "controller_step"]
+__all__ = [
+    "CircuitController",
+    "build_controller",
+    "circuit_policy",
+    "controller_init",
+    "controller_step",
+]

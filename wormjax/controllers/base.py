@@ -27,8 +27,15 @@ from wormjax.circuit.compiled import (
 )
 from wormjax.dynamics.ltc import Solver, ltc_step, reset_potentials
 from wormjax.dynamics.maps import MotorChannel, MotorMap, decode_motors
+from wormjax.rollout import Policy
 
-__all__ = ["CircuitController", "build_controller", "controller_init", "controller_step"]
+__all__ = [
+    "CircuitController",
+    "build_controller",
+    "controller_init",
+    "controller_step",
+    "circuit_policy",
+]
 
 
 @jax.tree_util.register_dataclass
@@ -144,3 +151,14 @@ def controller_step(
         controller.solver,
     )
     return v_mv, decode_motors(controller.motor_map, v_mv)
+
+
+def circuit_policy(
+    controller: CircuitController, params: CircuitParams, v0_mv: jax.Array | None = None
+) -> Policy:
+    """The controller with parameters ``params`` as a :class:`wormjax.rollout.Policy`: its state
+    the potentials (mV), starting at ``v0_mv`` (default :func:`controller_init`)."""
+    return Policy(
+        init=lambda: controller_init(controller, params) if v0_mv is None else v0_mv,
+        step=lambda v, obs: controller_step(controller, params, v, obs),
+    )

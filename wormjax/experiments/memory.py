@@ -13,7 +13,8 @@ from __future__ import annotations
 
 import jax
 
-from wormjax.tasks.legacy_parking.park import park_rollout, park_schedule
+from wormjax.tasks.legacy_parking.loop import park_rollout
+from wormjax.tasks.legacy_parking.schedule import park_schedule
 
 __all__ = ["compiled_memory", "rollout_memory", "mjx_rollout_memory"]
 

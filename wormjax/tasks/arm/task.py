@@ -1,6 +1,6 @@
 """The MJX arm task: the pick-and-place controller's weights trained hierarchically (paper Sec. VIII).
 
-Stages (``task.stage``), each training part of one weight vector (all 183 synapse weights of
+Stages (``task.stage``), each training part of one weight vector (every synapse weight of
 :func:`wormjax.tasks.arm.controller.arm_circuit`) with the rest held at a base vector (the previous
 stage's result, ``task.init_params``, or the design's weights):
 
@@ -24,18 +24,18 @@ stage's result, ``task.init_params``, or the design's weights):
   the cost is the mean over ``scenes`` fixed training scenes.
 
 ``scenes`` scenes are drawn from the seed for every stage (the same A and B in the surrogate and in
-MJX). Vectors saved by the runner (``best.npy``) are always the whole 183-vector
-(:meth:`MjxArmTask.full_vector`), so stages chain through ``task.init_params``.
+MJX). Vectors saved by the runner (``best.npy``) are always the whole weight vector
+(``count_trainable(controller.mask)`` entries, :meth:`MjxArmTask.full_vector`), so stages chain
+through ``task.init_params``.
 """
 
 from __future__ import annotations
 
 import dataclasses
 import functools
-from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, NamedTuple
+from typing import Any
 
 import jax
 import jax.numpy as jnp
@@ -50,13 +50,10 @@ from wormjax.circuit.compiled import (
     trainable_mask,
     unravel_trainable,
 )
-from wormjax.controllers.base import (
-    CircuitController,
-    build_controller,
-    controller_init,
-    controller_step,
-)
+from wormjax.controllers.base import CircuitController, build_controller, circuit_policy
+from wormjax.rollout import Policy, Simulator, replay, rollout
 from wormjax.tasks.arm import env as arm
+from wormjax.tasks.arm import kinematics
 from wormjax.tasks.arm.controller import (
     INPUT_ENCODING,
     MOTOR_RANGES,
@@ -74,7 +71,6 @@ __all__ = [
     "ARM_STAGES",
     "PHASE_PRIMITIVE",
     "MjxArmTask",
-    "Simulator",
     "arm_closed_loop",
     "evaluate_arm",
     "command_order_ok",
@@ -85,15 +81,6 @@ ARM_STAGES = ArmTaskConfig.STAGES
 SIMULATORS = ("mjx", "surrogate")
 
 
-class Simulator(NamedTuple):
-    """A pick-and-place simulator's pure functions: ``reset(key)``, ``step(state, action)``,
-    ``metrics(state)`` (the MJX arm, or the kinematic surrogate)."""
-
-    reset: Callable
-    step: Callable
-    metrics: Callable
-
-
 ARRIVAL_PHASES = (("descend_a", slice(14, 17)), ("descend_b", slice(17, 20)))
 """The scripted phases at whose end the motor stage scores the grip's distance to A (B)."""
 ARRIVAL_WEIGHT = 1000.0
@@ -101,7 +88,7 @@ ARRIVAL_WEIGHT = 1000.0
 manoeuvre's whole trajectory cost)."""
 
 PHASE_PRIMITIVE = (0, 0, 1, 2, 3, 3, 4, 4)
-"""The primitive (:data:`PRIMITIVES` index) of each scripted phase (:data:`wormjax.tasks.arm.env.TIMELINE`):
+"""The primitive (:data:`PRIMITIVES` index) of each scripted phase (:data:`wormjax.tasks.arm.kinematics.TIMELINE`):
 reach_a (reach, descend), grasp, lift, carry (carry, descend), release (release, retreat)."""
 
 
@@ -130,7 +117,7 @@ def _gates(circuit: Circuit) -> tuple[str, ...]:
 def _phase_commands(config: arm.ArmConfig, obs: jax.Array) -> jax.Array:
     """One-hot of the scripted primitive at the observation's time, shape (5,)."""
     t = jnp.round(obs[21] / config.ctrl_dt_s).astype(jnp.int32)
-    primitive = jnp.asarray(PHASE_PRIMITIVE)[arm.phase_index(config, t)]
+    primitive = jnp.asarray(PHASE_PRIMITIVE)[kinematics.phase_index(config, t)]
     return jax.nn.one_hot(primitive, len(PRIMITIVES))
 
 
@@ -163,28 +150,28 @@ def arm_closed_loop(
     controller, params, sim: Simulator, key, ticks: int, record: bool = False, score=None
 ):
     """The controller driving ``sim`` (the MJX arm or its surrogate) for ``ticks`` ticks from the
-    scene of ``key``: the final state; with ``record`` also per-tick ``obs``, ``v_mv`` and (MJX only)
-    the actuator ``target``; with ``score`` (state -> scalar, applied after every tick) also the sum of
-    the scores, kept in the carry (memory stays per rollout, not per tick)."""
+    scene of ``key`` (:func:`wormjax.rollout.rollout`): the final state; with ``record`` also
+    per-tick ``obs``, ``v_mv`` and (MJX only) the actuator ``target``; with ``score`` (state ->
+    scalar, applied after every tick) also the sum of the scores, kept in the carry (memory stays
+    per rollout, not per tick)."""
 
-    def tick(carry, _):
-        s, v, total = carry
-        v, action = controller_step(controller, params, v, s.obs)
-        s = sim.step(s, action)
-        if score is not None:
-            total = total + score(s)
-        if not record:
-            return (s, v, total), None
+    def keep(s, v, obs, action):
         out = {"obs": s.obs, "v_mv": v}
         if hasattr(s, "target"):  # the MJX arm's actuator targets (the surrogate has none)
             out["target"] = s.target
-        return (s, v, total), out
+        return out
 
-    init = (sim.reset(key), controller_init(controller, params), jnp.zeros((), jnp.float32))
-    (s, _, total), out = jax.lax.scan(tick, init, None, length=ticks)
+    out = rollout(
+        sim,
+        circuit_policy(controller, params),
+        sim.reset(key),
+        ticks,
+        score=None if score is None else (lambda s, t: score(s)),
+        record=keep if record else None,
+    )
     if score is None:
-        return (s, out) if record else s
-    return (s, out, total) if record else (s, total)
+        return (out.state, out.record) if record else out.state
+    return (out.state, out.record, out.score) if record else (out.state, out.score)
 
 
 def _trigger_labels(config: arm.ArmConfig, obs: jax.Array) -> jax.Array:
@@ -250,7 +237,8 @@ class MjxArmTask:
 
     @classmethod
     def build(cls, stage: str = "kinematic", scenes: int = 4, seed: int = 0, base=None):
-        """``base``: a whole weight vector (183,) to start from (default: the design's weights)."""
+        """``base``: a whole weight vector (every synapse weight) to start from (default: the
+        design's weights)."""
         if stage not in ARM_STAGES:
             raise ValueError(f"stage must be one of {ARM_STAGES}, got {stage!r}")
         controller = make_arm_controller()
@@ -311,13 +299,27 @@ class MjxArmTask:
         """Scripted surrogate episodes of the training scenes: obs (scenes, ticks, 22), labels."""
         cfg = self.config
 
-        def one(key):
-            def tick(s, _):
-                a = arm.scripted_command(cfg, s.t, s.place_a, s.place_b, s.grip, s.gripper)
-                s = surrogate_step(cfg, s, a)
-                return s, s.obs
+        scripted = Policy(
+            init=lambda: None,
+            step=lambda c, s: (
+                c,
+                kinematics.scripted_command(cfg, s.t, s.place_a, s.place_b, s.grip, s.gripper),
+            ),
+        )
+        surrogate = Simulator(
+            None,
+            functools.partial(surrogate_step, cfg),
+            observe=lambda s: s,  # the script reads the state itself
+        )
 
-            _, obs = jax.lax.scan(tick, surrogate_reset(cfg, key), None, length=self.ticks)
+        def one(key):
+            obs = rollout(
+                surrogate,
+                scripted,
+                surrogate_reset(cfg, key),
+                self.ticks,
+                record=lambda s, c, seen, action: s.obs,
+            ).record
             return obs, _trigger_labels(cfg, obs)
 
         return jax.jit(jax.vmap(one))(self.scene_keys)
@@ -339,13 +341,13 @@ class MjxArmTask:
             return Simulator(
                 functools.partial(arm.reset, env),
                 functools.partial(arm.step, env),
-                functools.partial(arm.episode_metrics, env),
+                metrics=functools.partial(arm.episode_metrics, env),
             )
         cfg = self.config
         return Simulator(
             functools.partial(surrogate_reset, cfg),
             functools.partial(surrogate_step, cfg),
-            functools.partial(surrogate_metrics, cfg),
+            metrics=functools.partial(surrogate_metrics, cfg),
         )
 
     def cost(self, x: jax.Array) -> jax.Array:
@@ -360,11 +362,8 @@ class MjxArmTask:
                 labels = jax.vmap(jax.vmap(lambda o: _phase_commands(self.config, o)))(obs)
 
             def one(o, lab):
-                def tick(v, ob):
-                    v, _ = controller_step(self.controller, params, v, ob)
-                    return v, v[idx]
-
-                _, v = jax.lax.scan(tick, controller_init(self.controller, params), o)
+                policy = circuit_policy(self.controller, params)
+                _, v = replay(policy, o, record=lambda v, ob, action: v[idx])
                 return balanced_error(jnp.clip((v + 70.0) / 50.0, 0.0, 1.0), lab)
 
             return jnp.mean(jax.vmap(one)(obs, labels))
@@ -380,7 +379,7 @@ class MjxArmTask:
         """The motor stage's cost of one scene: the trajectory cost with the commands forced, plus
         :data:`ARRIVAL_WEIGHT` x the squared distance of the grip to A and to B at the ends of the
         scripted descents (:data:`ARRIVAL_PHASES`): the servo must arrive, not only come near."""
-        end_s = {name: t for name, t, _, _ in arm.TIMELINE}
+        end_s = {name: t for name, t, _, _ in kinematics.TIMELINE}
         dt = self.config.ctrl_dt_s
         ends = [(round(end_s[phase] / dt), target) for phase, target in ARRIVAL_PHASES]
 

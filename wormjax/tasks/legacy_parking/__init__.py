@@ -1,21 +1,20 @@
 """The authors' legacy parking task: kinematic rover, park binding, closed loop and Eq. 2 cost."""
 
-from wormjax.tasks.legacy_parking.cost import point_cost, trajectory_cost
-from wormjax.tasks.legacy_parking.park import (
-    DT_S,
+from wormjax.tasks.legacy_parking.binding import (
     PARK_BINDING,
     PARK_SENSOR_MAP,
-    TRAJECTORY_COLUMNS,
-    LTCParkPolicy,
     ParkBinding,
-    ParkCarry,
-    ParkSchedule,
     bind_park,
     park_binding_problems,
+)
+from wormjax.tasks.legacy_parking.cost import point_cost, trajectory_cost
+from wormjax.tasks.legacy_parking.loop import (
+    TRAJECTORY_COLUMNS,
+    LTCParkPolicy,
+    ParkCarry,
     park_closed_loop,
     park_open_loop,
     park_rollout,
-    park_schedule,
     park_table,
 )
 from wormjax.tasks.legacy_parking.rover import (
@@ -25,6 +24,7 @@ from wormjax.tasks.legacy_parking.rover import (
     rover_init,
     rover_step,
 )
+from wormjax.tasks.legacy_parking.schedule import DT_S, ParkSchedule, park_schedule
 from wormjax.tasks.legacy_parking.trace import ReferenceTrace, parse_trace, read_trace
 
 __all__ = [

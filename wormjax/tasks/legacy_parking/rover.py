@@ -6,7 +6,7 @@ A unicycle whose speeds ramp toward the wanted speeds at a bounded acceleration 
 * then ``x += dt cos(theta) v``, ``y += dt sin(theta) v`` (with the old theta), ``theta += dt w``,
   and theta is wrapped into [-pi/2, pi/2] by adding or subtracting pi (as the authors' code does).
 
-The command delays and the sample-and-hold of the closed loop live in :mod:`wormjax.tasks.legacy_parking.park`.
+The command delays and the sample-and-hold of the closed loop live in :mod:`wormjax.tasks.legacy_parking.loop`.
 All quantities are scalars; batch with ``jax.vmap``.
 """
 

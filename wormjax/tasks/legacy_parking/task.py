@@ -1,5 +1,5 @@
 """The legacy parking task: a network's trainable weights as one vector, and the Eq. 2 cost of that
-vector in the authors' kinematic rover (:mod:`wormjax.tasks.legacy_parking.park`)."""
+vector in the authors' kinematic rover (:mod:`wormjax.tasks.legacy_parking.loop`)."""
 
 from __future__ import annotations
 
@@ -22,7 +22,9 @@ from wormjax.circuit.compiled import (
     unravel_trainable,
 )
 from wormjax.tasks.base import WholeVector, finite_cost
-from wormjax.tasks.legacy_parking.park import ParkSchedule, bind_park, park_rollout, park_schedule
+from wormjax.tasks.legacy_parking.binding import bind_park
+from wormjax.tasks.legacy_parking.loop import park_rollout
+from wormjax.tasks.legacy_parking.schedule import ParkSchedule, park_schedule
 from wormjax.tasks.legacy_parking.trace import ReferenceTrace, read_trace
 
 __all__ = ["LegacyParkingTask", "load_legacy_task"]

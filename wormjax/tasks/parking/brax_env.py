@@ -27,6 +27,7 @@ from wormjax.tasks.parking.env import (
     reset,
     step,
 )
+from wormjax.tasks.parking.observations import OBS_SIZE
 from wormjax.tasks.parking.surrogate import (
     SURROGATE_NOMINAL,
     surrogate_obs,
@@ -78,7 +79,7 @@ class BraxParkingEnv(FunctionalBraxEnv):
 
     @property
     def observation_size(self) -> int:
-        return 17
+        return OBS_SIZE
 
     @property
     def action_size(self) -> int:
@@ -143,7 +144,7 @@ class BraxSurrogateParkingEnv(FunctionalBraxEnv):
 
     @property
     def observation_size(self) -> int:
-        return 17
+        return OBS_SIZE
 
     @property
     def action_size(self) -> int:

@@ -36,6 +36,7 @@ from wormjax.tasks.parking.controller import (
     controller_step,
     searching_obs,
 )
+from wormjax.tasks.parking.observations import OBS_SIZE
 
 __all__ = [
     "RecurrentPolicyWrapper",
@@ -171,7 +172,7 @@ def parking_circuit_network(
 
     def one(params, obs):
         p = unravel_trainable(jnp.clip(params, lower, upper), template, mask)
-        v, command = controller_step(controller, p, obs[17:], obs[:17])
+        v, command = controller_step(controller, p, obs[OBS_SIZE:], obs[:OBS_SIZE])
         return jnp.concatenate([action_from_command(command), v])
 
     def apply(processor_params, params, obs):

@@ -46,11 +46,14 @@ from wormjax.circuit.compiled import CircuitParams, count_trainable, trainable_m
 from wormjax.controllers.base import (
     CircuitController,
     build_controller,
+    circuit_policy,
     controller_init,
     controller_step,
 )
 from wormjax.design import build_circuit, compose, excitation, inhibition, load_task
 from wormjax.dynamics.ltc import Solver
+from wormjax.rollout import Simulator, rollout
+from wormjax.tasks.parking.observations import OBS_SIZE, SONAR_OBS, obs_index
 from wormjax.tasks.parking.reference import PRIMITIVES, SEARCH_SPEED_MPS
 
 __all__ = [
@@ -178,7 +181,7 @@ SETTLE_TICKS = 100
 def searching_obs(dtype=jnp.float32) -> jax.Array:
     """The observations while searching at the start: no flag, pose 0, sonars clear (3 m), shape
     (17,)."""
-    return jnp.zeros((17,), dtype).at[10:12].set(3.0)
+    return jnp.zeros((OBS_SIZE,), dtype).at[obs_index(SONAR_OBS)].set(3.0)
 
 
 def settle(
@@ -187,12 +190,8 @@ def settle(
     """Potentials after ``ticks`` ticks of searching at the start (:func:`searching_obs`): the state
     the network is in when a spot is flagged. Used where an episode starts at the spot."""
     obs = searching_obs(params.w.dtype)
-    return jax.lax.fori_loop(
-        0,
-        ticks,
-        lambda _, v: controller_step(controller, params, v, obs)[0],
-        controller_init(controller, params),
-    )
+    at_start = Simulator(reset=None, step=lambda s, action: s, observe=lambda s: obs)
+    return rollout(at_start, circuit_policy(controller, params), None, ticks).policy_state
 
 
 def controller_sizes(controller: ParkingController) -> dict[str, int]:

@@ -39,11 +39,13 @@ import numpy as np
 from mujoco import mjx
 
 from wormjax.tasks.legacy_parking.cost import point_cost
+from wormjax.tasks.parking.observations import LIDAR, OBS_NAMES, SONAR, obs_index
 from wormjax.tasks.parking.p3at import heading_rad, load_street_model, wheel_speeds
 from wormjax.tasks.parking.spot_filter import filter_update
 
 __all__ = [
     "OBS_NAMES",
+    "obs_index",
     "SCENES",
     "ParkingConfig",
     "ParkingTask",
@@ -61,14 +63,6 @@ __all__ = [
 ]
 
 _CARS = ("car_0", "car_1", "car_2", "car_3")
-_LIDAR = tuple(f"lidar_{i}" for i in range(7))
-_SONAR = ("sonar_rear_left", "sonar_rear_right")
-OBS_NAMES = (
-    ("x_m", "y_m", "heading_rad")
-    + tuple(f"{n}_m" for n in _LIDAR + _SONAR)
-    + ("lidar_filtered_m", "spot_flag", "x_from_flag_m", "y_from_flag_m", "heading_from_flag_rad")
-)
-"""Names of the 17 observations, in order."""
 SCENES = ("parking", "avoidance")
 
 
@@ -210,7 +204,7 @@ def make_task(config: ParkingConfig = ParkingConfig(), reference=None) -> Parkin
         after_spot_bodies=(m.body("car_2").id, m.body("car_3").id),
         rear_car_body=m.body("car_1").id,
         obstacle_body=m.body("obstacle").id,
-        sensor_adr=tuple(int(m.sensor(n).adr[0]) for n in _LIDAR + _SONAR),
+        sensor_adr=tuple(int(m.sensor(n).adr[0]) for n in LIDAR + SONAR),
         chassis_half_m=(float(chassis[0]), float(chassis[1])),
         substeps=substeps,
     )

@@ -32,6 +32,8 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
+from wormjax.tasks.parking.observations import obs_index
+
 __all__ = [
     "PRIMITIVES",
     "BACK_UP_X_M",
@@ -39,7 +41,6 @@ __all__ = [
     "SEARCH_SPEED_MPS",
     "scripted_init",
     "scripted_action",
-    "record_reference",
     "reference_path",
     "load_reference",
 ]
@@ -55,6 +56,10 @@ BACK_IN_Y_M = -0.941
 """End of ``back_in``: y from the flag, m."""
 ALIGN_TICKS = 100
 _HALF_PI = float(np.pi / 2)
+_FLAG = obs_index("spot_flag")
+_FROM_FLAG_X = obs_index("x_from_flag_m")
+_FROM_FLAG_Y = obs_index("y_from_flag_m")
+_FROM_FLAG_HEADING = obs_index("heading_from_flag_rad")
 
 
 def scripted_init() -> dict[str, jax.Array]:
@@ -65,8 +70,8 @@ def scripted_init() -> dict[str, jax.Array]:
 
 def scripted_action(state: dict, obs: jax.Array) -> tuple[dict, jax.Array]:
     """One tick of the scripted manoeuvre: (state, observations (17,)) -> (state, (v m/s, w rad/s))."""
-    flagged = obs[13] > 0.5
-    x, y, th = obs[14], obs[15], obs[16]
+    flagged = obs[_FLAG] > 0.5
+    x, y, th = obs[_FROM_FLAG_X], obs[_FROM_FLAG_Y], obs[_FROM_FLAG_HEADING]
     phase = state["phase"]
     # phase transitions (at most one a tick), evaluated on the current observation
     done = jnp.stack(
@@ -100,34 +105,6 @@ def scripted_action(state: dict, obs: jax.Array) -> tuple[dict, jax.Array]:
     return {"phase": phase, "ticks_in_phase": ticks}, jnp.stack([v, w]).astype(obs.dtype)
 
 
-def record_reference(task, ticks: int = 2100) -> dict[str, np.ndarray]:
-    """Run the scripted controller in the default scene of ``task`` (a
-    :class:`~wormjax.tasks.parking.env.ParkingTask` with ``start_at_spot`` off) and return per-tick arrays
-    ``pose`` (ticks, 3), ``from_flag`` (ticks, 3), ``phase`` (ticks,), ``flag_tick``, ``collisions``."""
-    from wormjax.tasks.parking.env import reset_scene, step
-
-    def tick(carry, _):
-        env, sc = carry
-        sc, action = scripted_action(sc, env.obs)
-        env = step(task, env, action)
-        return (env, sc), (env.obs[:3], env.obs[14:17], sc["phase"], env.flag_tick)
-
-    @jax.jit
-    def run():
-        env = reset_scene(task, 0.0, 0.0)
-        (env, _), out = jax.lax.scan(tick, (env, scripted_init()), None, length=ticks)
-        return env, out
-
-    env, (pose, from_flag, phase, flag) = run()
-    return {
-        "pose": np.asarray(pose),
-        "from_flag": np.asarray(from_flag),
-        "phase": np.asarray(phase),
-        "flag_tick": int(flag[-1]),
-        "collisions": int(env.collisions),
-    }
-
-
 def reference_path() -> Path:
     return Path(str(resources.files("wormjax.data").joinpath("mjx_parking_reference.csv")))
 
@@ -138,33 +115,3 @@ def load_reference(path: str | Path | None = None) -> np.ndarray:
     path = Path(path) if path is not None else reference_path()
     table = np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2)
     return table[:, 1:4].astype(np.float32)
-
-
-def _write(recording: dict, path: Path) -> int:
-    flag = recording["flag_tick"]
-    phase = recording["phase"]
-    # rows from the flag (tick index flag-1 in the recording: obs after step t is row t-1) until
-    # the stop primitive has held for 50 ticks
-    start = flag - 1
-    stop_rows = np.nonzero(phase >= 6)[0]
-    end = int(stop_rows[0]) + 50 if stop_rows.size else len(phase)
-    rows = recording["from_flag"][start:end]
-    ticks = np.arange(rows.shape[0])
-    with open(path, "w", encoding="utf-8") as f:
-        f.write("tick,x_from_flag_m,y_from_flag_m,heading_from_flag_rad,primitive\n")
-        for t, r, p in zip(ticks, rows, phase[start:end]):
-            f.write(f"{t},{r[0]:.6f},{r[1]:.6f},{r[2]:.6f},{int(p)}\n")
-    return rows.shape[0]
-
-
-if __name__ == "__main__":  # pragma: no cover - regenerates the shipped reference
-    from wormjax.tasks.parking.env import ParkingConfig, make_task
-
-    task = make_task(ParkingConfig(), reference=np.zeros((1, 3), np.float32))
-    rec = record_reference(task)
-    n = _write(rec, reference_path())
-    final = rec["pose"][-1]
-    print(
-        f"flag at tick {rec['flag_tick']}, {n} reference ticks, final pose {final.round(4)}, "
-        f"collision ticks {rec['collisions']}; wrote {reference_path()}"
-    )

@@ -17,6 +17,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from wormjax.tasks.legacy_parking.cost import point_cost
+from wormjax.tasks.parking.observations import FROM_FLAG_OBS, OBS_SIZE, SONAR_OBS, obs_index
 
 __all__ = [
     "rover_response",
@@ -61,7 +62,15 @@ SURROGATE_NOMINAL = np.array([1.0, 1.0, 0.0], np.float32)
 def surrogate_obs(pose: jax.Array) -> jax.Array:
     """The 17 observations the surrogate shows at ``pose`` (x m, y m, heading rad from the flag):
     the spot flagged, sonars clear (3 m), pose from the flag in entries 14-16, the rest 0."""
-    return jnp.zeros((17,), pose.dtype).at[10:12].set(3.0).at[13].set(1.0).at[14:17].set(pose)
+    return (
+        jnp.zeros((OBS_SIZE,), pose.dtype)
+        .at[obs_index(SONAR_OBS)]
+        .set(3.0)
+        .at[obs_index("spot_flag")]
+        .set(1.0)
+        .at[obs_index(FROM_FLAG_OBS)]
+        .set(pose)
+    )
 
 
 def surrogate_step(

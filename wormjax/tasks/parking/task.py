@@ -31,12 +31,12 @@ from wormjax.circuit.compiled import (
     ravel_trainable,
     unravel_trainable,
 )
+from wormjax.controllers.base import circuit_policy
+from wormjax.rollout import Simulator, rollout
 from wormjax.tasks.base import EvalOptions, WholeVector, finite_cost
 from wormjax.tasks.parking.controller import (
     DT_S,
     ParkingController,
-    controller_init,
-    controller_step,
     make_controller,
     settle,
 )
@@ -65,6 +65,7 @@ __all__ = [
     "HOLD_TICKS",
     "manoeuvre_ticks",
     "episode_ticks",
+    "street_simulator",
     "closed_loop",
     "kinematic_rollout",
     "surrogate_obs",
@@ -93,6 +94,21 @@ def episode_ticks(env: ParkingTask) -> int:
     return env.config.search_timeout_ticks + manoeuvre_ticks(env)
 
 
+def street_simulator(env: ParkingTask) -> Simulator:
+    """The MJX street as a :class:`~wormjax.rollout.Simulator`."""
+    from wormjax.tasks.parking.env import step as env_step
+
+    return Simulator(
+        functools.partial(reset, env),
+        functools.partial(env_step, env),
+        metrics=functools.partial(episode_metrics, env),
+    )
+
+
+def _record_tick(s: EnvState, v, obs, action) -> dict[str, jax.Array]:
+    return {"obs": s.obs, "action": action, "v_mv": v, "collisions": s.collisions}
+
+
 def closed_loop(
     env: ParkingTask,
     controller: ParkingController,
@@ -101,32 +117,21 @@ def closed_loop(
     ticks: int,
     record: bool = False,
 ):
-    """Run the controller on the environment for ``ticks`` control ticks (one ``lax.scan``).
+    """Run the controller on the environment for ``ticks`` control ticks (:func:`wormjax.rollout.rollout`).
 
     Returns ``(final EnvState, final potentials)``, and with ``record`` also a dict of per-tick
     arrays: ``obs`` (ticks, 17), ``action`` (ticks, 2), ``v_mv`` (ticks, neurons), ``collisions``.
     """
-    from wormjax.tasks.parking.env import step as env_step
-
-    def tick(carry, _):
-        s, v = carry
-        v, action = controller_step(controller, params, v, s.obs)
-        s = env_step(env, s, action)
-        out = (
-            {"obs": s.obs, "action": action, "v_mv": v, "collisions": s.collisions}
-            if record
-            else None
-        )
-        return (s, v), out
-
     # an episode that starts at the spot starts the network in its searching state
-    v0 = (
-        settle(controller, params)
-        if env.config.start_at_spot
-        else controller_init(controller, params)
+    v0 = settle(controller, params) if env.config.start_at_spot else None
+    out = rollout(
+        street_simulator(env),
+        circuit_policy(controller, params, v0),
+        state,
+        ticks,
+        record=_record_tick if record else None,
     )
-    (state, v), out = jax.lax.scan(tick, (state, v0), None, length=ticks)
-    return (state, v, out) if record else (state, v)
+    return (out.state, out.policy_state, out.record) if record else (out.state, out.policy_state)
 
 
 def kinematic_rollout(
@@ -146,17 +151,21 @@ def kinematic_rollout(
     centre); default (1, 1, 0), the measured response itself."""
     variant = jnp.asarray(SURROGATE_NOMINAL) if variant is None else variant
     dtype = params.w.dtype
-
-    def tick(carry, k):
-        pose, v, cost = carry
-        v, action = controller_step(controller, params, v, surrogate_obs(pose))
-        pose = surrogate_step(pose, action, variant, DT_S)
-        cost = cost + surrogate_point_cost(pose, k + 1, reference, stride)
-        return (pose, v, cost), (pose if record else None)
-
-    init = (jnp.zeros((3,), dtype), settle(controller, params), jnp.zeros((), dtype))
-    (_, _, cost), poses = jax.lax.scan(tick, init, jnp.arange(ticks))
-    return (cost, poses) if record else cost
+    surrogate = Simulator(
+        reset=None,
+        step=lambda pose, action: surrogate_step(pose, action, variant, DT_S),
+        observe=surrogate_obs,
+    )
+    out = rollout(
+        surrogate,
+        circuit_policy(controller, params, settle(controller, params)),
+        jnp.zeros((3,), dtype),
+        ticks,
+        score=lambda pose, k: surrogate_point_cost(pose, k + 1, reference, stride),
+        record=(lambda pose, v, obs, action: pose) if record else None,
+        score_dtype=dtype,
+    )
+    return (out.score, out.record) if record else out.score
 
 
 @dataclass(frozen=True, eq=False)

@@ -21,7 +21,8 @@ import jax.numpy as jnp
 import numpy as np
 
 from wormjax.circuit.compiled import CircuitParams, CircuitStructure
-from wormjax.tasks.legacy_parking.park import ParkSchedule, park_rollout
+from wormjax.tasks.legacy_parking.loop import park_rollout
+from wormjax.tasks.legacy_parking.schedule import ParkSchedule
 
 __all__ = ["INPUT_NAMES", "OUTPUT_NAMES", "ImitationData", "record_imitation_data"]
 

@@ -21,12 +21,8 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from wormjax.tasks.legacy_parking.park import (
-    LTCParkPolicy,
-    ParkSchedule,
-    park_closed_loop,
-    park_open_loop,
-)
+from wormjax.tasks.legacy_parking.loop import LTCParkPolicy, park_closed_loop, park_open_loop
+from wormjax.tasks.legacy_parking.schedule import ParkSchedule
 
 __all__ = [
     "noise_keys",

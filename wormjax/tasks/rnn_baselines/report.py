@@ -65,7 +65,8 @@ def noise_experiments(config: Any, run_dir: str | Path, progress: bool = False) 
 
     The noise key is derived from ``experiment.seed``; every model sees the same noise draws.
     """
-    from wormjax.tasks.legacy_parking.park import DT_S, LTCParkPolicy, park_open_loop
+    from wormjax.tasks.legacy_parking.loop import LTCParkPolicy, park_open_loop
+    from wormjax.tasks.legacy_parking.schedule import DT_S
     from wormjax.tasks.rnn_baselines.noise import (
         closed_loop_costs,
         layer_deviation_variance,
