@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 
 from wormjax.tasks.arm import env as arm
+from wormjax.tasks.arm import kinematics
 
 
 @pytest.fixture(scope="module")
@@ -57,7 +58,7 @@ def test_ik_puts_the_grip_point_there_pointing_down():
     m = arm.load_arm_model()
     d = mujoco.MjData(m)
     for target in ([0.3, 0.1, 0.015], [0.22, -0.2, 0.1], [0.2, 0.0, 0.2]):
-        d.qpos[:7] = np.asarray(arm.grip_ik(jnp.asarray(target, jnp.float32)))
+        d.qpos[:7] = np.asarray(kinematics.grip_ik(jnp.asarray(target, jnp.float32)))
         mujoco.mj_kinematics(m, d)
         np.testing.assert_allclose(d.site("grip").xpos, target, atol=1e-4)
         z_axis = d.site("grip").xmat.reshape(3, 3)[:, 2]
@@ -68,7 +69,7 @@ def test_ik_puts_the_grip_point_there_pointing_down():
 def test_scripted_grasp_lifts_carries_and_places_the_cube(task, scripted):
     metrics, obs, _, _ = scripted
     assert bool(np.all(metrics["success"])), metrics
-    carry = int(arm.TIMELINE[4][1] / task.config.ctrl_dt_s) - 50  # during the carry
+    carry = int(kinematics.TIMELINE[4][1] / task.config.ctrl_dt_s) - 50  # during the carry
     assert np.all(obs[:, carry, 13] > 0.05)  # the cube is off the table
     assert np.all(obs[:, carry, 20] == 1.0)  # held by both fingers
     assert np.all(np.linalg.norm(obs[:, carry, 11:14] - obs[:, carry, 8:11], axis=1) < 0.02)
@@ -95,7 +96,7 @@ def test_environment_is_deterministic_under_a_seed(scripted):
 
 def test_reset_draws_scenes_in_their_boxes(task):
     keys = jax.random.split(jax.random.key(0), 64)
-    a, b = jax.vmap(lambda k: arm.draw_places(task.config, k))(keys)
+    a, b = jax.vmap(lambda k: kinematics.draw_places(task.config, k))(keys)
     assert not np.allclose(a[0], a[1])  # scenes differ
     (ax, ay), (bx, by) = task.config.a_box, task.config.b_box
     assert np.all((a[:, 0] >= ax[0]) & (a[:, 0] <= ax[1]) & (a[:, 1] >= ay[0]) & (a[:, 1] <= ay[1]))
@@ -280,7 +281,7 @@ def shipped_episodes():
     env = VmapWrapper(
         EpisodeWrapper(BraxArmEnv(action_mode="grip"), episode_length=task.ticks, action_repeat=1)
     )
-    limits = arm.action_limits(task.config)
+    limits = kinematics.action_limits(task.config)
 
     @jax.jit
     def brax_episodes(keys):

@@ -72,13 +72,17 @@ def test_mjx_steps_deterministically_and_moves(model):
     assert 0.15 < float(a.qpos[0]) < 0.3  # 0.5 s at up to 0.5 m/s
 
 
-def test_every_package_is_listed_in_pyproject():
+def test_every_package_is_installed():
+    """setup.py finds every package under wormjax/ (a new task package needs no edit) and adds the
+    MJCF models as wormjax.robots; pyproject.toml maps that one to robots/."""
+    from setuptools import find_packages
+
     root = Path(__file__).parent.parent
-    listed = set(
-        tomllib.loads((root / "pyproject.toml").read_text())["tool"]["setuptools"]["packages"]
-    )
     found = {
         str(p.parent.relative_to(root)).replace("/", ".")
         for p in (root / "wormjax").rglob("__init__.py")
     }
-    assert found <= listed and "wormjax.robots" in listed
+    assert found == set(find_packages(str(root), include=["wormjax", "wormjax.*"]))
+    assert "wormjax.robots" in (root / "setup.py").read_text()
+    setuptools = tomllib.loads((root / "pyproject.toml").read_text())["tool"]["setuptools"]
+    assert setuptools["package-dir"] == {"wormjax.robots": "robots"}

@@ -197,6 +197,8 @@ class TaskSpec:
         config: Its ``[task]`` config dataclass (a :class:`TaskConfig`).
         build: ``(task config, experiment seed) -> Task``.
         differentiable: Whether :meth:`Task.cost` can be differentiated (the gradient optimiser).
+        evaluates: Whether the task's controllers can be tried on scenes (:class:`Evaluates`:
+            ``wormjax evaluate`` and ``render``).
         run: For a task that trains something other than one parameter vector (the RNN
             baselines): ``(experiment config, run folder, resume) -> summary dict``; the runner
             calls it instead of an optimiser.
@@ -210,6 +212,7 @@ class TaskSpec:
     config: type[TaskConfig]
     build: Callable[[Any, int], Task] | None = None
     differentiable: bool = False
+    evaluates: bool = False
     run: Callable[[Any, Path, bool], dict[str, Any]] | None = None
     report: Callable[[dict[str, Any]], list[str]] | None = None
     tables: tuple[str, ...] = ()

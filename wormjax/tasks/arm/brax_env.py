@@ -17,12 +17,12 @@ from wormjax.tasks.arm.env import (
     ACTION_SIZES,
     OBS_SIZE,
     ArmConfig,
-    action_limits,
     episode_metrics,
     make_task,
     reset,
     step,
 )
+from wormjax.tasks.arm.kinematics import action_limits
 
 __all__ = ["BraxArmEnv"]
 
@@ -30,7 +30,8 @@ __all__ = ["BraxArmEnv"]
 class BraxArmEnv(FunctionalBraxEnv):
     """Brax ``Env`` over the MJX pick-and-place task (module docstring)."""
 
-    def __init__(self, config: ArmConfig = ArmConfig(), **kwargs) -> None:
+    def __init__(self, config: ArmConfig | None = None, **kwargs) -> None:
+        config = ArmConfig() if config is None else config
         if kwargs:
             config = ArmConfig(**{**config.__dict__, **kwargs})
         self.task = make_task(config)

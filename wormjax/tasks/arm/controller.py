@@ -42,6 +42,7 @@ from wormjax.circuit.circuit import Circuit, Role, SynapseType
 from wormjax.controllers.base import CircuitController, build_controller
 from wormjax.design import coupling, excitation, inhibition, self_conservation, sequencing
 from wormjax.dynamics.ltc import Solver
+from wormjax.tasks.arm.observations import GRIP, PLACE_A, PLACE_B, obs_index
 
 __all__ = [
     "PRIMITIVES",
@@ -53,6 +54,12 @@ __all__ = [
     "arm_circuit",
     "make_arm_controller",
 ]
+
+_GRIP = obs_index(GRIP)
+_PLACE_A = obs_index(PLACE_A)
+_PLACE_B = obs_index(PLACE_B)
+_GRASPED_SLICE = obs_index(("grasped",))
+_OPENING_SLICE = obs_index(("gripper_opening",))
 
 PRIMITIVES = ("reach_a", "grasp", "lift", "carry", "release")
 AXES = ("x", "y", "z")
@@ -104,10 +111,10 @@ def arm_sensors(obs: jnp.ndarray) -> jnp.ndarray:
     """The 14 sensor values (:data:`SENSORS` order) from the arm's observations
     (:data:`wormjax.tasks.arm.env.OBS_NAMES`): positive and negative parts of A - grip and B - grip (m),
     the grasp flag, the gripper opening (m)."""
-    grip = obs[8:11]
-    errors = jnp.concatenate([obs[14:17] - grip, obs[17:20] - grip])
+    grip = obs[_GRIP]
+    errors = jnp.concatenate([obs[_PLACE_A] - grip, obs[_PLACE_B] - grip])
     parts = jnp.stack([jnp.maximum(errors, 0.0), jnp.maximum(-errors, 0.0)], axis=1).reshape(-1)
-    return jnp.concatenate([parts, obs[20:21], obs[7:8]])
+    return jnp.concatenate([parts, obs[_GRASPED_SLICE], obs[_OPENING_SLICE]])
 
 
 def _shape(c: Circuit, pre: str, post: str, kind: SynapseType, mu_mv: float, sigma: float):
@@ -248,10 +255,12 @@ def arm_circuit(coupling_seed: int = 0, dense_weight: float = 0.05) -> Circuit:
 
 
 def make_arm_controller(
-    circuit: Circuit | None = None, solver: Solver = Solver()
+    circuit: Circuit | None = None, solver: Solver | None = None
 ) -> CircuitController:
-    """Compile ``circuit`` (default :func:`arm_circuit`) with the arm's ``"grip"`` interface."""
+    """Compile ``circuit`` (default :func:`arm_circuit`) with the arm's ``"grip"`` interface and
+    ``solver`` (default ``Solver()``)."""
     circuit = circuit if circuit is not None else arm_circuit()
+    solver = Solver() if solver is None else solver
     return build_controller(
         circuit, INPUT_ENCODING, MOTOR_RANGES, 4, dt_s=0.01, solver=solver, sensors=arm_sensors
     )

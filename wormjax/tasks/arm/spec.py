@@ -1,27 +1,11 @@
-"""The MJX arm task's config (``[task]`` with ``kind = "mjx_arm"``) and registry entry."""
+"""The MJX arm task's registry entry (its config: :mod:`wormjax.tasks.arm.config`)."""
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-from typing import ClassVar
+from wormjax.tasks.arm.config import ArmTaskConfig
+from wormjax.tasks.base import TaskSpec, load_params_vector
 
-from wormjax.tasks.base import StagedTaskConfig, TaskSpec, load_params_vector
-
-__all__ = ["ArmTaskConfig", "SPEC"]
-
-
-@dataclass(frozen=True)
-class ArmTaskConfig(StagedTaskConfig):
-    """``stage``: ``triggers``, ``commands``, ``motor``, ``kinematic`` or ``mjx`` (the hierarchical
-    training of :mod:`wormjax.tasks.arm.task`); ``scenes``: training scenes drawn from the seed. A
-    stage starts from ``init_params`` (``init = "params"``: the previous stage's folder) and keeps
-    the entries it does not train."""
-
-    kind: str = "mjx_arm"
-    stage: str = "kinematic"
-    scenes: int = 4
-
-    STAGES: ClassVar[tuple[str, ...]] = ("triggers", "commands", "motor", "kinematic", "mjx")
+__all__ = ["SPEC"]
 
 
 def build(config: ArmTaskConfig, seed: int):
@@ -45,4 +29,5 @@ SPEC = TaskSpec(
     summary="the MJX arm's hierarchical pick-and-place controller, trained in stages (Sec. VIII)",
     config=ArmTaskConfig,
     build=build,
+    evaluates=True,
 )

@@ -15,14 +15,13 @@ from dataclasses import dataclass
 import jax
 import jax.numpy as jnp
 
-from wormjax.tasks.arm.env import (
+from wormjax.tasks.arm.env import ArmConfig, observation
+from wormjax.tasks.arm.kinematics import (
     CUBE_HALF_M,
     OPEN_M,
-    ArmConfig,
     draw_places,
     grip_ik,
     integrate_grip_command,
-    observation,
     place_metrics,
     trajectory_cost_term,
 )

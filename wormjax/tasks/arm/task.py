@@ -54,6 +54,7 @@ from wormjax.controllers.base import CircuitController, build_controller, circui
 from wormjax.rollout import Policy, Simulator, replay, rollout
 from wormjax.tasks.arm import env as arm
 from wormjax.tasks.arm import kinematics
+from wormjax.tasks.arm.config import ArmTaskConfig
 from wormjax.tasks.arm.controller import (
     INPUT_ENCODING,
     MOTOR_RANGES,
@@ -63,7 +64,7 @@ from wormjax.tasks.arm.controller import (
     arm_sensors,
     make_arm_controller,
 )
-from wormjax.tasks.arm.spec import ArmTaskConfig
+from wormjax.tasks.arm.observations import GRIP, PLACE_A, PLACE_B, obs_index
 from wormjax.tasks.arm.surrogate import surrogate_metrics, surrogate_reset, surrogate_step
 from wormjax.tasks.base import EvalOptions, finite_cost
 
@@ -77,11 +78,17 @@ __all__ = [
     "balanced_error",
 ]
 
+_GRIP = obs_index(GRIP)
+_PLACE_A = obs_index(PLACE_A)
+_PLACE_B = obs_index(PLACE_B)
+_GRASPED = obs_index("grasped")
+_TIME = obs_index("time")
+
 ARM_STAGES = ArmTaskConfig.STAGES
 SIMULATORS = ("mjx", "surrogate")
 
 
-ARRIVAL_PHASES = (("descend_a", slice(14, 17)), ("descend_b", slice(17, 20)))
+ARRIVAL_PHASES = (("descend_a", obs_index(PLACE_A)), ("descend_b", obs_index(PLACE_B)))
 """The scripted phases at whose end the motor stage scores the grip's distance to A (B)."""
 ARRIVAL_WEIGHT = 1000.0
 """Weight of the motor stage's arrival term, per m^2 (1 cm off adds 0.1, about the scripted
@@ -116,7 +123,7 @@ def _gates(circuit: Circuit) -> tuple[str, ...]:
 
 def _phase_commands(config: arm.ArmConfig, obs: jax.Array) -> jax.Array:
     """One-hot of the scripted primitive at the observation's time, shape (5,)."""
-    t = jnp.round(obs[21] / config.ctrl_dt_s).astype(jnp.int32)
+    t = jnp.round(obs[_TIME] / config.ctrl_dt_s).astype(jnp.int32)
     primitive = jnp.asarray(PHASE_PRIMITIVE)[kinematics.phase_index(config, t)]
     return jax.nn.one_hot(primitive, len(PRIMITIVES))
 
@@ -176,9 +183,9 @@ def arm_closed_loop(
 
 def _trigger_labels(config: arm.ArmConfig, obs: jax.Array) -> jax.Array:
     """When each trigger should be active in a scripted episode, shape (ticks, 5) of 0/1."""
-    grip, place_a, place_b = obs[:, 8:11], obs[:, 14:17], obs[:, 17:20]
+    grip, place_a, place_b = obs[:, _GRIP], obs[:, _PLACE_A], obs[:, _PLACE_B]
     at_a = jnp.linalg.norm(grip - place_a, axis=1) < 0.02
-    held = obs[:, 20] > 0.5
+    held = obs[:, _GRASPED] > 0.5
     lifted = held & (grip[:, 2] - place_b[:, 2] > 0.05)
     at_b = jnp.linalg.norm(grip - place_b, axis=1) < 0.02
     return jnp.stack([jnp.ones_like(at_a), at_a, held, lifted, at_b], axis=1).astype(jnp.float32)
@@ -385,7 +392,7 @@ class MjxArmTask:
 
         def arrival(s):
             return sum(
-                jnp.where(s.t == tick, jnp.sum((s.obs[8:11] - s.obs[target]) ** 2), 0.0)
+                jnp.where(s.t == tick, jnp.sum((s.obs[_GRIP] - s.obs[target]) ** 2), 0.0)
                 for tick, target in ends
             )
 

@@ -7,9 +7,15 @@ from pathlib import Path
 
 import numpy as np
 
+from wormjax.tasks.arm.observations import GRIP, OBJECT, PLACE_A, PLACE_B, obs_index
 from wormjax.viz.controller import agg_figure
 
 __all__ = ["arm_link_points", "plot_arm_episode", "animate_arm_episode"]
+
+_GRIP = obs_index(GRIP)
+_OBJECT = obs_index(OBJECT)
+_PLACE_A = obs_index(PLACE_A)
+_PLACE_B = obs_index(PLACE_B)
 
 _CHAIN = ("base", "shoulder", "upper_arm", "forearm", "wrist", "hand")
 
@@ -44,7 +50,7 @@ def plot_arm_episode(traj: dict, path: str | Path, title: str = "", dt_s: float 
     """The grip point and the cube from above (with A and B), and their heights over time."""
     obs = np.asarray(traj["obs"])
     t = np.arange(obs.shape[0]) * dt_s
-    grip, cube, a, b = obs[:, 8:11], obs[:, 11:14], obs[0, 14:17], obs[0, 17:20]
+    grip, cube, a, b = obs[:, _GRIP], obs[:, _OBJECT], obs[0, _PLACE_A], obs[0, _PLACE_B]
     fig, (top, side) = agg_figure((7, 6), rows=2)
     top.plot(grip[:, 0], grip[:, 1], "k-", lw=1, label="grip point")
     top.plot(cube[:, 0], cube[:, 1], "C1-", lw=2, alpha=0.7, label="cube")
@@ -76,7 +82,7 @@ def animate_arm_episode(
     frames = list(range(0, obs.shape[0], every))
     points = arm_link_points(obs[frames])
     fig, ax = agg_figure((5, 5), projection="3d")
-    a, b = obs[0, 14:17], obs[0, 17:20]
+    a, b = obs[0, _PLACE_A], obs[0, _PLACE_B]
     ax.scatter(*a, c="C0", s=30, label="A")
     ax.scatter(*b, c="C3", marker="x", s=40, label="B")
     (arm_line,) = ax.plot([], [], [], "k-o", lw=2, ms=3)
@@ -96,7 +102,7 @@ def animate_arm_episode(
         p = points[i]
         arm_line.set_data_3d(p[:6, 0], p[:6, 1], p[:6, 2])
         fingers.set_data_3d(p[6:, 0], p[6:, 1], p[6:, 2])
-        c = obs[frames[i], 11:14]
+        c = obs[frames[i], _OBJECT]
         cube.set_data_3d([c[0]], [c[1]], [c[2]])
         label.set_text(f"{title}  t = {frames[i] * 0.01:.1f} s".strip())
         return arm_line, fingers, cube, label

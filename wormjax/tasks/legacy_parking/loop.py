@@ -246,6 +246,17 @@ def legacy_simulator(
     point_xy = jnp.asarray(schedule.point_xy_m, dtype)
     point_theta = jnp.asarray(schedule.point_theta_rad, dtype)
     point_has_theta = jnp.asarray(schedule.point_has_theta)
+    pulse_mv, sync_at, sync_slot_at, apply_v_at, apply_w_at, point_at = (
+        jnp.asarray(a)
+        for a in (
+            schedule.pulse_mv,
+            schedule.sync,
+            schedule.sync_slot,
+            schedule.apply_v_slot,
+            schedule.apply_w_slot,
+            schedule.point,
+        )
+    )
 
     def observe(s: ParkCarry) -> jax.Array:
         sensed_mv = encode_sensors(PARK_SENSOR_MAP, s.held)
@@ -253,16 +264,16 @@ def legacy_simulator(
             sensed_mv = sensed_mv + _sensor_noise(
                 noise_key, noise_std_mv, s.step, sensed_mv.shape, dtype
             )
-        pulse = jnp.broadcast_to(schedule.pulse_mv[s.step].astype(dtype), (1,) + batch)
+        pulse = jnp.broadcast_to(pulse_mv[s.step].astype(dtype), (1,) + batch)
         return jnp.concatenate([sensed_mv, pulse])
 
     def step(s: ParkCarry, command: jax.Array) -> ParkCarry:
         k = s.step
-        sync, sync_slot, point = schedule.sync[k], schedule.sync_slot[k], schedule.point[k]
+        sync, sync_slot, point = sync_at[k], sync_slot_at[k], point_at[k]
         rover = dataclasses.replace(
             s.rover,
-            v_want_mps=_take_slot(s.queue_v, schedule.apply_v_slot[k], s.rover.v_want_mps),
-            w_want_radps=_take_slot(s.queue_w, schedule.apply_w_slot[k], s.rover.w_want_radps),
+            v_want_mps=_take_slot(s.queue_v, apply_v_at[k], s.rover.v_want_mps),
+            w_want_radps=_take_slot(s.queue_w, apply_w_at[k], s.rover.w_want_radps),
         )
         rover = rover_step(rover, dt)
         pose = jnp.stack([rover.x_m, rover.y_m, rover.theta_rad])

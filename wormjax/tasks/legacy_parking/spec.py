@@ -1,23 +1,11 @@
-"""The legacy parking task's config (``[task]`` with ``kind = "legacy_parking"``) and registry entry."""
+"""The legacy parking task's registry entry (its config: :mod:`wormjax.tasks.legacy_parking.config`)."""
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from wormjax.tasks.base import TaskSpec
+from wormjax.tasks.legacy_parking.config import LegacyParkingConfig
 
-from wormjax.tasks.base import TaskConfig, TaskSpec
-
-__all__ = ["LegacyParkingConfig", "SPEC"]
-
-
-@dataclass(frozen=True)
-class LegacyParkingConfig(TaskConfig):
-    """``network``: the topology and constants (a shipped name such as ``opt_1``, or a file; its
-    weights are what ``init = "network"`` starts from); ``trace``: the reference trajectory
-    (default: the authors' ``robot_trace.dat``)."""
-
-    kind: str = "legacy_parking"
-    network: str = "opt_1"
-    trace: str = ""
+__all__ = ["SPEC"]
 
 
 def build(config: LegacyParkingConfig, seed: int):

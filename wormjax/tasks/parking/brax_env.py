@@ -63,7 +63,8 @@ def action_from_command(command: jax.Array) -> jax.Array:
 class BraxParkingEnv(FunctionalBraxEnv):
     """Brax ``Env`` over the MJX parking street (module docstring)."""
 
-    def __init__(self, config: ParkingConfig = ParkingConfig(), **kwargs) -> None:
+    def __init__(self, config: ParkingConfig | None = None, **kwargs) -> None:
+        config = ParkingConfig() if config is None else config
         if kwargs:
             config = ParkingConfig(**{**config.__dict__, **kwargs})
         self.task = make_task(config)

@@ -164,13 +164,20 @@ ParkingController = CircuitController
 """The parking controller's type (a :class:`~wormjax.controllers.base.CircuitController`)."""
 
 
-def make_controller(circuit: Circuit | None = None, solver: Solver = Solver()) -> ParkingController:
+def make_controller(
+    circuit: Circuit | None = None, solver: Solver | None = None
+) -> ParkingController:
     """Compile ``circuit`` (default :func:`parking_circuit`) with the parking interface.
+
+    Args:
+        circuit: The parking circuit (default :func:`parking_circuit`).
+        solver: The LTC solver (default ``Solver()``).
 
     Raises:
         ValueError: If an input neuron has no encoding or a motor neuron no read-out.
     """
     circuit = circuit if circuit is not None else parking_circuit()
+    solver = Solver() if solver is None else solver
     return build_controller(circuit, INPUT_ENCODING, _MOTOR_RANGES, 2, dt_s=DT_S, solver=solver)
 
 

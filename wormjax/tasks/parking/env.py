@@ -169,15 +169,16 @@ class EnvState:
     t: jax.Array
 
 
-def make_task(config: ParkingConfig = ParkingConfig(), reference=None) -> ParkingTask:
+def make_task(config: ParkingConfig | None = None, reference=None) -> ParkingTask:
     """The parking street, put on the device.
 
     Args:
-        config: Static settings.
+        config: Static settings (default ``ParkingConfig()``).
         reference: Reference poses relative to the flag pose, shape (points, 3); default: the
             shipped reference manoeuvre (:func:`wormjax.tasks.parking.reference.load_reference`)
             sampled every ``config.reference_stride`` ticks.
     """
+    config = ParkingConfig() if config is None else config
     m = load_street_model()
     substeps = int(round(config.ctrl_dt_s / m.opt.timestep))
     if substeps < 1 or abs(substeps * m.opt.timestep - config.ctrl_dt_s) > 1e-9:

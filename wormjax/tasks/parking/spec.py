@@ -1,26 +1,11 @@
-"""The MJX parking task's config (``[task]`` with ``kind = "mjx_parking"``) and registry entry."""
+"""The MJX parking task's registry entry (its config: :mod:`wormjax.tasks.parking.config`)."""
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-from typing import ClassVar
+from wormjax.tasks.base import TaskSpec
+from wormjax.tasks.parking.config import MjxParkingConfig
 
-from wormjax.tasks.base import StagedTaskConfig, TaskSpec
-
-__all__ = ["MjxParkingConfig", "SPEC"]
-
-
-@dataclass(frozen=True)
-class MjxParkingConfig(StagedTaskConfig):
-    """``stage``: ``kinematic`` (the kinematic surrogate from the flag, cheap on a CPU) or ``mjx``
-    (closed loop with the MJX street); ``scenes``: training scenes (``mjx``) or surrogate variants
-    (``kinematic``) drawn from the experiment's seed."""
-
-    kind: str = "mjx_parking"
-    stage: str = "kinematic"
-    scenes: int = 4
-
-    STAGES: ClassVar[tuple[str, ...]] = ("kinematic", "mjx")
+__all__ = ["SPEC"]
 
 
 def build(config: MjxParkingConfig, seed: int):
@@ -35,4 +20,5 @@ SPEC = TaskSpec(
     summary="the MJX Pioneer 3-AT's three-circuit parking controller on a street (Sec. VII)",
     config=MjxParkingConfig,
     build=build,
+    evaluates=True,
 )

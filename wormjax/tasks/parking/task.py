@@ -34,6 +34,7 @@ from wormjax.circuit.compiled import (
 from wormjax.controllers.base import circuit_policy
 from wormjax.rollout import Simulator, rollout
 from wormjax.tasks.base import EvalOptions, WholeVector, finite_cost
+from wormjax.tasks.parking.config import MjxParkingConfig
 from wormjax.tasks.parking.controller import (
     DT_S,
     ParkingController,
@@ -49,7 +50,6 @@ from wormjax.tasks.parking.env import (
     parked,
     reset,
 )
-from wormjax.tasks.parking.spec import MjxParkingConfig
 from wormjax.tasks.parking.surrogate import (
     SURROGATE_NOMINAL,
     rover_response,
@@ -297,10 +297,16 @@ class MjxParkingTask(WholeVector):
             final,
         )
 
-    @functools.lru_cache(maxsize=4)
+    @functools.cached_property
+    def _evaluators(self) -> dict[str, Any]:
+        """:meth:`evaluator`'s jitted functions by scene kind (held by this task, freed with it)."""
+        return {}
+
     def evaluator(self, scene: str = "parking"):
         """A jitted ``(x (dim,), keys (scenes,)) -> per-scene episode metrics`` for whole episodes in
         ``scene`` scenes (compiled once per scene kind and batch size, any vector)."""
+        if scene in self._evaluators:
+            return self._evaluators[scene]
         env = self.whole_episode_env(scene)
         ticks = episode_ticks(env)
 
@@ -314,6 +320,7 @@ class MjxParkingTask(WholeVector):
 
             return jax.vmap(one)(keys)
 
+        self._evaluators[scene] = run
         return run
 
     # ---- wormjax evaluate / render (wormjax.tasks.base.Evaluates) ------------------------------

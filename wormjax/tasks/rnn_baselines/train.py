@@ -74,7 +74,7 @@ def train_baseline(
     name: str,
     data: ImitationData,
     key: jax.Array,
-    config: TrainConfig = TrainConfig(),
+    config: TrainConfig | None = None,
     progress: bool = True,
 ) -> TrainResult:
     """Train the baseline ``name`` (a Table I name, e.g. ``"LSTM-10-3"``) on ``data``.
@@ -83,9 +83,10 @@ def train_baseline(
         name: Architecture (:meth:`BaselineSpec.parse`).
         data: Training episodes (the normalizer is fitted on them).
         key: Initialization and minibatch order.
-        config: Optimizer settings.
+        config: Optimizer settings (default ``TrainConfig()``).
         progress: Show a progress bar on stderr.
     """
+    config = TrainConfig() if config is None else config
     if config.steps < 1 or config.batch < 1:
         raise ValueError("train_baseline: steps and batch must be >= 1")
     spec = BaselineSpec.parse(name)

@@ -1,0 +1,233 @@
+"""``wormjax run``, ``wormjax evaluate`` and ``wormjax render``: train a TOML experiment, and try a
+trained controller on scenes."""
+
+from __future__ import annotations
+
+import argparse
+
+from wormjax.cli._common import _CliError
+
+__all__ = ["add_parser"]
+
+
+def _request_host_devices(args: argparse.Namespace) -> None:
+    """``experiment.devices`` = N > 1 on a CPU needs N host devices, which XLA makes only when JAX
+    starts: ask for them (:func:`wormjax.optim.sharding.one_cpu_device_per_core`) before anything
+    runs, for the largest N of the run's configs (every stage of a schedule). Other devices
+    (GPUs) are unaffected."""
+    from pathlib import Path
+
+    from wormjax.experiments.config import load_config
+    from wormjax.experiments.schedule import has_schedule, saved_schedule, stage_configs
+
+    if args.resume:
+        run = Path(args.resume)
+        if (run / "schedule.toml").is_file():
+            configs = [c for _, c in stage_configs(*saved_schedule(run))]
+        elif (run / "config.toml").is_file():
+            configs = [load_config(run / "config.toml")]
+        else:
+            return  # resuming reports what is missing
+    elif not args.config:
+        return
+    elif has_schedule(args.config):
+        configs = [c for _, c in stage_configs(args.config, args.set)]
+    else:
+        configs = [load_config(args.config, args.set)]
+    devices = max(c.experiment.devices for c in configs)
+    if devices > 1:
+        from wormjax.optim.sharding import one_cpu_device_per_core
+
+        one_cpu_device_per_core(devices)
+
+
+def _cmd_run(args: argparse.Namespace) -> None:
+    import time
+    from pathlib import Path
+
+    from wormjax.experiments.config import ConfigError, load_config
+
+    started = time.perf_counter()
+    try:
+        from wormjax.experiments.schedule import has_schedule, run_schedule
+
+        _request_host_devices(args)
+
+        if args.resume:
+            from wormjax.experiments.runner import resume_experiment
+
+            if args.config or args.set:
+                raise _CliError(
+                    "--resume RUN_DIR takes the run's own config.toml; give no CONFIG or --set"
+                )
+            if (Path(args.resume) / "schedule.toml").is_file():
+                result = run_schedule(None, args.resume, resume=True, until=args.until)[-1]
+            else:
+                result = resume_experiment(args.resume)
+        else:
+            if not args.config:
+                raise _CliError("give an experiment CONFIG.toml (or --resume RUN_DIR)")
+            from wormjax.experiments.runner import default_run_dir, make_run_dir, run_experiment
+
+            if has_schedule(args.config):
+                from wormjax.experiments.schedule import stage_configs
+
+                out = args.out or default_run_dir(stage_configs(args.config, args.set)[0][1])
+                print(f"run folder: {out}")
+                result = run_schedule(args.config, out, args.set, until=args.until)[-1]
+            else:
+                if args.until:
+                    raise _CliError(f"--until: {args.config} has no [[schedule]] stages")
+                config = load_config(args.config, args.set)
+                run_dir = make_run_dir(config, args.out)
+                print(f"run folder: {run_dir}")
+                result = run_experiment(config, run_dir, started=started)
+    except ConfigError as exc:
+        raise _CliError(str(exc)) from None
+    except (FileExistsError, FileNotFoundError) as exc:
+        raise _CliError(str(exc)) from None
+    s = result.summary
+    from wormjax import registry
+
+    spec = registry.get(result.kind)
+    if result.best_vector is None:  # a task with its own run (the RNN baselines)
+        for line in spec.report(s) if spec.report else []:
+            print(line)
+        print(f"wrote {result.run_dir} ({s['total_s']:.0f} s)")
+        return
+    print(
+        f"best cost {result.best_cost:.6g} after {s['rounds']} rounds, {s['evaluations']} "
+        f"evaluations, {s['gradient_steps']} gradient steps; compile {s['compile_s']:.2f} s, "
+        f"search {s['search_s']:.2f} s, to best.bnn {s['to_best_bnn_s']:.2f} s"
+    )
+    import jax
+
+    if jax.process_count() > 1 and jax.process_index() != 0:
+        print(f"process {jax.process_index()} of {jax.process_count()}: process 0 wrote the run")
+        return
+    print(f"wrote {result.run_dir}")
+
+
+def _task_and_vector(config_path, params):
+    """``(config, task, vector)``: the task of a config (a schedule: its last stage, which trains
+    the whole controller) that ``evaluate`` / ``render`` can try on scenes, and the trained vector
+    in ``params`` (a ``.npy`` or a folder with ``best.npy``)."""
+    from wormjax import registry
+    from wormjax.experiments.config import ConfigError, load_config
+    from wormjax.experiments.runner import build_task, checked_stage_vector
+    from wormjax.experiments.schedule import has_schedule, stage_configs
+    from wormjax.tasks.base import Evaluates, load_params_vector
+
+    try:
+        if has_schedule(config_path):  # a schedule: its last stage trains the whole controller
+            config = stage_configs(config_path)[-1][1]
+        else:
+            config = load_config(config_path)
+        spec = registry.get(config.task.kind)
+        if not spec.evaluates:
+            able = [name for name, s in registry.TASKS.items() if s.evaluates]
+            raise _CliError(
+                f"{config_path}: task.kind {spec.name!r} has no scenes to evaluate; "
+                f"tasks that do: {', '.join(able)}"
+            )
+        full = load_params_vector(params)
+        task = build_task(config)
+        if not isinstance(task, Evaluates):  # pragma: no cover - a spec that says it evaluates
+            raise _CliError(f"{config_path}: task {spec.name!r} does not implement evaluate")
+        return config, task, checked_stage_vector(task, full, params)
+    except (ConfigError, FileNotFoundError) as exc:
+        raise _CliError(str(exc)) from None
+
+
+def _eval_options(args: argparse.Namespace):
+    from wormjax.tasks.base import EvalOptions
+
+    return EvalOptions(
+        scene=getattr(args, "scene", None),
+        simulator=args.simulator,
+        every=getattr(args, "every", 10),
+    )
+
+
+def _cmd_evaluate(args: argparse.Namespace) -> None:
+    import json
+
+    if args.scenes < 1:
+        raise _CliError(f"--scenes must be >= 1, got {args.scenes}")
+    _, task, x = _task_and_vector(args.config, args.params)
+    try:
+        result = task.evaluate(x, args.scenes, args.seed, _eval_options(args))
+    except ValueError as exc:
+        raise _CliError(str(exc)) from None
+    if not args.json:
+        for k, v in result.items():
+            print(f"{k}: {v}")
+    print(json.dumps(result, separators=(",", ":")))
+
+
+def _cmd_render(args: argparse.Namespace) -> None:
+    from pathlib import Path
+
+    run_dir = Path(args.run_dir)
+    if not (run_dir / "config.toml").is_file():
+        raise _CliError(f"{run_dir} holds no run (no config.toml)")
+    _, task, x = _task_and_vector(run_dir / "config.toml", run_dir)
+    try:
+        outs = task.render(x, args.seed, run_dir, _eval_options(args))
+    except ValueError as exc:
+        raise _CliError(str(exc)) from None
+    for o in outs:
+        print(f"wrote {o}")
+
+
+def add_parser(subparsers: argparse._SubParsersAction) -> None:
+    """Register ``run``, ``evaluate`` and ``render`` with the top-level ``subparsers``.
+
+    Args:
+        subparsers: The ``COMMAND`` sub-parsers of the ``wormjax`` parser.
+    """
+    p = subparsers.add_parser("run", help="run a TOML experiment (train a circuit)")
+    p.add_argument("config", nargs="?", metavar="CONFIG.toml")
+    p.add_argument(
+        "--set",
+        action="append",
+        default=[],
+        metavar="SECTION.KEY=VALUE",
+        help="override a config value (repeatable)",
+    )
+    p.add_argument("--out", help="run folder (default: runs_dir/<name>-s<seed>-<time>)")
+    p.add_argument("--resume", metavar="RUN_DIR", help="continue a run from its latest checkpoint")
+    p.add_argument("--until", metavar="STAGE", help="a schedule: stop after the stage of this name")
+    p.set_defaults(run=_cmd_run)
+
+    p = subparsers.add_parser(
+        "evaluate", help="success figures of a trained MJX parking or arm controller"
+    )
+    p.add_argument("config", metavar="CONFIG.toml")
+    p.add_argument(
+        "--params", required=True, help="a run / results folder with best.npy, or a .npy"
+    )
+    p.add_argument("--scenes", type=int, default=100)
+    p.add_argument("--seed", type=int, default=0, help="seed the scenes are drawn from")
+    p.add_argument(
+        "--scene",
+        help="the task's kind of scene (parking: parking or avoidance; default the first)",
+    )
+    p.add_argument(
+        "--simulator",
+        help="the task's simulator (arm: mjx or surrogate; default mjx)",
+    )
+    p.add_argument("--json", action="store_true", help="print only the JSON line")
+    p.set_defaults(run=_cmd_evaluate)
+
+    p = subparsers.add_parser(
+        "render", help="GIF and figures of a run's best MJX parking or arm controller"
+    )
+    p.add_argument("run_dir", metavar="RUN_DIR")
+    p.add_argument("--seed", type=int, default=0, help="seed of the scene")
+    p.add_argument("--every", type=int, default=10, help="ticks per animation frame")
+    p.add_argument(
+        "--simulator",
+        help="the task's simulator (arm: mjx or surrogate; default mjx; parking: mjx)",
+    )
+    p.set_defaults(run=_cmd_render)
