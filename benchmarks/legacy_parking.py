@@ -1,8 +1,10 @@
 """Time to reach a target cost in the legacy parking experiment, over several seeds.
 
-Runs the memetic search of ``experiments/legacy_parking.toml`` (with ``--set`` overrides) from random
-weights for each seed and prints: compile time, search time until the best cost first reaches the
-target (or "-" if it does not within the limit), and the best cost at the limit. Appends JSON lines to
+Runs the search of ``experiments/legacy_parking.toml`` (with ``--set`` overrides; the memetic search
+unless ``optimizer.name`` says otherwise) from random weights for each seed, through the experiment
+runner (``run_experiment`` in a temporary run folder, stopping only at the time limit), and prints:
+compile time, search time until the best cost first reaches the target (the first metrics row at or
+below it, or "-" if none within the limit), and the best cost at the limit. Appends JSON lines to
 ``benchmarks/results.jsonl``.
 
 Usage: python benchmarks/legacy_parking.py [--seeds 0 1 2 3 4] [--limit-s 60] [--target 0.0845]
@@ -14,17 +16,41 @@ from __future__ import annotations
 import argparse
 import json
 import socket
-import time
+import tempfile
 from pathlib import Path
 
 import jax
 import numpy as np
 
 from wormjax.experiments.config import load_config
-from wormjax.experiments.runner import _initial_state, build_task, compile_memetic_round
+from wormjax.experiments.runner import make_run_dir, run_experiment
 from wormjax.optim.sharding import one_cpu_device_per_core
 
 CONFIG = Path(__file__).parent.parent / "experiments" / "legacy_parking.toml"
+UNTIL_THE_LIMIT = ["memetic.max_rounds=1000000000", "memetic.patience=1000000000"]
+"""Defaults before the command line's ``--set``: the search stops only at the time limit."""
+QUIET = ["checkpoint.every_rounds=1000000000", "output.plots=false", "output.progress=false"]
+"""After it: no checkpoint but the last, no figures, no progress bar."""
+
+
+def run_seed(overrides: list[str], seed: int, limit_s: float, target: float, folder: Path) -> dict:
+    """One seed's run: ``{compile_s, to_target_s (None: missed), best_at_limit, rounds,
+    evals_per_s}`` from its summary and metrics."""
+    stop = [f"experiment.seed={seed}", f"experiment.max_seconds={limit_s}"]
+    stop.append("experiment.target_cost=-1")  # the target is looked for in the metrics
+    config = load_config(CONFIG, UNTIL_THE_LIMIT + overrides + QUIET + stop)
+    result = run_experiment(config, make_run_dir(config, folder / f"seed{seed}"))
+    rows = [
+        json.loads(line) for line in (result.run_dir / "metrics.jsonl").read_text().splitlines()
+    ]
+    s = result.summary
+    return {
+        "compile_s": s["compile_s"],
+        "to_target_s": next((r["elapsed_s"] for r in rows if r["best_cost"] <= target), None),
+        "best_at_limit": s["best_cost"],
+        "rounds": s["rounds"],
+        "evals_per_s": s["evaluations"] / s["search_s"],
+    }
 
 
 def main() -> None:
@@ -62,40 +88,25 @@ def main() -> None:
         f"{'seed':>4} {'compile s':>9} {'to target s':>11} {'best@limit':>10} {'rounds':>6} {'evals/s':>8}"
     )
     rows = []
-    for seed in args.seeds:
-        cfg = load_config(CONFIG, args.set + [f"experiment.seed={seed}"])
-        task = build_task(cfg)
-        t0 = time.perf_counter()
-        state, step = compile_memetic_round(task, _initial_state(task, cfg), cfg)
-        compile_s = time.perf_counter() - t0
-        t0 = time.perf_counter()
-        hit = None
-        while time.perf_counter() - t0 < args.limit_s:
-            state = step(state)
-            best = float(state.best_cost)  # waits for the round: every round, not only to the hit
-            if hit is None and best <= args.target:
-                hit = time.perf_counter() - t0
-        search_s = time.perf_counter() - t0
-        rate = int(state.n_evaluations) / search_s
-        row = {
-            "bench": "legacy_parking",
-            "seed": seed,
-            "compile_s": compile_s,
-            "to_target_s": hit,
-            "best_at_limit": float(state.best_cost),
-            "limit_s": args.limit_s,
-            "rounds": int(state.round),
-            "evals_per_s": rate,
-            "overrides": args.set,
-            "machine": machine,
-            "label": args.label,
-        }
-        rows.append(row)
-        print(
-            f"{seed:>4} {compile_s:>9.2f} {('-' if hit is None else f'{hit:.2f}'):>11} "
-            f"{row['best_at_limit']:>10.4f} {row['rounds']:>6} {rate:>8.0f}",
-            flush=True,
-        )
+    with tempfile.TemporaryDirectory() as folder:
+        for seed in args.seeds:
+            found = run_seed(args.set, seed, args.limit_s, args.target, Path(folder))
+            hit, rate = found["to_target_s"], found["evals_per_s"]
+            row = {
+                "bench": "legacy_parking",
+                "seed": seed,
+                **found,
+                "limit_s": args.limit_s,
+                "overrides": args.set,
+                "machine": machine,
+                "label": args.label,
+            }
+            rows.append(row)
+            print(
+                f"{seed:>4} {found['compile_s']:>9.2f} {('-' if hit is None else f'{hit:.2f}'):>11} "
+                f"{row['best_at_limit']:>10.4f} {row['rounds']:>6} {rate:>8.0f}",
+                flush=True,
+            )
     hits = [r["to_target_s"] for r in rows if r["to_target_s"] is not None]
     print(
         f"reached the target in {len(hits)}/{len(rows)} seeds; median time to target "

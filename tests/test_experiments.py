@@ -65,7 +65,8 @@ def test_shipped_config_loads_and_round_trips():
         ),
         (["memtic.pop_size=8"], r"unknown config key 'memtic'. Did you mean 'memetic'"),
         (["memetic.pop_size=8.5"], r"'memetic.pop_size' must be int, got 8.5"),
-        (["experiment.mode=annealing"], r"'experiment.mode' is 'annealing'"),
+        (["experiment.mode=annealing"], r"'experiment.mode' is 'annealing'; unknown optimizer"),
+        (["optimizer.name=annealing"], r"'optimizer.name' is 'annealing'; .*memetic, gradient"),
         (["memetic.elite_fraction=0"], r"\[memetic\] MemeticConfig: elite_fraction"),
         (["memetic"], r"expected section.key=value"),
     ],
@@ -114,31 +115,43 @@ def test_run_folder_contents(uninterrupted):
     assert best.n_neurons == 28 and summary["best_cost"] == rows[-1]["best_cost"]
 
 
-def test_resume_after_sigkill_equals_uninterrupted(uninterrupted, tmp_path):
-    out = tmp_path / "killed"
+def run_killed_after_checkpoint(out, sets, step):
+    """``wormjax run CONFIG --out out`` with ``sets``, SIGKILLed once checkpoint ``step`` is
+    complete; then a half-written step folder is added (a crash mid-write can leave one: resume
+    must skip it)."""
     proc = subprocess.Popen(
-        [sys.executable, "-m", "wormjax", "run", str(CONFIG), "--out", str(out), *_sets(SMALL)],
+        [sys.executable, "-m", "wormjax", "run", str(CONFIG), "--out", str(out), *_sets(sets)],
         cwd=tempfile.gettempdir(),
         stdout=subprocess.DEVNULL,
         stderr=subprocess.DEVNULL,
     )
     deadline = time.time() + 300
-    while time.time() < deadline and not (out / "checkpoints" / "3").exists():
+    while time.time() < deadline and not (out / "checkpoints" / str(step)).exists():
         time.sleep(0.02)
     proc.send_signal(signal.SIGKILL)
     proc.wait()
     assert not (out / "summary.json").exists()  # it really was cut short
-    # a crash mid-write can also leave a half-written step folder: resume must skip it
     half = out / "checkpoints" / "999"
     half.mkdir(parents=True, exist_ok=True)
     (half / "_CHECKPOINT_METADATA").write_text("{trunc")
+
+
+def assert_same_result(resumed, full):
+    """Two run folders hold the same result: best cost, evaluations, best vector and circuit."""
+    a = json.loads((full / "summary.json").read_text())
+    b = json.loads((resumed / "summary.json").read_text())
+    assert b["best_cost"] == a["best_cost"]
+    assert b["evaluations"] == a["evaluations"]
+    assert (resumed / "best.npy").read_bytes() == (full / "best.npy").read_bytes()
+    assert (resumed / "best.bnn").read_text() == (full / "best.bnn").read_text()
+
+
+def test_resume_after_sigkill_equals_uninterrupted(uninterrupted, tmp_path):
+    out = tmp_path / "killed"
+    run_killed_after_checkpoint(out, SMALL, 3)
     r = wormjax("run", "--resume", out)
     assert r.returncode == 0, r.stderr
-    full = json.loads((uninterrupted / "summary.json").read_text())
-    resumed = json.loads((out / "summary.json").read_text())
-    assert resumed["best_cost"] == full["best_cost"]
-    assert resumed["evaluations"] == full["evaluations"]
-    assert (out / "best.bnn").read_text() == (uninterrupted / "best.bnn").read_text()
+    assert_same_result(out, uninterrupted)
     rows = [json.loads(x)["round"] for x in (out / "metrics.jsonl").read_text().splitlines()]
     assert rows[-1] == 6
 
@@ -146,7 +159,7 @@ def test_resume_after_sigkill_equals_uninterrupted(uninterrupted, tmp_path):
 def test_gradient_mode_runs_and_reports(tmp_path):
     out = tmp_path / "grad"
     sets = SMALL + [
-        "experiment.mode=memetic+gradient",
+        "optimizer.name=memetic+gradient",
         "gradient.steps=3",
         "gradient.truncate_steps=500",
     ]
@@ -157,8 +170,10 @@ def test_gradient_mode_runs_and_reports(tmp_path):
     assert [x["step"] for x in grad] == [1, 2, 3]
     assert all("nan_grads" in x and "grad_norm" in x for x in grad)
     summary = json.loads((out / "summary.json").read_text())
-    assert summary["gradient_steps"] == 3
+    assert summary["gradient_steps"] == 3 and summary["optimizer"] == "memetic+gradient"
     assert summary["best_cost"] <= rows[5]["best_cost"]
+    # the second stage starts from the first's best
+    assert grad[0]["cost"] == pytest.approx(rows[5]["best_cost"], rel=1e-5)
 
 
 def test_cli_errors(tmp_path):

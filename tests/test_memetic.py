@@ -62,3 +62,33 @@ def test_config_validation():
         M.MemeticConfig(elite_fraction=0)
     with pytest.raises(ValueError, match="lower must be < upper"):
         M.MemeticConfig(lower=2, upper=1)
+
+
+def test_structure_and_params_are_the_config_split():
+    s = M.init(jax.random.key(3), jnp.ones(10), CFG)
+    structure, params = CFG.structure(), CFG.params()
+    a = jax.jit(lambda s: M.run_round(s, sphere, CFG))(s)
+    b = jax.jit(lambda s, p: M.run_round(s, sphere, structure, p))(s, params)
+    for name in ("population", "cost", "best", "best_cost", "step_size", "n_evaluations"):
+        np.testing.assert_array_equal(getattr(a, name), getattr(b, name))
+    assert structure.n_elite == CFG.n_elite == 3
+    with pytest.raises(TypeError, match="needs its MemeticParams"):
+        M.run_round(s, sphere, structure)
+
+
+def test_run_round_is_local_search_then_finish_round():
+    s = M.init(jax.random.key(4), jnp.ones(10), CFG)
+    whole = jax.jit(lambda s: M.run_round(s, sphere, CFG))(s)
+    parts = jax.jit(lambda s: M.finish_round(s, M.local_search(s, sphere, CFG), CFG))(s)
+    whole, parts = (x.replace(key=jax.random.key_data(x.key)) for x in (whole, parts))
+    jax.tree.map(np.testing.assert_array_equal, whole, parts)
+
+
+def test_adapted_step_stays_within_params_bounds():
+    cfg = M.MemeticConfig(pop_size=16, local_steps=3, adapt_step=True, min_step_size=0.01)
+    s = M.init(jax.random.key(0), jnp.full((10,), 1.0), cfg)
+    rnd = jax.jit(lambda s, p: M.run_round(s, sphere, cfg.structure(), p))
+    params = cfg.params()
+    for k in range(4):
+        s = rnd(s, params.replace(step_size=0.05) if k >= 2 else params)
+        assert cfg.min_step_size <= float(s.step_size) <= (0.05 if k >= 2 else 0.2) + 1e-7

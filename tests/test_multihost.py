@@ -50,7 +50,10 @@ def _free_port() -> int:
 def _spawn(process: int, n_processes: int, port: int, devices: int, cli: list[str] | None = None):
     """Process ``process`` of ``n_processes``: the script above, or with ``cli`` the ``wormjax``
     command under ``WORMJAX_DISTRIBUTED=1``."""
-    env = dict(os.environ, XLA_FLAGS=f"--xla_force_host_platform_device_count={devices}")
+    # keep the flags conftest sets (the authors' arithmetic, no FMA): the one-device run in this
+    # process uses them too
+    flags = os.environ.get("XLA_FLAGS", "") + f" --xla_force_host_platform_device_count={devices}"
+    env = dict(os.environ, XLA_FLAGS=flags.strip())
     if cli is None:
         command = ["-c", SCRIPT, str(process), str(n_processes), str(port)]
     else:

@@ -52,14 +52,16 @@ SCRIPT = textwrap.dedent(
     c2 = config_from_dict({"experiment": {"seed": 4}, "memetic": {
         "pop_size": 16, "local_steps": 2, "adapt_step": True, "log_uniform_step": True}})
     mc = c2.memetic.optimizer_config()
+    params = mc.params()
     one = _initial_state(task, c2)
     mesh = population_mesh(4)
-    split_round = SplitRound(task.population_cost, mc, mesh).compile(shard_state(one, mesh))
-    whole_round = jax.jit(lambda s: memetic.run_round(s, task.population_cost, mc))
     many = shard_state(one, mesh)
+    split_round = SplitRound(task.population_cost, mc.structure(), mesh)
+    split_round = split_round.compile(many.key, many, params)
+    whole_round = jax.jit(lambda s: memetic.run_round(s, task.population_cost, mc))
     round_equal = []
-    for _ in range(3):
-        one, many = whole_round(one), split_round(many)
+    for _ in range(3):  # the round drawn from the state's own key, as run_round draws it
+        one, (many, metrics) = whole_round(one), split_round(many.key, many, params)
         fields = [(getattr(one, f), getattr(many, f)) for f in one.__dataclass_fields__]
         round_equal.append(all(
             np.array_equal(np.asarray(jax.random.key_data(a) if f == "key" else a),
@@ -80,7 +82,8 @@ SCRIPT = textwrap.dedent(
                       "split_equal": bool(np.array_equal(whole, split)),
                       "split_shards": split_shards, "round_equal": round_equal,
                       "accepted": int(one.accepted), "many_shards": many_shards,
-                      "partitioned_equal": partitioned_equal}))
+                      "partitioned_equal": partitioned_equal,
+                      "metrics_round": int(metrics["round"])}))
     """
 )
 
@@ -104,6 +107,7 @@ def test_population_split_over_four_devices_equals_one_device(tmp_path):
     assert out["round_equal"] == [True] * 3 and out["accepted"] > 0
     assert out["many_shards"] == [[4, 50]] * 4  # and leaves the population split
     assert out["partitioned_equal"]  # so does the XLA-partitioned round
+    assert out["metrics_round"] == 3
 
 
 def test_devices_must_split_the_population(tmp_path):

@@ -61,7 +61,9 @@ def _cmd_run(args: argparse.Namespace) -> None:
                     "--resume RUN_DIR takes the run's own config.toml; give no CONFIG or --set"
                 )
             if (Path(args.resume) / "schedule.toml").is_file():
-                result = run_schedule(None, args.resume, resume=True, until=args.until)[-1]
+                result = run_schedule(
+                    None, args.resume, resume=True, until=args.until, progress_fn=_print_stage
+                )[-1]
             else:
                 result = resume_experiment(args.resume)
         else:
@@ -74,7 +76,9 @@ def _cmd_run(args: argparse.Namespace) -> None:
 
                 out = args.out or default_run_dir(stage_configs(args.config, args.set)[0][1])
                 print(f"run folder: {out}")
-                result = run_schedule(args.config, out, args.set, until=args.until)[-1]
+                result = run_schedule(
+                    args.config, out, args.set, until=args.until, progress_fn=_print_stage
+                )[-1]
             else:
                 if args.until:
                     raise _CliError(f"--until: {args.config} has no [[schedule]] stages")
@@ -231,3 +235,7 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
         help="the task's simulator (arm: mjx or surrogate; default mjx; parking: mjx)",
     )
     p.set_defaults(run=_cmd_render)
+
+
+def _print_stage(folder: str) -> None:
+    print(f"stage {folder}", flush=True)

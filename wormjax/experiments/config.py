@@ -17,27 +17,29 @@ from typing import Any
 
 from wormjax import registry
 from wormjax.io.toml_file import read_toml
+from wormjax.optim.evosax_adapter import EvosaxConfig
+from wormjax.optim.gradient import GradientConfig
 from wormjax.optim.memetic import MemeticConfig
+from wormjax.optim.registry import stage_names
 from wormjax.tasks.base import TaskConfig
-from wormjax.tasks.legacy_parking.spec import LegacyParkingConfig
+from wormjax.tasks.legacy_parking.config import LegacyParkingConfig
 
 __all__ = [
     "ConfigError",
     "ExperimentSection",
+    "OptimizerSection",
     "MemeticSection",
     "GradientSection",
+    "EvosaxSection",
     "CheckpointSection",
     "OutputSection",
     "ExperimentConfig",
-    "MODES",
     "load_config",
     "config_from_dict",
     "apply_overrides",
     "config_to_toml",
     "load_run_config",
 ]
-
-MODES = ("memetic", "gradient", "memetic+gradient")
 
 
 class ConfigError(ValueError):
@@ -46,16 +48,29 @@ class ConfigError(ValueError):
 
 @dataclass(frozen=True)
 class ExperimentSection:
-    """What to run. ``max_seconds`` and ``target_cost`` stop the search early (0 / -1: never).
-    ``devices``: how many devices the memetic population is split over (1: one; 0: all local
-    devices; see :mod:`wormjax.optim.sharding`)."""
+    """What to run. ``max_seconds`` and ``target_cost`` stop the search early (0 / -1: never);
+    ``max_rounds`` stops every optimiser stage after that many rounds or steps (0: the optimiser's
+    own budget, ``memetic.max_rounds``, ``gradient.steps``, ``evosax.max_rounds``).
+    ``devices``: how many devices a memetic population is split over (1: one; 0: all local
+    devices; see :mod:`wormjax.optim.sharding`; a gradient stage runs on one). Older configs name
+    the optimiser here, ``mode``: it is read as ``optimizer.name``."""
 
     name: str = "experiment"
     seed: int = 0
-    mode: str = "memetic"
     max_seconds: float = 0.0
     target_cost: float = -1.0
+    max_rounds: int = 0
     devices: int = 1
+
+
+@dataclass(frozen=True)
+class OptimizerSection:
+    """Which optimiser runs (:mod:`wormjax.optim.registry`): ``memetic``, ``gradient``,
+    ``evosax.<Strategy>`` (e.g. ``evosax.CMA_ES``; needs ``pip install 'wormjax[evosax]'``), or a
+    ``+``-joined schedule of them (``memetic+gradient``), each stage starting from the best so far.
+    Each is configured by its table: ``[memetic]``, ``[gradient]``, ``[evosax]``."""
+
+    name: str = "memetic"
 
 
 @dataclass(frozen=True)
@@ -71,17 +86,21 @@ class MemeticSection(MemeticConfig):
 
 
 @dataclass(frozen=True)
-class GradientSection:
-    """Gradient fine-tuning with optax: Adam on the rollout cost, global-norm clipping, and truncated
+class GradientSection(GradientConfig):
+    """Gradient fine-tuning with optax: Adam on the rollout cost, global-norm clipping (the fields of
+    :class:`wormjax.optim.gradient.GradientConfig`), the step budget ``steps``, and truncated
     back-propagation every ``truncate_steps`` ticks (0: through the whole rollout)."""
 
-    optimizer: str = "adam"
-    learning_rate: float = 0.003
     steps: int = 200
-    clip_norm: float = 1.0
     truncate_steps: int = 0
-    lower: float = 0.0
-    upper: float = 2.0
+
+
+@dataclass(frozen=True)
+class EvosaxSection(EvosaxConfig):
+    """An evosax strategy's knobs (the fields of
+    :class:`wormjax.optim.evosax_adapter.EvosaxConfig`) and the generation budget ``max_rounds``."""
+
+    max_rounds: int = 1000
 
 
 @dataclass(frozen=True)
@@ -104,9 +123,11 @@ class OutputSection:
 @dataclass(frozen=True)
 class ExperimentConfig:
     experiment: ExperimentSection = field(default_factory=ExperimentSection)
+    optimizer: OptimizerSection = field(default_factory=OptimizerSection)
     task: TaskConfig = field(default_factory=LegacyParkingConfig)
     memetic: MemeticSection = field(default_factory=MemeticSection)
     gradient: GradientSection = field(default_factory=GradientSection)
+    evosax: EvosaxSection = field(default_factory=EvosaxSection)
     checkpoint: CheckpointSection = field(default_factory=CheckpointSection)
     output: OutputSection = field(default_factory=OutputSection)
 
@@ -175,10 +196,11 @@ def _section(cls: type, value: dict[str, Any], name: str, source: str) -> Any:
         raise ConfigError(f"{source}: [{name}] {exc}") from None
 
 
-def _task_table(raw: dict[str, Any], source: str) -> tuple[Any, dict[str, Any]]:
+def _task_table(raw: dict[str, Any], source: str) -> tuple[Any, dict[str, Any], dict[str, str]]:
     """``(spec, [task] table)`` of a parsed config: the registered task of ``task.kind``, with the
     tables older configs kept apart (``[baselines]``) read in and the old universal keys that do
-    not apply dropped."""
+    not apply dropped; and where each key read in from such a table was written (its name there,
+    for error messages)."""
     table = raw.get("task", {})
     if not isinstance(table, dict):
         raise ConfigError(f"{source}: 'task' must be a table ([task])")
@@ -187,7 +209,7 @@ def _task_table(raw: dict[str, Any], source: str) -> tuple[Any, dict[str, Any]]:
         spec = registry.get(kind)
     except KeyError as exc:
         raise ConfigError(f"{source}: 'task.kind': {exc.args[0]}") from None
-    table = dict(table)
+    table, origin = dict(table), {}
     for name in spec.tables:
         extra = raw.get(name, {})
         if not isinstance(extra, dict):
@@ -196,11 +218,12 @@ def _task_table(raw: dict[str, Any], source: str) -> tuple[Any, dict[str, Any]]:
             if key in table and table[key] != value:
                 raise ConfigError(f"{source}: '{name}.{key}' and 'task.{key}' differ; keep one")
             table[key] = value
+            origin[key] = f"{name}.{key}"
     keys = spec.keys
     for key, default in _OLD_TASK_DEFAULTS.items():
         if key not in keys and table.get(key, default) == default:
             table.pop(key, None)
-    return spec, table
+    return spec, table, origin
 
 
 def config_from_dict(raw: dict[str, Any], source: str = "<config>") -> ExperimentConfig:
@@ -209,7 +232,8 @@ def config_from_dict(raw: dict[str, Any], source: str = "<config>") -> Experimen
     ``[task]`` is read into the config dataclass of the task ``task.kind`` names
     (:mod:`wormjax.registry`)."""
     sections = {f.name: f for f in dataclasses.fields(ExperimentConfig)}
-    spec, task_table = _task_table(raw, source)
+    raw, name_key = _optimizer_table(raw, source)
+    spec, task_table, origin = _task_table(raw, source)
     built = {"task": _section(spec.config, task_table, "task", source)}
     for name, value in raw.items():
         if name == "task" or name in spec.tables:
@@ -220,19 +244,56 @@ def config_from_dict(raw: dict[str, Any], source: str = "<config>") -> Experimen
             raise ConfigError(f"{source}: '{name}' must be a table ([{name}])")
         built[name] = _section(sections[name].default_factory, value, name, source)  # type: ignore[misc]
     config = ExperimentConfig(**built)
-    _validate(config, spec, source)
+    _validate(config, spec, source, name_key, origin)
     return config
 
 
-def _validate(config: ExperimentConfig, spec: Any, source: str) -> None:
-    e, t = config.experiment, config.task
-    if e.mode not in MODES:
-        raise ConfigError(f"{source}: 'experiment.mode' is {e.mode!r}; choose one of {MODES}")
-    for key, message in t.problems():
-        raise ConfigError(f"{source}: 'task.{key}' {message}")
-    if spec.build is not None and e.mode != "memetic" and not spec.differentiable:
+def _optimizer_table(raw: dict[str, Any], source: str) -> tuple[dict[str, Any], str]:
+    """``(raw, the key naming the optimiser)``: an older config's ``experiment.mode`` moved to
+    ``optimizer.name`` (both given and different: an error naming both)."""
+    experiment = raw.get("experiment")
+    if not isinstance(experiment, dict) or "mode" not in experiment:
+        return raw, "optimizer.name"
+    experiment = dict(experiment)
+    mode = experiment.pop("mode")
+    if not isinstance(mode, str):
+        raise ConfigError(f"{source}: 'experiment.mode' must be str, got {mode!r}")
+    optimizer = raw.get("optimizer", {})
+    if not isinstance(optimizer, dict):
+        raise ConfigError(f"{source}: 'optimizer' must be a table ([optimizer])")
+    if optimizer.get("name", mode) != mode:
         raise ConfigError(
-            f"{source}: 'experiment.mode' must be memetic for {spec.name} (its cost has no gradient)"
+            f"{source}: 'experiment.mode' is {mode!r} but 'optimizer.name' is "
+            f"{optimizer['name']!r}; keep one ('optimizer.name'; 'experiment.mode' is its old name)"
+        )
+    raw = {**raw, "experiment": experiment, "optimizer": {**optimizer, "name": mode}}
+    return raw, "experiment.mode"
+
+
+def _validate(
+    config: ExperimentConfig, spec: Any, source: str, name_key: str, origin: dict[str, str]
+) -> None:
+    e, t = config.experiment, config.task
+    name = config.optimizer.name
+    try:
+        stages = stage_names(name)
+    except ValueError as exc:
+        raise ConfigError(f"{source}: '{name_key}' is {name!r}; {exc}") from None
+    for key, message in t.problems():
+        raise ConfigError(f"{source}: '{origin.get(key, 'task.' + key)}' {message}")
+    if spec.build is not None and "gradient" in stages and not spec.differentiable:
+        raise ConfigError(
+            f"{source}: '{name_key}' is {name!r}, but {spec.name}'s cost has no gradient; "
+            "use memetic or an evosax strategy"
+        )
+    if e.max_rounds < 0:
+        raise ConfigError(
+            f"{source}: 'experiment.max_rounds' must be >= 0 (0: each optimiser's own budget)"
+        )
+    if e.devices > 1 and any(s.startswith("evosax.") for s in stages):
+        raise ConfigError(
+            f"{source}: 'experiment.devices' is {e.devices}; evosax strategies run on one "
+            "device (set it to 1)"
         )
     if e.devices < 0:
         raise ConfigError(f"{source}: 'experiment.devices' must be >= 0 (0: all local devices)")
@@ -243,14 +304,6 @@ def _validate(config: ExperimentConfig, spec: Any, source: str) -> None:
         )
     if config.checkpoint.every_rounds < 1 or config.checkpoint.keep < 1:
         raise ConfigError(f"{source}: checkpoint.every_rounds and checkpoint.keep must be >= 1")
-    if config.gradient.optimizer not in ("adam", "sgd"):
-        raise ConfigError(
-            f"{source}: 'gradient.optimizer' is {config.gradient.optimizer!r}; adam or sgd"
-        )
-    try:
-        config.memetic.optimizer_config()
-    except ValueError as exc:
-        raise ConfigError(f"{source}: [memetic] {exc}") from None
 
 
 def apply_overrides(

@@ -1,5 +1,16 @@
 """The experiment runner behind ``wormjax run``: search, metrics, checkpoints, outputs.
 
+The search is a schedule of optimiser stages (``optimizer.name``: ``memetic``, ``gradient``,
+``evosax.CMA_ES``, ... or a ``+``-joined list such as ``memetic+gradient``), each an
+:class:`~wormjax.optim.base.Optimizer` run by one generic loop: its ``step`` compiled once per
+stage, a host loop with a progress bar, a metrics row a step, a checkpoint every
+``checkpoint.every_rounds`` steps; a stage stops at its budget (``experiment.max_rounds``, else the
+optimiser's own: ``memetic.max_rounds``, ``gradient.steps``, ``evosax.max_rounds``) or on the
+optimiser's own stop (the memetic patience), and the run on ``target_cost`` or ``max_seconds``.
+Every stage after the first starts from the best vector of the stages before it. Randomness comes
+from one driver key (``experiment.seed``), split for every step and every stage's start; a checkpoint
+holds the running stage's index, every stage's state, the driver key and the search time.
+
 A run folder holds ``config.toml`` (resolved), ``environment.json`` (package versions, device, seed,
 command), ``metrics.jsonl`` (one line a round or gradient step), ``checkpoints/`` (orbax, atomic),
 ``best.json`` (native circuit), ``best.bnn`` (where the circuit fits the authors' format),
@@ -14,10 +25,12 @@ from __future__ import annotations
 import dataclasses
 import datetime as _dt
 import json
+import math
 import os
 import platform
 import sys
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
 from importlib import metadata
 from pathlib import Path
@@ -35,15 +48,26 @@ from wormjax.experiments.config import (
     config_to_toml,
     load_config,
 )
-from wormjax.optim import gradient as grad_lib
-from wormjax.optim import memetic
-from wormjax.optim.sharding import host_value, is_writer
+from wormjax.optim.base import SUMMARY_COUNTS, Optimizer
+from wormjax.optim.registry import config_section, make_optimizer, stage_names
+from wormjax.optim.sharding import (
+    SplitRound,
+    host_value,
+    is_writer,
+    memetic_shardings,
+    population_mesh,
+    replicate,
+    shard_state,
+)
 from wormjax.tasks.base import Task, load_params_vector
 
 __all__ = [
     "RunResult",
+    "default_run_dir",
     "make_run_dir",
     "build_task",
+    "checked_stage_vector",
+    "compile_memetic_round",
     "run_experiment",
     "resume_experiment",
 ]
@@ -147,73 +171,127 @@ def build_task(config: ExperimentConfig) -> Task:
         raise ConfigError(str(exc)) from None
 
 
+@dataclass(frozen=True)
+class _Stage:
+    """One optimiser of the run's schedule, the cost it minimises and its step budget."""
+
+    optimizer: Optimizer
+    cost_fn: Callable[[jax.Array], jax.Array]
+    budget: int
+
+    def step(self, key: jax.Array, state: Any, hyper: Any) -> tuple[Any, dict[str, jax.Array]]:
+        """The optimiser's step on this stage's cost (jit it)."""
+        return self.optimizer.step(key, state, self.cost_fn, hyper)
+
+
+def _stage(name: str, task: Task, config: ExperimentConfig) -> _Stage:
+    section = getattr(config, config_section(name))
+    optimizer = make_optimizer(name, section, task.dim, task.dtype)
+    own = section.steps if name == "gradient" else section.max_rounds
+    truncate = config.gradient.truncate_steps
+
+    def vector_cost(x: jax.Array) -> jax.Array:  # differentiable, truncated back-propagation
+        return task.cost(x, truncate)
+
+    cost_fn = task.population_cost if optimizer.batched else vector_cost
+    return _Stage(optimizer, cost_fn, config.experiment.max_rounds or own)
+
+
+def _stages(task: Task, config: ExperimentConfig) -> list[_Stage]:
+    """The stages of ``optimizer.name`` (``memetic+gradient``: two), in order."""
+    return [_stage(name, task, config) for name in stage_names(config.optimizer.name)]
+
+
+def _root_keys(config: ExperimentConfig) -> tuple[jax.Array, jax.Array]:
+    """``(key of the first stage's start, the run's driver key)`` from ``experiment.seed``."""
+    key_start, key_run = jax.random.split(jax.random.key(config.experiment.seed))
+    return key_start, key_run
+
+
+def _start_state(optimizer: Optimizer, task: Task, config: ExperimentConfig, key: jax.Array):
+    """The first stage's state, started as ``task.init`` says: ``random`` (a population optimiser's
+    every particle uniform in [init_low, init_high]; for one without a population, one uniform
+    draw, as ``random_start``), ``network`` (the design's vector), ``params`` (a saved vector)."""
+    key_init, key_state = jax.random.split(key)
+    t = config.task
+    dtype, hyper = task.dtype, optimizer.default_hyper
+    if t.init == "random" and optimizer.init_population is not None:
+        shape = (optimizer.pop_size, task.dim)
+        population = jax.random.uniform(key_init, shape, dtype, t.init_low, t.init_high)
+        return optimizer.init_population(key_state, population, hyper)
+    if t.init in ("random", "random_start"):
+        start = jax.random.uniform(key_init, (task.dim,), dtype, t.init_low, t.init_high)
+    elif t.init == "params":
+        full = load_params_vector(t.init_params)
+        source = f"task.init_params {t.init_params}"
+        start = jnp.asarray(checked_stage_vector(task, full, source), dtype)
+    else:
+        start = task.initial_vector()
+    return optimizer.init(key_state, start, hyper)
+
+
+def _initial_state(task: Task, config: ExperimentConfig):
+    """The memetic search's first state for ``config`` (what a memetic run starts from)."""
+    optimizer = make_optimizer("memetic", config.memetic, task.dim, task.dtype)
+    return _start_state(optimizer, task, config, _root_keys(config)[0])
+
+
+def _sharded_memetic_step(stage: _Stage, state, key, config: ExperimentConfig):
+    """``(state, step_fn)`` of a memetic stage on ``experiment.devices`` devices: see
+    :func:`compile_memetic_round`."""
+    hyper = stage.optimizer.default_hyper
+    mesh = population_mesh(config.experiment.devices)
+    state = shard_state(state, mesh)
+    if mesh.devices.flat[0].platform == "cpu" and jax.process_count() == 1:
+        split = SplitRound(stage.cost_fn, config.memetic.structure(), mesh)
+        return state, split.compile(key, state, hyper)
+    shardings = memetic_shardings(mesh)
+    whole = jax.sharding.NamedSharding(mesh, jax.sharding.PartitionSpec())
+    step = jax.jit(
+        stage.step, in_shardings=(whole, shardings, whole), out_shardings=(shardings, whole)
+    )
+    key, hyper = replicate((key, hyper), mesh)
+    compiled = step.lower(key, state, hyper).compile()
+
+    def step_fn(key, state, hyper):
+        key, hyper = replicate((key, hyper), mesh)
+        return compiled(key, state, hyper)
+
+    return state, step_fn
+
+
+def _compile_step(stage: _Stage, state, key, config: ExperimentConfig):
+    """``(state, step_fn)``: ``state`` placed for the stage and its step compiled once,
+    ``step_fn(key, state, hyper) -> (state, metrics)`` (``hyper`` a traced argument of the
+    structure of the optimiser's ``default_hyper``: no recompile between steps)."""
+    if stage.optimizer.name == "memetic" and config.experiment.devices != 1:
+        return _sharded_memetic_step(stage, state, key, config)
+    return state, jax.jit(stage.step).lower(key, state, stage.optimizer.default_hyper).compile()
+
+
 def compile_memetic_round(task, state, config: ExperimentConfig):
     """``(state, round_fn)``: the memetic state placed on ``experiment.devices`` devices (split
     along the particles, :mod:`wormjax.optim.sharding`; as it is for one device) and one memetic
-    round of ``task`` compiled for it (``round_fn(state) -> state``).
+    round of ``task`` compiled for it (``round_fn(state) -> state``, drawn from ``state.key`` as
+    :func:`wormjax.optim.memetic.run_round` is).
 
     On several devices of a CPU in one process the round is a
     :class:`~wormjax.optim.sharding.SplitRound` (no collective: XLA's in-process CPU collectives
     can stall); on GPUs, or across hosts, XLA partitions the jitted round itself. Both give the
     one-device result."""
-    mc = config.memetic.optimizer_config()
-    if config.experiment.devices == 1:
-        round_fn = jax.jit(lambda s: memetic.run_round(s, task.population_cost, mc))
-        return state, round_fn.lower(state).compile()
-    from wormjax.optim.sharding import (
-        SplitRound,
-        memetic_shardings,
-        population_mesh,
-        shard_state,
-    )
-
-    mesh = population_mesh(config.experiment.devices)
-    state = shard_state(state, mesh)
-    if mesh.devices.flat[0].platform == "cpu" and jax.process_count() == 1:
-        return state, SplitRound(task.population_cost, mc, mesh).compile(state)
-    shardings = memetic_shardings(mesh)
-    round_fn = jax.jit(
-        lambda s: memetic.run_round(s, task.population_cost, mc),
-        in_shardings=(shardings,),
-        out_shardings=shardings,
-    )
-    return state, round_fn.lower(state).compile()
+    stage = _stage("memetic", task, config)
+    state, step_fn = _compile_step(stage, state, state.key, config)
+    hyper = stage.optimizer.default_hyper
+    return state, lambda s: step_fn(s.key, s, hyper)[0]
 
 
-def _host_state(state: memetic.MemeticState) -> memetic.MemeticState:
-    """``state`` with NumPy arrays on this process (the key kept as it is): one gather a round
-    when the population is split over several processes (every process calls this)."""
-    return state.replace(
-        **{
-            f.name: host_value(getattr(state, f.name))
-            for f in dataclasses.fields(state)
-            if f.name != "key"
-        }
-    )
-
-
-def _initial_state(task: Task, config: ExperimentConfig) -> memetic.MemeticState:
-    mc = config.memetic.optimizer_config()
-    key = jax.random.key(config.experiment.seed)
-    key_init, key_state = jax.random.split(key)
-    t = config.task
-    dtype = task.dtype
-    if t.init == "random":
-        pop = jax.random.uniform(key_init, (mc.pop_size, task.dim), dtype, t.init_low, t.init_high)
-        return memetic.init_from_population(key_state, pop, mc)
-    if t.init == "random_start":
-        start = jax.random.uniform(key_init, (task.dim,), dtype, t.init_low, t.init_high)
-    elif t.init == "params":
-        full = load_params_vector(t.init_params)
-        start = jnp.asarray(
-            checked_stage_vector(task, full, f"task.init_params {t.init_params}"), dtype
-        )
-    else:
-        start = task.initial_vector()
-    state = memetic.init(key_state, start, mc)
-    if t.init == "params":  # fine-tuning: the given vector itself is one of the particles
-        state = state.replace(population=state.population.at[0].set(start))
-    return state
+def _host(tree) -> dict[str, Any]:
+    """A dict of scalar arrays as Python numbers on this process (NaN: ``None``)."""
+    out = {}
+    for name, value in tree.items():
+        v = host_value(value).item()
+        out[name] = None if isinstance(v, float) and math.isnan(v) else v
+    return out
 
 
 class _Metrics:
@@ -233,23 +311,145 @@ class _Metrics:
             self._file.close()
 
 
-def _progress(total: int, enabled: bool, desc: str):
+class _Clock:
+    """Search time in seconds: what the checkpoint recorded, plus the time running since
+    :meth:`start` (compiles excluded)."""
+
+    def __init__(self, before: float) -> None:
+        self._before, self._since = before, None
+
+    def start(self) -> None:
+        self._since = time.perf_counter()
+
+    def pause(self) -> None:
+        self._before, self._since = self(), None
+
+    def __call__(self) -> float:
+        running = 0.0 if self._since is None else time.perf_counter() - self._since
+        return self._before + running
+
+
+@dataclass
+class _Run:
+    """What a run's stages share: its config, stages, files, clock and compile time."""
+
+    config: ExperimentConfig
+    stages: list[_Stage]
+    metrics: _Metrics
+    ckpt: Checkpoints
+    clock: _Clock
+    compile_s: float = 0.0
+
+    @property
+    def target(self) -> float:
+        e = self.config.experiment
+        return e.target_cost if e.target_cost >= 0 else -math.inf
+
+    @property
+    def deadline(self) -> float:
+        e = self.config.experiment
+        return e.max_seconds if e.max_seconds > 0 else math.inf
+
+    def over(self, best_cost: float) -> bool:
+        """Whether the whole run stops: the target reached or the time up."""
+        return best_cost <= self.target or self.clock() >= self.deadline
+
+    def save(self, stage: int, states: list, key: jax.Array) -> None:
+        """A checkpoint numbered by the steps of every stage so far."""
+        steps = sum(
+            int(host_value(s.optimizer.counts(state)["steps"]))
+            for s, state in zip(self.stages, states)
+        )
+        self.ckpt.save(steps, _checkpoint_tree(stage, states, key, self.clock()))
+
+
+def _checkpoint_tree(stage: int, states: list, key: jax.Array, elapsed: float) -> dict[str, Any]:
+    """What a checkpoint holds: the running stage, every stage's state (those not begun: their
+    placeholders), the driver key and the search time so far."""
+    return {
+        "stage": jnp.int32(stage),
+        "states": list(states),
+        "key": key,
+        "elapsed_s": jnp.float64(elapsed) if jax.config.jax_enable_x64 else jnp.float32(elapsed),
+    }
+
+
+def _progress(total: int, enabled: bool, desc: str, unit: str):
     if not enabled or not is_writer():
         return None
     from tqdm import tqdm
 
-    return tqdm(total=total, desc=desc, unit="round", file=sys.stderr, dynamic_ncols=True)
+    return tqdm(total=total, desc=desc, unit=unit, file=sys.stderr, dynamic_ncols=True)
 
 
-def _checkpoint_tree(
-    phase: int, state: memetic.MemeticState, g: grad_lib.GradientState, elapsed: float
-) -> dict[str, Any]:
-    return {
-        "phase": jnp.int32(phase),
-        "memetic": state,
-        "gradient": g,
-        "elapsed_s": jnp.float64(elapsed) if jax.config.jax_enable_x64 else jnp.float32(elapsed),
-    }
+def _run_stage(run: _Run, k: int, states: list, key: jax.Array):
+    """Stage ``k`` from ``states[k]`` until it stops: ``(its state, the driver key)``."""
+    stage = run.stages[k]
+    optimizer, hyper = stage.optimizer, stage.optimizer.default_hyper
+    state = states[k]
+    counts = _host(optimizer.counts(state))
+
+    def stopped(counts: dict[str, Any], state) -> bool:
+        best_cost = float(host_value(optimizer.best(state)[1]))
+        return counts["steps"] >= stage.budget or counts["done"] or run.over(best_cost)
+
+    if stopped(counts, state):
+        return state, key
+    t0 = time.perf_counter()
+    state, step_fn = _compile_step(stage, state, key, run.config)
+    run.compile_s += time.perf_counter() - t0
+    bar = _progress(stage.budget, run.config.output.progress, optimizer.name, optimizer.unit)
+    if bar is not None:
+        bar.update(counts["steps"])
+    run.clock.start()
+    while not stopped(counts, state):
+        key, key_step = jax.random.split(key)
+        t_step = time.perf_counter()
+        evaluations = counts.get("evaluations", 0)
+        state, metrics = step_fn(key_step, state, hyper)
+        row = {"phase": optimizer.name, **_host(metrics)}
+        counts = _host(optimizer.counts(state))
+        dt = time.perf_counter() - t_step
+        if "evaluations" in counts:
+            row["evals_per_s"] = (counts["evaluations"] - evaluations) / dt
+        row["elapsed_s"] = run.clock()
+        run.metrics.write(row)
+        if bar is not None:
+            bar.update(1)
+            rate = {"evals_s": f"{row['evals_per_s']:.0f}"} if "evals_per_s" in row else {}
+            bar.set_postfix(best=f"{row['best_cost']:.4g}", **rate)
+        if counts["steps"] % run.config.checkpoint.every_rounds == 0:
+            run.save(k, [*states[:k], state, *states[k + 1 :]], key)
+    run.clock.pause()
+    if bar is not None:
+        bar.close()
+    run.save(k, [*states[:k], state, *states[k + 1 :]], key)
+    return state, key
+
+
+def _best(stages: list[_Stage], states: list) -> tuple[float, np.ndarray]:
+    """``(cost, vector)`` of the best vector the stages found (the first of equals)."""
+    found = []
+    for stage, state in zip(stages, states):
+        x, cost = stage.optimizer.best(state)
+        found.append((float(host_value(cost)), host_value(x)))
+    return min(found, key=lambda c: c[0])
+
+
+def _search(run: _Run, stage: int, states: list, key: jax.Array) -> tuple[int, list]:
+    """Run the stages from ``stage`` on; ``(the last stage begun, every stage's state)``. Each
+    stage after the first starts from the best vector of those before it, unless the run is over."""
+    states = list(states)
+    for k in range(stage, len(run.stages)):
+        if k > stage:
+            cost, x = _best(run.stages[:k], states)
+            if run.over(cost):
+                return k - 1, states
+            optimizer = run.stages[k].optimizer
+            key, key_init = jax.random.split(key)
+            states[k] = optimizer.init(key_init, jnp.asarray(x), optimizer.default_hyper)
+        states[k], key = _run_stage(run, k, states, key)
+    return len(run.stages) - 1, states
 
 
 def run_experiment(
@@ -262,132 +462,34 @@ def run_experiment(
         summary = spec.run(config, run_dir, resume)
         return RunResult(run_dir, summary.get("best_cost"), None, summary, spec.name)
     task = build_task(config)
-    mc = config.memetic.optimizer_config()
-    gc = config.gradient
-    state = _initial_state(task, config)
-    optimizer = grad_lib.make_optimizer(gc)
-    gstate = grad_lib.init(state.best, optimizer)
+    stages = _stages(task, config)
+    key_start, key = _root_keys(config)
+    first = _start_state(stages[0].optimizer, task, config, key_start)
+    x, key_unused = task.initial_vector(), jax.random.key(0)  # placeholders' values are unused
+    states = [first] + [
+        s.optimizer.init(key_unused, x, s.optimizer.default_hyper) for s in stages[1:]
+    ]
     ckpt = Checkpoints(run_dir / "checkpoints", keep=config.checkpoint.keep)
-    phase, elapsed_before = 0, 0.0
+    stage, elapsed = 0, 0.0
     if resume:
-        tree = ckpt.restore(_checkpoint_tree(0, state, gstate, 0.0))
-        phase, state, gstate = int(tree["phase"]), tree["memetic"], tree["gradient"]
-        elapsed_before = float(tree["elapsed_s"])
-    metrics = _Metrics(run_dir / "metrics.jsonl")
-    e = config.experiment
-    target = e.target_cost if e.target_cost >= 0 else -np.inf
-    deadline = e.max_seconds if e.max_seconds > 0 else np.inf
-    t_search = time.perf_counter()
-
-    def elapsed() -> float:
-        return elapsed_before + time.perf_counter() - t_search
-
-    times = {"compile_s": 0.0}
-    # ---- memetic phase --------------------------------------------------------------------------
-    if e.mode in ("memetic", "memetic+gradient") and phase == 0:
-        t0 = time.perf_counter()
-        state, round_fn = compile_memetic_round(task, state, config)
-        times["compile_s"] += time.perf_counter() - t0
-        t_search = time.perf_counter()
-        host = _host_state(state)  # what the loop reads, on this process
-        bar = _progress(config.memetic.max_rounds, config.output.progress, "memetic")
-        if bar is not None:
-            bar.update(int(host.round))
-        while (
-            int(host.round) < config.memetic.max_rounds
-            and int(host.stale_rounds) < mc.patience
-            and float(host.best_cost) > target
-            and elapsed() < deadline
-        ):
-            t_round = time.perf_counter()
-            evals_before = int(host.n_evaluations)
-            state = round_fn(state)
-            host = _host_state(state)
-            best = float(host.best_cost)
-            dt = time.perf_counter() - t_round
-            evals = int(host.n_evaluations) - evals_before
-            finite = host.cost[np.isfinite(host.cost)]
-            row = {
-                "phase": "memetic",
-                "round": int(host.round),
-                "best_cost": best,
-                "mean_cost": float(finite.mean()) if finite.size else None,
-                "evaluations": int(host.n_evaluations),
-                "evals_per_s": evals / dt,
-                "nan_costs": int(host.n_nan),
-                "step_size": float(host.step_size),
-                "elapsed_s": elapsed(),
-            }
-            metrics.write(row)
-            if bar is not None:
-                bar.update(1)
-                bar.set_postfix(best=f"{best:.4g}", evals_s=f"{evals / dt:.0f}")
-            if int(host.round) % config.checkpoint.every_rounds == 0:
-                ckpt.save(int(host.round), _checkpoint_tree(0, state, gstate, elapsed()))
-        if bar is not None:
-            bar.close()
-        ckpt.save(int(host.round), _checkpoint_tree(0, state, gstate, elapsed()))
-        state = host  # the rest of the run reads it on this process
-        gstate = grad_lib.init(jnp.asarray(state.best), optimizer)
-        phase = 1 if e.mode == "memetic+gradient" else 2
-    elif e.mode == "gradient" and phase == 0:
-        start = state.population[0] if config.task.init != "network" else task.initial_vector()
-        gstate = grad_lib.init(start, optimizer)
-        phase = 1
-    # ---- gradient phase -------------------------------------------------------------------------
-    if phase == 1:
-        t0 = time.perf_counter()
-        step_fn = (
-            jax.jit(
-                lambda g: grad_lib.step(g, lambda x: task.cost(x, gc.truncate_steps), optimizer, gc)
-            )
-            .lower(gstate)
-            .compile()
-        )
-        times["compile_s"] += time.perf_counter() - t0
-        bar = _progress(gc.steps, config.output.progress, "gradient")
-        if bar is not None:
-            bar.update(int(gstate.step))
-        base = int(state.round)
-        while (
-            int(gstate.step) < gc.steps
-            and float(gstate.best_cost) > target
-            and elapsed() < deadline
-        ):
-            gstate, info = step_fn(gstate)
-            row = {
-                "phase": "gradient",
-                "step": int(gstate.step),
-                "cost": float(info["cost"]),
-                "best_cost": float(gstate.best_cost),
-                "grad_norm": float(info["grad_norm"]),
-                "nan_grads": int(gstate.n_nan),
-                "elapsed_s": elapsed(),
-            }
-            metrics.write(row)
-            if bar is not None:
-                bar.update(1)
-                bar.set_postfix(best=f"{float(gstate.best_cost):.4g}")
-            if int(gstate.step) % config.checkpoint.every_rounds == 0:
-                ckpt.save(base + int(gstate.step), _checkpoint_tree(1, state, gstate, elapsed()))
-        if bar is not None:
-            bar.close()
-        ckpt.save(base + int(gstate.step) + 1, _checkpoint_tree(2, state, gstate, elapsed()))
-    metrics.close()
+        tree = ckpt.restore(_checkpoint_tree(0, states, key, 0.0))
+        stage, states, key = int(tree["stage"]), tree["states"], tree["key"]
+        elapsed = float(tree["elapsed_s"])
+    run = _Run(config, stages, _Metrics(run_dir / "metrics.jsonl"), ckpt, _Clock(elapsed))
+    last, states = _search(run, stage, states, key)
+    run.metrics.close()
     ckpt.close()
-    times["search_s"] = elapsed()
-    # ---- outputs --------------------------------------------------------------------------------
-    candidates = [(float(state.best_cost), np.asarray(state.best))]
-    if e.mode != "memetic":
-        candidates.append((float(gstate.best_cost), np.asarray(gstate.best)))
-    best_cost, best = min(candidates, key=lambda c: c[0])
-    summary = _write_outputs(task, config, run_dir, best, best_cost, state, gstate, times, started)
+    times = {"compile_s": run.compile_s, "search_s": run.clock()}
+    best_cost, best = _best(stages[: last + 1], states)
+    counts = [_host(s.optimizer.counts(state)) for s, state in zip(stages, states)]
+    totals = {name: sum(c.get(name, 0) for c in counts) for name in SUMMARY_COUNTS}
+    summary = _write_outputs(task, config, run_dir, best, best_cost, totals, times, started)
     return RunResult(
         run_dir, best_cost, np.asarray(task.full_vector(best)), summary, config.task.kind
     )
 
 
-def _write_outputs(task, config, run_dir, best, best_cost, state, gstate, times, started):
+def _write_outputs(task, config, run_dir, best, best_cost, totals, times, started):
     """The run's outputs and summary (files from process 0 of several only)."""
     from wormjax.io import bnn_incompatibilities, write_bnn, write_circuit_json
 
@@ -403,11 +505,8 @@ def _write_outputs(task, config, run_dir, best, best_cost, state, gstate, times,
     times["to_best_bnn_s"] = time.perf_counter() - started
     summary = {
         "best_cost": best_cost,
-        "rounds": int(state.round),
-        "evaluations": int(state.n_evaluations),
-        "nan_costs": int(state.n_nan),
-        "gradient_steps": int(gstate.step),
-        "nan_gradients": int(gstate.n_nan),
+        "optimizer": config.optimizer.name,
+        **totals,
         "best_bnn": wrote_bnn,
         **times,
     }

@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import json
 import shutil
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -93,10 +94,12 @@ def run_schedule(
     overrides: list[str] | None = None,
     resume: bool = False,
     until: str | None = None,
+    progress_fn: Callable[[str], None] | None = None,
 ) -> list[Any]:
     """Run (or, with ``resume``, continue) the stages of the schedule in ``path`` under ``run_dir``,
     all of them or up to the one named ``until`` (e.g. the CPU stages, before a GPU one); returns each
-    stage's :class:`~wormjax.experiments.runner.RunResult`."""
+    stage's :class:`~wormjax.experiments.runner.RunResult`. ``progress_fn(folder)`` is called as a
+    stage starts from scratch (the CLI prints ``stage <folder>``)."""
     from wormjax.experiments.runner import make_run_dir, resume_experiment, run_experiment
 
     run_dir = Path(run_dir)
@@ -126,6 +129,7 @@ def run_schedule(
         elif (stage_dir / "config.toml").exists():
             results.append(resume_experiment(stage_dir))
         else:
-            print(f"stage {folder}", flush=True)
+            if progress_fn is not None:
+                progress_fn(folder)
             results.append(run_experiment(config, make_run_dir(config, stage_dir)))
     return results

@@ -14,10 +14,16 @@ The population starts from one parameter vector with +-``init_noise`` multiplica
 optimiser), or from a given population. NaN costs count as +inf: such a candidate is never accepted
 and never becomes the best; they are counted in ``MemeticState.n_nan``.
 
-The interface follows the ask/tell style of JAX evolution-strategy libraries: :func:`init`,
-:func:`ask` (proposals of one local step), :func:`tell` (accept or reject them), :func:`resample`
-(end of a round), and :func:`run_round`, which composes them with a cost function into one jit-able
-round. All state is explicit (:class:`MemeticState`), randomness comes from its key.
+The knobs come in two parts: :class:`MemeticStructure` (static: sizes, loop lengths and switches,
+part of the compile key) and :class:`MemeticParams` (a pytree of the floats, passed as a traced
+argument, so changing the step size between rounds does not recompile). :class:`MemeticConfig` is
+the flat set of both that ``[memetic]`` in an experiment config holds; every function here also
+takes one in place of a structure (then ``params`` defaults to its own).
+
+The functions: :func:`init`, :func:`ask` (proposals of one local step), :func:`resample` (end of a
+round), and :func:`run_round`, which composes them with a cost function into one jit-able round;
+:func:`make` wraps the search as an :class:`~wormjax.optim.base.Optimizer`. All state is explicit
+(:class:`MemeticState`); a round's randomness comes from its key.
 
 A round is itself two pure functions: :func:`local_search` (steps 1, per particle: nothing in it
 depends on other particles, and a slice of the population gives the whole population's rows) and
@@ -35,42 +41,90 @@ from dataclasses import dataclass
 import jax
 import jax.numpy as jnp
 
+from wormjax.optim.base import Optimizer, check_all, population_counts, population_metrics
+
 __all__ = [
     "MemeticConfig",
+    "MemeticStructure",
+    "MemeticParams",
     "MemeticState",
     "init",
     "init_from_population",
     "ask",
-    "tell",
     "resample",
     "LocalSearch",
     "local_search",
     "finish_round",
     "run_round",
+    "round_metrics",
+    "make",
 ]
 
 
 @dataclass(frozen=True)
-class MemeticConfig:
-    """Knobs of the memetic search (static: they fix shapes and loop lengths).
+class MemeticStructure:
+    """The static part of the search: what fixes shapes, loop lengths and Python branches.
 
     Attributes:
         pop_size: Particles.
         local_steps: Hill-climbing steps per particle per round.
         max_changed: A proposal changes 1..max_changed entries.
-        step_size: Largest change of one entry (the authors: 0.2).
-        elite_fraction: Share of the population kept at resampling (the authors: 0.2).
-        init_noise: Relative noise of the initial population (the authors: 0.1).
-        resample_noise: Relative noise of the copies made at resampling.
-        lower, upper: Bounds of every entry (the authors: [0, 2]).
+        n_elite: Particles kept at resampling.
         patience: Rounds without a new best after which the search stops.
         adapt_step: Adapt the step size each round by the 1/5 success rule (x1.5 if more than a
             fifth of the round's proposals were accepted, else x0.82), within
-            [``min_step_size``, ``step_size``]. Off reproduces the authors' fixed step.
-        min_step_size: Smallest adapted step size.
+            [``min_step_size``, ``step_size``] of :class:`MemeticParams`. Off reproduces the
+            authors' fixed step.
         log_uniform_step: Draw each proposal's step size log-uniformly from
             [``min_step_size``, current step size] (a multi-scale search: coarse moves early, fine
             moves near an optimum) instead of using the step size itself.
+    """
+
+    pop_size: int
+    local_steps: int
+    max_changed: int
+    n_elite: int
+    patience: int
+    adapt_step: bool = False
+    log_uniform_step: bool = False
+
+
+@jax.tree_util.register_dataclass
+@dataclass(frozen=True)
+class MemeticParams:
+    """The dynamic part of the search (a pytree of scalars, traced under jit).
+
+    Attributes:
+        step_size: Largest change of one entry (the authors: 0.2); with ``adapt_step``, the largest
+            adapted step.
+        min_step_size: Smallest adapted (or log-uniformly drawn) step size.
+        init_noise: Relative noise of the initial population (the authors: 0.1).
+        resample_noise: Relative noise of the copies made at resampling.
+        lower, upper: Bounds of every entry (the authors: [0, 2]).
+    """
+
+    step_size: float | jax.Array = 0.2
+    min_step_size: float | jax.Array = 0.005
+    init_noise: float | jax.Array = 0.1
+    resample_noise: float | jax.Array = 0.1
+    lower: float | jax.Array = 0.0
+    upper: float | jax.Array = 2.0
+
+    def replace(self, **changes) -> MemeticParams:
+        return dataclasses.replace(self, **changes)
+
+
+@dataclass(frozen=True)
+class MemeticConfig:
+    """Every knob of the memetic search, flat (``[memetic]`` of an experiment config):
+    :meth:`structure` and :meth:`params` split them into the static and the dynamic part.
+
+    Attributes:
+        pop_size, local_steps, max_changed, patience, adapt_step, log_uniform_step: As in
+            :class:`MemeticStructure`.
+        elite_fraction: Share of the population kept at resampling (the authors: 0.2).
+        step_size, init_noise, resample_noise, lower, upper, min_step_size: As in
+            :class:`MemeticParams`.
     """
 
     pop_size: int = 256
@@ -88,7 +142,7 @@ class MemeticConfig:
     log_uniform_step: bool = False
 
     def __post_init__(self) -> None:
-        checks = [
+        checks = [  # (condition, what it requires)
             (self.pop_size >= 2, "pop_size must be >= 2"),
             (self.local_steps >= 1, "local_steps must be >= 1"),
             (self.max_changed >= 1, "max_changed must be >= 1"),
@@ -98,13 +152,56 @@ class MemeticConfig:
             (self.lower < self.upper, "lower must be < upper"),
             (self.patience >= 1, "patience must be >= 1"),
         ]
-        for ok, message in checks:
-            if not ok:
-                raise ValueError(f"MemeticConfig: {message}.")
+        check_all("MemeticConfig", checks)
 
     @property
     def n_elite(self) -> int:
         return max(1, int(round(self.elite_fraction * self.pop_size)))
+
+    def structure(self) -> MemeticStructure:
+        """The static part (:class:`MemeticStructure`)."""
+        return MemeticStructure(
+            pop_size=self.pop_size,
+            local_steps=self.local_steps,
+            max_changed=self.max_changed,
+            n_elite=self.n_elite,
+            patience=self.patience,
+            adapt_step=self.adapt_step,
+            log_uniform_step=self.log_uniform_step,
+        )
+
+    def params(self) -> MemeticParams:
+        """The dynamic part (:class:`MemeticParams`, Python floats)."""
+        return MemeticParams(
+            step_size=self.step_size,
+            min_step_size=self.min_step_size,
+            init_noise=self.init_noise,
+            resample_noise=self.resample_noise,
+            lower=self.lower,
+            upper=self.upper,
+        )
+
+
+Structure = MemeticStructure | MemeticConfig
+"""What the functions take as the static part: a structure, or a config standing for its own."""
+
+
+def _split(
+    structure: Structure, params: MemeticParams | None
+) -> tuple[MemeticStructure, MemeticParams]:
+    """``(structure, params)``: a :class:`MemeticConfig` split (``params`` defaulting to its own).
+
+    Raises:
+        TypeError: a :class:`MemeticStructure` without ``params``.
+    """
+    if isinstance(structure, MemeticConfig):
+        return structure.structure(), structure.params() if params is None else params
+    if params is None:
+        raise TypeError(
+            "a MemeticStructure needs its MemeticParams; pass params (or a MemeticConfig, which "
+            "holds both)"
+        )
+    return structure, params
 
 
 @jax.tree_util.register_dataclass
@@ -121,9 +218,9 @@ class MemeticState:
         stale_rounds: Rounds since the best last improved.
         n_evaluations: Cost evaluations so far.
         n_nan: NaN costs seen so far.
-        step_size: Current largest change of one entry.
-        accepted: Proposals accepted in the current round.
-        key: PRNG key.
+        step_size: The step size of the last round (adapted, or ``MemeticParams.step_size``).
+        accepted: Proposals accepted in the last round.
+        key: PRNG key of the next round (:func:`run_round` draws from it and leaves the next).
     """
 
     population: jax.Array
@@ -142,86 +239,102 @@ class MemeticState:
         return dataclasses.replace(self, **changes)
 
 
-def _clip(x, config: MemeticConfig):
-    return jnp.clip(x, config.lower, config.upper)
+def _clip(x, params: MemeticParams):
+    return jnp.clip(x, params.lower, params.upper)
 
 
 def init_from_population(
-    key: jax.Array, population: jax.Array, config: MemeticConfig
+    key: jax.Array,
+    population: jax.Array,
+    structure: Structure,
+    params: MemeticParams | None = None,
 ) -> MemeticState:
     """A state whose population is ``population`` (shape (pop, dim)), not yet evaluated."""
-    if population.shape[0] != config.pop_size:
+    structure, params = _split(structure, params)
+    if population.shape[0] != structure.pop_size:
         raise ValueError(
-            f"population has {population.shape[0]} particles; pop_size is {config.pop_size}."
+            f"population has {population.shape[0]} particles; pop_size is {structure.pop_size}."
         )
     dtype = population.dtype
+    population = jnp.asarray(population, dtype)  # not weakly typed: a round keeps the types
     inf = jnp.asarray(jnp.inf, dtype)
     return MemeticState(
-        population=_clip(population, config),
-        cost=jnp.full((config.pop_size,), inf),
+        population=_clip(population, params),
+        cost=jnp.full((structure.pop_size,), inf),
         best=population[0],
         best_cost=inf,
         round=jnp.zeros((), jnp.int32),
         stale_rounds=jnp.zeros((), jnp.int32),
         n_evaluations=jnp.zeros((), jnp.int32),
         n_nan=jnp.zeros((), jnp.int32),
-        step_size=jnp.asarray(config.step_size, dtype),
+        step_size=jnp.asarray(params.step_size, dtype),
         accepted=jnp.zeros((), jnp.int32),
         key=key,
     )
 
 
-def init(key: jax.Array, start: jax.Array, config: MemeticConfig) -> MemeticState:
+def init(
+    key: jax.Array, start: jax.Array, structure: Structure, params: MemeticParams | None = None
+) -> MemeticState:
     """A population of ``start`` (shape (dim,)) copies with +-``init_noise`` relative noise."""
+    structure, params = _split(structure, params)
     key_noise, key_state = jax.random.split(key)
     noise = jax.random.uniform(
         key_noise,
-        (config.pop_size,) + start.shape,
+        (structure.pop_size,) + start.shape,
         start.dtype,
-        -config.init_noise,
-        config.init_noise,
+        -params.init_noise,
+        params.init_noise,
     )
-    return init_from_population(key_state, start[None] * (1.0 + noise), config)
+    return init_from_population(key_state, start[None] * (1.0 + noise), structure, params)
+
+
+def _step_size(state: MemeticState, structure: MemeticStructure, params: MemeticParams):
+    """The round's step size: the adapted one (at most ``params.step_size``) or the fixed one."""
+    if structure.adapt_step:
+        return jnp.minimum(state.step_size, params.step_size).astype(state.step_size.dtype)
+    return jnp.asarray(params.step_size, state.step_size.dtype)
 
 
 def ask(
-    key: jax.Array, state: MemeticState, config: MemeticConfig, offset: int | jax.Array = 0
+    key: jax.Array,
+    state: MemeticState,
+    structure: Structure,
+    params: MemeticParams | None = None,
+    offset: int | jax.Array = 0,
 ) -> jax.Array:
     """Proposals of one hill-climbing step: each particle with 1..max_changed entries moved by up to
     +-step_size, clipped to the bounds; shape (pop, dim).
 
     ``state.population`` may be the rows ``offset .. offset + n`` of a population of
-    ``config.pop_size`` (one device's share): the random draws are made for the whole population and
+    ``pop_size`` (one device's share): the random draws are made for the whole population and
     those rows kept, so the proposals equal the whole population's rows."""
+    structure, params = _split(structure, params)
     n, dim = state.population.shape
-    pop = config.pop_size
+    pop = structure.pop_size
     key_n, key_which, key_delta, key_scale = jax.random.split(key, 4)
 
     def rows(x):  # the share's rows of a whole-population draw
         return x if n == pop else jax.lax.dynamic_slice_in_dim(x, offset, n, axis=0)
 
-    n_changed = rows(jax.random.randint(key_n, (pop, 1), 1, min(config.max_changed, dim) + 1))
+    n_changed = rows(jax.random.randint(key_n, (pop, 1), 1, min(structure.max_changed, dim) + 1))
     # a random permutation rank per entry: change the entries whose rank is below n_changed
     rank = jnp.argsort(rows(jax.random.uniform(key_which, (pop, dim))), axis=1).argsort(axis=1)
-    scale = state.step_size
+    step = scale = _step_size(state, structure, params)
     dtype = state.population.dtype
-    if config.log_uniform_step:
-        lo = jnp.log(jnp.minimum(config.min_step_size, state.step_size))
+    if structure.log_uniform_step:
+        lo = jnp.log(jnp.minimum(params.min_step_size, step))
         u = rows(jax.random.uniform(key_scale, (pop, 1), dtype))
-        scale = jnp.exp(lo + u * (jnp.log(state.step_size) - lo))
+        scale = jnp.exp(lo + u * (jnp.log(step) - lo))
     delta = scale * rows(jax.random.uniform(key_delta, (pop, dim), dtype, -1.0, 1.0))
-    return _clip(state.population + jnp.where(rank < n_changed, delta, 0.0), config)
-
-
-def _finite(cost: jax.Array) -> jax.Array:
-    return jnp.where(jnp.isnan(cost), jnp.inf, cost)
+    return _clip(state.population + jnp.where(rank < n_changed, delta, 0.0), params)
 
 
 def _accept(candidates, cost, population, current):
     """``(population, cost, better, nan)``: each candidate that lowers its particle's cost replaces
     it (NaN costs count as +inf); ``better`` and ``nan`` are per particle."""
     nan = jnp.isnan(cost)
-    cost = _finite(cost)
+    cost = jnp.where(nan, jnp.inf, cost)
     better = cost < current
     return (
         jnp.where(better[:, None], candidates, population),
@@ -231,50 +344,34 @@ def _accept(candidates, cost, population, current):
     )
 
 
-def tell(
-    candidates: jax.Array, cost: jax.Array, state: MemeticState, config: MemeticConfig
+def resample(
+    key: jax.Array, state: MemeticState, structure: Structure, params: MemeticParams | None = None
 ) -> MemeticState:
-    """Keep each proposal that lowers its particle's cost; update the best."""
-    population, new_cost, better, nan = _accept(candidates, cost, state.population, state.cost)
-    n_nan = jnp.sum(nan).astype(jnp.int32)
-    i = jnp.argmin(new_cost)
-    improved = new_cost[i] < state.best_cost
-    return state.replace(
-        population=population,
-        cost=new_cost,
-        best=jnp.where(improved, population[i], state.best),
-        best_cost=jnp.where(improved, new_cost[i], state.best_cost),
-        n_evaluations=state.n_evaluations + cost.shape[0],
-        n_nan=state.n_nan + n_nan,
-        accepted=state.accepted + jnp.sum(better).astype(jnp.int32),
-    )
-
-
-def resample(key: jax.Array, state: MemeticState, config: MemeticConfig) -> MemeticState:
     """Keep the elites; replace the others by noisy copies of random elites (cost unknown: +inf)."""
-    pop = config.pop_size
+    structure, params = _split(structure, params)
+    pop, n_elite = structure.pop_size, structure.n_elite
     order = jnp.argsort(state.cost)
-    elite = order[: config.n_elite]
+    elite = order[:n_elite]
     key_parent, key_noise = jax.random.split(key)
-    parents = elite[jax.random.randint(key_parent, (pop,), 0, config.n_elite)]
+    parents = elite[jax.random.randint(key_parent, (pop,), 0, n_elite)]
     noise = jax.random.uniform(
         key_noise,
         state.population.shape,
         state.population.dtype,
-        -config.resample_noise,
-        config.resample_noise,
+        -params.resample_noise,
+        params.resample_noise,
     )
-    copies = _clip(state.population[parents] * (1.0 + noise), config)
+    copies = _clip(state.population[parents] * (1.0 + noise), params)
     keep = jnp.zeros((pop,), bool).at[elite].set(True)
     population = jnp.where(keep[:, None], state.population, copies)
     cost = jnp.where(keep, state.cost, jnp.inf)
     return state.replace(population=population, cost=cost)
 
 
-def _round_keys(key: jax.Array, config: MemeticConfig):
+def _round_keys(key: jax.Array, structure: MemeticStructure):
     """``(next state key, the local steps' keys (local_steps,), the resampling key)`` of a round."""
     key, key_round = jax.random.split(key)
-    keys = jax.random.split(key_round, config.local_steps + 1)
+    keys = jax.random.split(key_round, structure.local_steps + 1)
     return key, keys[:-1], keys[-1]
 
 
@@ -302,7 +399,8 @@ class LocalSearch:
 def local_search(
     state: MemeticState,
     cost_fn: Callable[[jax.Array], jax.Array],
-    config: MemeticConfig,
+    structure: Structure,
+    params: MemeticParams | None = None,
     offset: int | jax.Array = 0,
 ) -> LocalSearch:
     """Step 1 of a round: score the particles whose cost is unknown (the first round, and copies
@@ -312,7 +410,8 @@ def local_search(
     Per particle throughout: ``state.population`` and ``state.cost`` may be rows ``offset ..
     offset + n`` of the population (one device's share, see :func:`ask`), and the result is then
     those rows of the whole population's."""
-    _, step_keys, _ = _round_keys(state.key, config)
+    structure, params = _split(structure, params)
+    _, step_keys, _ = _round_keys(state.key, structure)
     n = state.population.shape[0]
     unknown = jnp.isinf(state.cost)
     population, cost, better, nan = _accept(
@@ -331,7 +430,7 @@ def local_search(
 
     def step(f, k_and_index):
         k, index = k_and_index
-        candidates = ask(k, state.replace(population=f.population), config, offset)
+        candidates = ask(k, state.replace(population=f.population), structure, params, offset)
         population, cost, better, nan = _accept(
             candidates, cost_fn(candidates), f.population, f.cost
         )
@@ -343,40 +442,47 @@ def local_search(
             accepted=f.accepted + better,
         ), None
 
-    indices = jnp.arange(1, config.local_steps + 1, dtype=jnp.int32)
+    indices = jnp.arange(1, structure.local_steps + 1, dtype=jnp.int32)
     found, _ = jax.lax.scan(step, found, (step_keys, indices))
     return found
 
 
-def finish_round(state: MemeticState, found: LocalSearch, config: MemeticConfig) -> MemeticState:
+def finish_round(
+    state: MemeticState,
+    found: LocalSearch,
+    structure: Structure,
+    params: MemeticParams | None = None,
+) -> MemeticState:
     """Steps 2-3 of a round, over the whole population: keep the best particle seen (the first
-    to reach the lowest cost, as a step-by-step :func:`tell` keeps it), adapt the step size,
-    :func:`resample`, count. ``found`` is :func:`local_search` of ``state`` (all particles)."""
-    next_key, _, resample_key = _round_keys(state.key, config)
+    to reach the lowest cost, as accepting step by step keeps it), set the step size (adapted, or
+    ``params.step_size``), :func:`resample`, count. ``found`` is :func:`local_search` of ``state``
+    (all particles)."""
+    structure, params = _split(structure, params)
+    pop, local_steps = structure.pop_size, structure.local_steps
+    next_key, _, resample_key = _round_keys(state.key, structure)
     lowest = jnp.min(found.cost)
     at_lowest = found.cost == lowest
-    first = jnp.min(jnp.where(at_lowest, found.reached, config.local_steps + 1))
+    first = jnp.min(jnp.where(at_lowest, found.reached, local_steps + 1))
     i = jnp.argmax(at_lowest & (found.reached == first))
     improved = lowest < state.best_cost
     accepted = jnp.sum(found.accepted).astype(jnp.int32)
+    step_size = _step_size(state, structure, params)
+    if structure.adapt_step:
+        rate = accepted / (local_steps * pop)
+        step_size = jnp.clip(
+            step_size * jnp.where(rate > 0.2, 1.5, 0.82), params.min_step_size, params.step_size
+        ).astype(step_size.dtype)
     state = state.replace(
         population=found.population,
         cost=found.cost,
         best=jnp.where(improved, found.population[i], state.best),
         best_cost=jnp.where(improved, lowest, state.best_cost),
-        n_evaluations=state.n_evaluations + config.pop_size * (config.local_steps + 1),
+        n_evaluations=state.n_evaluations + pop * (local_steps + 1),
         n_nan=state.n_nan + jnp.sum(found.nan).astype(jnp.int32),
+        step_size=step_size,
         accepted=accepted,
     )
-    if config.adapt_step:
-        rate = accepted / (config.local_steps * config.pop_size)
-        step_size = jnp.clip(
-            state.step_size * jnp.where(rate > 0.2, 1.5, 0.82),
-            config.min_step_size,
-            config.step_size,
-        ).astype(state.step_size.dtype)
-        state = state.replace(step_size=step_size)
-    state = resample(resample_key, state, config)
+    state = resample(resample_key, state, structure, params)
     return state.replace(
         round=state.round + 1,
         stale_rounds=jnp.where(improved, 0, state.stale_rounds + 1),
@@ -385,9 +491,60 @@ def finish_round(state: MemeticState, found: LocalSearch, config: MemeticConfig)
 
 
 def run_round(
-    state: MemeticState, cost_fn: Callable[[jax.Array], jax.Array], config: MemeticConfig
+    state: MemeticState,
+    cost_fn: Callable[[jax.Array], jax.Array],
+    structure: Structure,
+    params: MemeticParams | None = None,
 ) -> MemeticState:
-    """One round (module docstring): :func:`local_search`, then :func:`finish_round`. ``cost_fn``
-    maps a population (pop, dim) to costs (pop,); it is called once to score particles not yet
-    evaluated and once per local step. Jit the caller."""
-    return finish_round(state, local_search(state, cost_fn, config), config)
+    """One round (module docstring), drawn from ``state.key``: :func:`local_search`, then
+    :func:`finish_round`. ``cost_fn`` maps a population (pop, dim) to costs (pop,); it is called
+    once to score particles not yet evaluated and once per local step. Jit the caller."""
+    structure, params = _split(structure, params)
+    return finish_round(state, local_search(state, cost_fn, structure, params), structure, params)
+
+
+def round_metrics(state: MemeticState) -> dict[str, jax.Array]:
+    """The metrics of the round that left ``state``: ``round``, ``best_cost``, ``mean_cost`` (of
+    the particles with a known cost), ``evaluations``, ``nan_costs`` and ``step_size``."""
+    metrics = population_metrics(
+        state.round, state.best_cost, state.cost, state.n_evaluations, state.n_nan
+    )
+    return metrics | {"step_size": state.step_size}
+
+
+def make(config: MemeticConfig) -> Optimizer:
+    """The memetic search as an :class:`~wormjax.optim.base.Optimizer` (structure from ``config``;
+    ``default_hyper``: its :class:`MemeticParams`).
+
+    ``init(key, x0, params)``: :func:`init` around ``x0``, with ``x0`` itself (clipped) as the first
+    particle, so a search never loses the vector it starts from. ``step(key, state, cost_fn,
+    params)``: one :func:`run_round` drawn from ``key`` (it replaces the state's own key for the
+    round) with :func:`round_metrics`. ``counts``: ``done`` after ``patience`` rounds without a new
+    best.
+    """
+    structure = config.structure()
+
+    def start(key: jax.Array, x0: jax.Array, params: MemeticParams) -> MemeticState:
+        state = init(key, x0, structure, params)
+        return state.replace(population=state.population.at[0].set(_clip(x0, params)))
+
+    def step(key, state: MemeticState, cost_fn, params: MemeticParams):
+        state = run_round(state.replace(key=key), cost_fn, structure, params)
+        return state, round_metrics(state)
+
+    def counts(state: MemeticState) -> dict[str, jax.Array]:
+        done = state.stale_rounds >= structure.patience
+        return population_counts(state.round, done, state.n_evaluations, state.n_nan)
+
+    return Optimizer(
+        name="memetic",
+        unit="round",
+        batched=True,
+        pop_size=structure.pop_size,
+        default_hyper=config.params(),
+        init=start,
+        init_population=lambda key, pop, params: init_from_population(key, pop, structure, params),
+        step=step,
+        best=lambda state: (state.best, state.best_cost),
+        counts=counts,
+    )

@@ -40,7 +40,7 @@ import numpy as np
 from jax.sharding import Mesh, NamedSharding, PartitionSpec
 
 from wormjax.optim import memetic
-from wormjax.optim.memetic import MemeticConfig, MemeticState
+from wormjax.optim.memetic import MemeticParams, MemeticState, MemeticStructure
 
 __all__ = [
     "PARTICLES",
@@ -48,6 +48,7 @@ __all__ = [
     "population_mesh",
     "memetic_shardings",
     "shard_state",
+    "replicate",
     "SplitRound",
     "split_population",
     "is_key",
@@ -111,6 +112,23 @@ def memetic_shardings(mesh: Mesh) -> MemeticState:
     )
 
 
+def _place(tree, shardings):
+    """``tree`` placed with ``shardings`` (a pytree of its structure, or one sharding for all), each
+    process supplying the shards its own devices hold from its copy (typed keys: their raw data,
+    placed and wrapped again)."""
+
+    def place(x, sharding):
+        host = host_value(x)
+        placed = jax.make_array_from_callback(host.shape, sharding, lambda i: host[i])
+        return (
+            jax.random.wrap_key_data(placed, impl=jax.random.key_impl(x)) if is_key(x) else placed
+        )
+
+    if isinstance(shardings, jax.sharding.Sharding):
+        return jax.tree.map(lambda x: place(x, shardings), tree)
+    return jax.tree.map(place, tree, shardings)
+
+
 def shard_state(state: MemeticState, mesh: Mesh) -> MemeticState:
     """``state`` placed on ``mesh`` (the population split along its particle axis).
 
@@ -127,15 +145,13 @@ def shard_state(state: MemeticState, mesh: Mesh) -> MemeticState:
         raise ValueError(
             f"a population of {state.population.shape[0]} does not split over {n} devices"
         )
+    return _place(state, memetic_shardings(mesh))
 
-    def place(x, sharding):
-        host = host_value(x)  # typed keys: their raw data, placed and wrapped again
-        placed = jax.make_array_from_callback(host.shape, sharding, lambda i: host[i])
-        return (
-            jax.random.wrap_key_data(placed, impl=jax.random.key_impl(x)) if is_key(x) else placed
-        )
 
-    return jax.tree.map(place, state, memetic_shardings(mesh))
+def replicate(tree, mesh: Mesh):
+    """``tree`` (arrays, Python scalars, PRNG keys) placed whole on every device of ``mesh`` (each
+    process from its own copy, as :func:`shard_state` does): a round's key and hyper-parameters."""
+    return _place(tree, NamedSharding(mesh, PartitionSpec()))
 
 
 def _specs(shardings):
@@ -145,10 +161,12 @@ def _specs(shardings):
 class SplitRound:
     """One memetic round of ``cost_fn`` over the devices of ``mesh``, with no collective.
 
-    ``round_fn = SplitRound(cost_fn, config, mesh)``; ``round_fn(state)`` takes and
-    returns a state placed by :func:`shard_state`, as a round jitted with
-    :func:`memetic_shardings` does, and gives the same state bit for bit as
-    :func:`wormjax.optim.memetic.run_round` on one device:
+    ``round_fn = SplitRound(cost_fn, structure, mesh)``; ``round_fn(key, state, params)`` takes a
+    state placed by :func:`shard_state` and returns ``(state, metrics)``, as the memetic
+    optimiser's step (:func:`wormjax.optim.memetic.make`) jitted with :func:`memetic_shardings`
+    does (the round drawn from ``key``, which replaces ``state.key``; ``state.key`` itself gives
+    :func:`~wormjax.optim.memetic.run_round` of ``state``), and the same state bit for bit as that
+    round on one device:
 
     1. each device runs :func:`~wormjax.optim.memetic.local_search` on its own particles
        (``shard_map``; the random draws are the whole population's rows, nothing is exchanged);
@@ -159,50 +177,59 @@ class SplitRound:
 
     One process only (the copy needs every shard addressable); across hosts jit the round with
     :func:`memetic_shardings` instead. ``cost_fn`` maps particles (n, dim) to costs (n,) and is
-    traced for one device's share, ``config.pop_size / devices`` particles.
+    traced for one device's share, ``structure.pop_size / devices`` particles.
     """
 
-    def __init__(self, cost_fn, config: MemeticConfig, mesh: Mesh) -> None:
+    def __init__(self, cost_fn, structure: MemeticStructure, mesh: Mesh) -> None:
         n = mesh.devices.size
-        if config.pop_size % n:
-            raise ValueError(f"a population of {config.pop_size} does not split over {n} devices")
-        share = config.pop_size // n
+        if structure.pop_size % n:
+            raise ValueError(
+                f"a population of {structure.pop_size} does not split over {n} devices"
+            )
+        share = structure.pop_size // n
 
-        def local(state: MemeticState) -> memetic.LocalSearch:
+        def local(key, state: MemeticState, params: MemeticParams) -> memetic.LocalSearch:
             offset = jax.lax.axis_index(PARTICLES) * share
-            return memetic.local_search(state, cost_fn, config, offset)
+            return memetic.local_search(state.replace(key=key), cost_fn, structure, params, offset)
 
+        def finish(key, state: MemeticState, found, params: MemeticParams):
+            state = memetic.finish_round(state.replace(key=key), found, structure, params)
+            return state, memetic.round_metrics(state)
+
+        self._mesh = mesh
         self._shardings = memetic_shardings(mesh)
         self._home = mesh.devices.flat[0]
         self._local = jax.jit(
             jax.shard_map(
                 local,
                 mesh=mesh,
-                in_specs=(_specs(self._shardings),),
+                in_specs=(PartitionSpec(), _specs(self._shardings), PartitionSpec()),
                 out_specs=PartitionSpec(PARTICLES),
                 check_vma=False,
             )
         )
-        self._finish = jax.jit(lambda s, f: memetic.finish_round(s, f, config))
+        self._finish = jax.jit(finish)
 
-    def compile(self, state: MemeticState) -> SplitRound:
-        """Compile both parts for ``state``'s shapes ahead of the first round; returns ``self``."""
-        found = jax.eval_shape(self._local, state)
-        self._local = self._local.lower(state).compile()
+    def compile(self, key, state: MemeticState, params: MemeticParams) -> SplitRound:
+        """Compile both parts for these shapes ahead of the first round; returns ``self``."""
+        key, params = replicate((key, params), self._mesh)
+        found = jax.eval_shape(self._local, key, state, params)
+        self._local = self._local.lower(key, state, params).compile()
         home = jax.sharding.SingleDeviceSharding(self._home)
 
         def on_home(x):
             return jax.ShapeDtypeStruct(x.shape, x.dtype, sharding=home)
 
         self._finish = self._finish.lower(
-            jax.tree.map(on_home, state), jax.tree.map(on_home, found)
+            *jax.tree.map(on_home, (key, state, found, params))
         ).compile()
         return self
 
-    def __call__(self, state: MemeticState) -> MemeticState:
-        found = self._local(state)
-        state, found = jax.device_put((state, found), self._home)
-        return jax.device_put(self._finish(state, found), self._shardings)
+    def __call__(self, key, state: MemeticState, params: MemeticParams):
+        key, params = replicate((key, params), self._mesh)
+        found = self._local(key, state, params)
+        state, metrics = self._finish(*jax.device_put((key, state, found, params), self._home))
+        return jax.device_put(state, self._shardings), metrics
 
 
 def split_population(fn, mesh: Mesh | None = None, chunk: int = 0):

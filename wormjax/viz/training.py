@@ -19,7 +19,7 @@ def plot_training(metrics_path: str | Path, path: str | Path | None = None) -> F
     ]
     fig = Figure(figsize=(6, 3.6))
     ax = fig.add_subplot()
-    for phase in ("memetic", "gradient"):
+    for phase in dict.fromkeys(r["phase"] for r in rows):  # each optimiser stage, in order
         sel = [r for r in rows if r["phase"] == phase]
         if sel:
             ax.plot([r["elapsed_s"] for r in sel], [r["best_cost"] for r in sel], label=phase)

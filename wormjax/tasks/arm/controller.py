@@ -42,7 +42,13 @@ from wormjax.circuit.circuit import Circuit, Role, SynapseType
 from wormjax.controllers.base import CircuitController, build_controller
 from wormjax.design import coupling, excitation, inhibition, self_conservation, sequencing
 from wormjax.dynamics.ltc import Solver
-from wormjax.tasks.arm.observations import GRIP, PLACE_A, PLACE_B, obs_index
+from wormjax.tasks.arm.observations import (
+    AT_GRASPED,
+    AT_GRIP,
+    AT_OPENING,
+    AT_PLACE_A,
+    AT_PLACE_B,
+)
 
 __all__ = [
     "PRIMITIVES",
@@ -55,11 +61,6 @@ __all__ = [
     "make_arm_controller",
 ]
 
-_GRIP = obs_index(GRIP)
-_PLACE_A = obs_index(PLACE_A)
-_PLACE_B = obs_index(PLACE_B)
-_GRASPED_SLICE = obs_index(("grasped",))
-_OPENING_SLICE = obs_index(("gripper_opening",))
 
 PRIMITIVES = ("reach_a", "grasp", "lift", "carry", "release")
 AXES = ("x", "y", "z")
@@ -111,10 +112,12 @@ def arm_sensors(obs: jnp.ndarray) -> jnp.ndarray:
     """The 14 sensor values (:data:`SENSORS` order) from the arm's observations
     (:data:`wormjax.tasks.arm.env.OBS_NAMES`): positive and negative parts of A - grip and B - grip (m),
     the grasp flag, the gripper opening (m)."""
-    grip = obs[_GRIP]
-    errors = jnp.concatenate([obs[_PLACE_A] - grip, obs[_PLACE_B] - grip])
+    grip = obs[AT_GRIP]
+    errors = jnp.concatenate([obs[AT_PLACE_A] - grip, obs[AT_PLACE_B] - grip])
     parts = jnp.stack([jnp.maximum(errors, 0.0), jnp.maximum(-errors, 0.0)], axis=1).reshape(-1)
-    return jnp.concatenate([parts, obs[_GRASPED_SLICE], obs[_OPENING_SLICE]])
+    return jnp.concatenate(
+        [parts, obs[AT_GRASPED : AT_GRASPED + 1], obs[AT_OPENING : AT_OPENING + 1]]
+    )
 
 
 def _shape(c: Circuit, pre: str, post: str, kind: SynapseType, mu_mv: float, sigma: float):

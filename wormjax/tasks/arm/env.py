@@ -56,12 +56,12 @@ from wormjax.tasks.arm.kinematics import (
     trajectory_cost_term,
 )
 from wormjax.tasks.arm.observations import (
-    GRIP,
+    AT_GRASPED,
+    AT_GRIP,
+    AT_OBJECT,
     JOINTS,
-    OBJECT,
     OBS_NAMES,
     OBS_SIZE,
-    obs_index,
 )
 
 __all__ = [
@@ -86,9 +86,6 @@ __all__ = [
     "observation",
 ]
 
-_GRIP = obs_index(GRIP)
-_OBJECT = obs_index(OBJECT)
-_GRASPED = obs_index("grasped")
 
 ACTION_SIZES = {"joint": 8, "grip": 4}
 
@@ -280,7 +277,7 @@ def step(task: ArmTask, state: ArmState, action: jax.Array) -> ArmState:
     data = jax.lax.fori_loop(0, task.substeps, lambda _, d: mjx.step(task.model, d), data)
     t = state.t + 1
     obs = _observe(task, data, state.place_a, state.place_b, t)
-    term = trajectory_cost_term(cfg, state.place_a, state.place_b, t, obs[_GRIP], obs[_OBJECT])
+    term = trajectory_cost_term(cfg, state.place_a, state.place_b, t, obs[AT_GRIP], obs[AT_OBJECT])
     return ArmState(
         data=data,
         target=target,
@@ -311,5 +308,5 @@ def scripted_action(task: ArmTask, state: ArmState, gain_per_s: float = 4.0) -> 
 def episode_metrics(task: ArmTask, state: ArmState) -> dict[str, jax.Array]:
     """Final-state figures of an episode (:func:`place_metrics`)."""
     return place_metrics(
-        task.config, state.obs[_OBJECT], state.place_b, state.obs[_GRASPED] > 0.5, state.cost
+        task.config, state.obs[AT_OBJECT], state.place_b, state.obs[AT_GRASPED] > 0.5, state.cost
     )

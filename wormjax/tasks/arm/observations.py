@@ -4,7 +4,23 @@ from __future__ import annotations
 
 from wormjax.envs.observations import name_index
 
-__all__ = ["JOINTS", "OBS_NAMES", "OBS_SIZE", "obs_index", "GRIP", "OBJECT", "PLACE_A", "PLACE_B"]
+__all__ = [
+    "JOINTS",
+    "OBS_NAMES",
+    "OBS_SIZE",
+    "obs_index",
+    "GRIP",
+    "OBJECT",
+    "PLACE_A",
+    "PLACE_B",
+    "AT_GRIP",
+    "AT_OBJECT",
+    "AT_PLACE_A",
+    "AT_PLACE_B",
+    "AT_GRASPED",
+    "AT_TIME",
+    "AT_OPENING",
+]
 
 JOINTS = (
     "shoulder_roll",
@@ -47,3 +63,14 @@ PLACE_B = ("b_x", "b_y", "b_z")
 def obs_index(wanted: str | tuple[str, ...]):
     """Where the observations ``wanted`` are (:func:`wormjax.envs.observations.name_index`)."""
     return name_index(OBS_NAMES, wanted)
+
+
+AT_GRIP, AT_OBJECT = obs_index(GRIP), obs_index(OBJECT)
+AT_PLACE_A, AT_PLACE_B = obs_index(PLACE_A), obs_index(PLACE_B)
+AT_GRASPED, AT_TIME, AT_OPENING = (
+    obs_index("grasped"),
+    obs_index("time"),
+    obs_index("gripper_opening"),
+)
+"""Where the grip point, the cube, A and B (slices), the grasp flag, the time (s) and the gripper
+opening (m) are."""

@@ -64,7 +64,16 @@ from wormjax.tasks.arm.controller import (
     arm_sensors,
     make_arm_controller,
 )
-from wormjax.tasks.arm.observations import GRIP, PLACE_A, PLACE_B, obs_index
+from wormjax.tasks.arm.observations import (
+    AT_GRASPED,
+    AT_GRIP,
+    AT_PLACE_A,
+    AT_PLACE_B,
+    AT_TIME,
+    PLACE_A,
+    PLACE_B,
+    obs_index,
+)
 from wormjax.tasks.arm.surrogate import surrogate_metrics, surrogate_reset, surrogate_step
 from wormjax.tasks.base import EvalOptions, finite_cost
 
@@ -78,11 +87,6 @@ __all__ = [
     "balanced_error",
 ]
 
-_GRIP = obs_index(GRIP)
-_PLACE_A = obs_index(PLACE_A)
-_PLACE_B = obs_index(PLACE_B)
-_GRASPED = obs_index("grasped")
-_TIME = obs_index("time")
 
 ARM_STAGES = ArmTaskConfig.STAGES
 SIMULATORS = ("mjx", "surrogate")
@@ -123,7 +127,7 @@ def _gates(circuit: Circuit) -> tuple[str, ...]:
 
 def _phase_commands(config: arm.ArmConfig, obs: jax.Array) -> jax.Array:
     """One-hot of the scripted primitive at the observation's time, shape (5,)."""
-    t = jnp.round(obs[_TIME] / config.ctrl_dt_s).astype(jnp.int32)
+    t = jnp.round(obs[AT_TIME] / config.ctrl_dt_s).astype(jnp.int32)
     primitive = jnp.asarray(PHASE_PRIMITIVE)[kinematics.phase_index(config, t)]
     return jax.nn.one_hot(primitive, len(PRIMITIVES))
 
@@ -183,9 +187,9 @@ def arm_closed_loop(
 
 def _trigger_labels(config: arm.ArmConfig, obs: jax.Array) -> jax.Array:
     """When each trigger should be active in a scripted episode, shape (ticks, 5) of 0/1."""
-    grip, place_a, place_b = obs[:, _GRIP], obs[:, _PLACE_A], obs[:, _PLACE_B]
+    grip, place_a, place_b = obs[:, AT_GRIP], obs[:, AT_PLACE_A], obs[:, AT_PLACE_B]
     at_a = jnp.linalg.norm(grip - place_a, axis=1) < 0.02
-    held = obs[:, _GRASPED] > 0.5
+    held = obs[:, AT_GRASPED] > 0.5
     lifted = held & (grip[:, 2] - place_b[:, 2] > 0.05)
     at_b = jnp.linalg.norm(grip - place_b, axis=1) < 0.02
     return jnp.stack([jnp.ones_like(at_a), at_a, held, lifted, at_b], axis=1).astype(jnp.float32)
@@ -392,7 +396,7 @@ class MjxArmTask:
 
         def arrival(s):
             return sum(
-                jnp.where(s.t == tick, jnp.sum((s.obs[_GRIP] - s.obs[target]) ** 2), 0.0)
+                jnp.where(s.t == tick, jnp.sum((s.obs[AT_GRIP] - s.obs[target]) ** 2), 0.0)
                 for tick, target in ends
             )
 

@@ -7,15 +7,11 @@ from pathlib import Path
 
 import numpy as np
 
-from wormjax.tasks.arm.observations import GRIP, OBJECT, PLACE_A, PLACE_B, obs_index
+from wormjax.tasks.arm.observations import AT_GRIP, AT_OBJECT, AT_PLACE_A, AT_PLACE_B
 from wormjax.viz.controller import agg_figure
 
 __all__ = ["arm_link_points", "plot_arm_episode", "animate_arm_episode"]
 
-_GRIP = obs_index(GRIP)
-_OBJECT = obs_index(OBJECT)
-_PLACE_A = obs_index(PLACE_A)
-_PLACE_B = obs_index(PLACE_B)
 
 _CHAIN = ("base", "shoulder", "upper_arm", "forearm", "wrist", "hand")
 
@@ -50,7 +46,7 @@ def plot_arm_episode(traj: dict, path: str | Path, title: str = "", dt_s: float 
     """The grip point and the cube from above (with A and B), and their heights over time."""
     obs = np.asarray(traj["obs"])
     t = np.arange(obs.shape[0]) * dt_s
-    grip, cube, a, b = obs[:, _GRIP], obs[:, _OBJECT], obs[0, _PLACE_A], obs[0, _PLACE_B]
+    grip, cube, a, b = obs[:, AT_GRIP], obs[:, AT_OBJECT], obs[0, AT_PLACE_A], obs[0, AT_PLACE_B]
     fig, (top, side) = agg_figure((7, 6), rows=2)
     top.plot(grip[:, 0], grip[:, 1], "k-", lw=1, label="grip point")
     top.plot(cube[:, 0], cube[:, 1], "C1-", lw=2, alpha=0.7, label="cube")
@@ -82,7 +78,7 @@ def animate_arm_episode(
     frames = list(range(0, obs.shape[0], every))
     points = arm_link_points(obs[frames])
     fig, ax = agg_figure((5, 5), projection="3d")
-    a, b = obs[0, _PLACE_A], obs[0, _PLACE_B]
+    a, b = obs[0, AT_PLACE_A], obs[0, AT_PLACE_B]
     ax.scatter(*a, c="C0", s=30, label="A")
     ax.scatter(*b, c="C3", marker="x", s=40, label="B")
     (arm_line,) = ax.plot([], [], [], "k-o", lw=2, ms=3)
@@ -102,7 +98,7 @@ def animate_arm_episode(
         p = points[i]
         arm_line.set_data_3d(p[:6, 0], p[:6, 1], p[:6, 2])
         fingers.set_data_3d(p[6:, 0], p[6:, 1], p[6:, 2])
-        c = obs[frames[i], _OBJECT]
+        c = obs[frames[i], AT_OBJECT]
         cube.set_data_3d([c[0]], [c[1]], [c[2]])
         label.set_text(f"{title}  t = {frames[i] * 0.01:.1f} s".strip())
         return arm_line, fingers, cube, label
