@@ -16,6 +16,7 @@ from typing import Any
 
 from wormjax.tasks.arm import spec as _arm
 from wormjax.tasks.base import Task, TaskConfig, TaskSpec
+from wormjax.tasks.cartpole import spec as _cartpole
 from wormjax.tasks.legacy_parking import spec as _legacy_parking
 from wormjax.tasks.parking import spec as _parking
 from wormjax.tasks.rnn_baselines import spec as _rnn_baselines
@@ -30,6 +31,7 @@ TASKS: Mapping[str, TaskSpec] = MappingProxyType(
             _parking.SPEC,
             _arm.SPEC,
             _rnn_baselines.SPEC,
+            _cartpole.SPEC,
         )
     }
 )

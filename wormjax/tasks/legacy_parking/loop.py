@@ -366,16 +366,18 @@ def park_open_loop(
     """
     dtype = forced_mv.dtype
     steps = jnp.arange(forced_mv.shape[0], dtype=jnp.int32)
+    inner = as_policy(policy, (), dtype)
 
-    def seen(u, k):
-        if noise_key is None:
-            return u
-        return u.at[:3].add(_sensor_noise(noise_key, noise_std_mv, k, (3,), dtype))
+    def step(c, obs):  # the noise is drawn inside the scan, a step at a time, as in the closed loop
+        u, k = obs
+        if noise_key is not None:
+            u = u.at[:3].add(_sensor_noise(noise_key, noise_std_mv, k, (3,), dtype))
+        c, command = inner.step(c[0], u)
+        return (c, u), command
 
+    noisy = Policy(init=lambda: (inner.init(), forced_mv[0]), step=step)
     _, (commands, extra, inputs) = replay(
-        as_policy(policy, (), dtype),
-        jax.vmap(seen)(forced_mv, steps) if noise_key is not None else forced_mv,
-        record=lambda c, u, command: (command, c[1], u),
+        noisy, (forced_mv, steps), record=lambda c, obs, command: (command, c[0][1], c[1])
     )
     return commands, extra, inputs
 
