@@ -10,9 +10,12 @@ Brax's ``EpisodeWrapper`` (``episode_length``, e.g. :func:`wormjax.tasks.arm.env
 
 from __future__ import annotations
 
+import functools
+
 import jax.numpy as jnp
 
 from wormjax.envs.brax_env import FunctionalBraxEnv
+from wormjax.rollout import Simulator
 from wormjax.tasks.arm.env import (
     ACTION_SIZES,
     OBS_SIZE,
@@ -35,21 +38,14 @@ class BraxArmEnv(FunctionalBraxEnv):
         if kwargs:
             config = ArmConfig(**{**config.__dict__, **kwargs})
         self.task = make_task(config)
-        self._scale = action_limits(config)
-
-    def _reset(self, key):
-        return reset(self.task, key)
-
-    def _step(self, s, action):
-        return step(self.task, s, self._scale * jnp.clip(action, -1.0, 1.0))
-
-    def _metrics(self, s) -> dict:
-        return episode_metrics(self.task, s)
-
-    @property
-    def observation_size(self) -> int:
-        return OBS_SIZE
-
-    @property
-    def action_size(self) -> int:
-        return ACTION_SIZES[self.task.config.action_mode]
+        scale = action_limits(config)
+        super().__init__(
+            Simulator(
+                functools.partial(reset, self.task),
+                functools.partial(step, self.task),
+                metrics=functools.partial(episode_metrics, self.task),
+            ),
+            OBS_SIZE,
+            ACTION_SIZES[config.action_mode],
+            action=lambda a: scale * jnp.clip(a, -1.0, 1.0),
+        )

@@ -15,10 +15,13 @@ a CPU.
 
 from __future__ import annotations
 
+import functools
+
 import jax
 import jax.numpy as jnp
 
 from wormjax.envs.brax_env import FunctionalBraxEnv
+from wormjax.rollout import Simulator
 from wormjax.tasks.parking.env import (
     ParkingConfig,
     episode_metrics,
@@ -68,23 +71,12 @@ class BraxParkingEnv(FunctionalBraxEnv):
         if kwargs:
             config = ParkingConfig(**{**config.__dict__, **kwargs})
         self.task = make_task(config)
-
-    def _reset(self, key):
-        return reset(self.task, key)
-
-    def _step(self, s, action):
-        return step(self.task, s, command_from_action(action))
-
-    def _metrics(self, s) -> dict:
-        return episode_metrics(self.task, s)
-
-    @property
-    def observation_size(self) -> int:
-        return OBS_SIZE
-
-    @property
-    def action_size(self) -> int:
-        return 2
+        street = Simulator(
+            functools.partial(reset, self.task),
+            functools.partial(step, self.task),
+            metrics=functools.partial(episode_metrics, self.task),
+        )
+        super().__init__(street, OBS_SIZE, 2, action=command_from_action)
 
 
 class BraxSurrogateParkingEnv(FunctionalBraxEnv):
@@ -103,8 +95,6 @@ class BraxSurrogateParkingEnv(FunctionalBraxEnv):
         dt_s: Control period, s.
     """
 
-    backend_name = "surrogate"
-
     def __init__(self, reference=None, stride: int = 10, variant=None, dt_s: float = 0.01) -> None:
         if reference is None:
             from wormjax.tasks.parking.reference import load_reference
@@ -114,14 +104,19 @@ class BraxSurrogateParkingEnv(FunctionalBraxEnv):
         self.stride = int(stride)
         self.variant = jnp.asarray(SURROGATE_NOMINAL if variant is None else variant, jnp.float32)
         self.dt_s = float(dt_s)
+        surrogate = Simulator(
+            self._reset, self._step, lambda s: surrogate_obs(s["pose"]), self._end
+        )
+        super().__init__(
+            surrogate,
+            OBS_SIZE,
+            2,
+            action=command_from_action,
+            cost=lambda s: s["cost"],
+            backend="surrogate",
+        )
 
-    def _obs(self, s: dict) -> jax.Array:
-        return surrogate_obs(s["pose"])
-
-    def _cost(self, s: dict) -> jax.Array:
-        return s["cost"]
-
-    def _metrics(self, s: dict) -> dict:
+    def _end(self, s: dict) -> dict:
         d = relative_pose(s["pose"], self.reference[-1])
         return {
             "position_error_m": jnp.linalg.norm(d[:2]),
@@ -137,19 +132,11 @@ class BraxSurrogateParkingEnv(FunctionalBraxEnv):
             "cost": zero,
         }
 
-    def _step(self, s: dict, action) -> dict:
-        pose = surrogate_step(s["pose"], command_from_action(action), self.variant, self.dt_s)
+    def _step(self, s: dict, command) -> dict:
+        pose = surrogate_step(s["pose"], command, self.variant, self.dt_s)
         tick = s["tick"] + 1
         cost = s["cost"] + surrogate_point_cost(pose, tick, self.reference, self.stride)
         return {"pose": pose, "tick": tick, "cost": cost}
-
-    @property
-    def observation_size(self) -> int:
-        return OBS_SIZE
-
-    @property
-    def action_size(self) -> int:
-        return 2
 
 
 def register(name: str = "wormjax_parking") -> str:
