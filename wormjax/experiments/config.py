@@ -11,6 +11,7 @@ import dataclasses
 import difflib
 import tomllib
 import typing
+import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -226,6 +227,24 @@ def _task_table(raw: dict[str, Any], source: str) -> tuple[Any, dict[str, Any], 
     return spec, table, origin
 
 
+def _unused_old_table(name: str, value: Any, source: str) -> bool:
+    """Whether ``[name]`` is a table another task owns (older resolved configs list every task's
+    table): it is ignored, as it cannot change this task; with a warning if it holds other than that
+    task's defaults."""
+    owners = [s for s in registry.TASKS.values() if name in s.tables]
+    if not owners or not isinstance(value, dict):
+        return False
+    defaults = dataclasses.asdict(owners[0].default_config())
+    changed = [k for k, v in value.items() if _coerce(v, type(defaults.get(k))) != defaults.get(k)]
+    if changed:
+        warnings.warn(
+            f"{source}: ignored [{name}] ({', '.join(f'{name}.{k}' for k in changed)} set): only "
+            f"task.kind = {owners[0].name!r} reads it",
+            stacklevel=2,
+        )
+    return True
+
+
 def config_from_dict(raw: dict[str, Any], source: str = "<config>") -> ExperimentConfig:
     """Build a config from nested dicts (parsed TOML); raises :class:`ConfigError`.
 
@@ -236,7 +255,7 @@ def config_from_dict(raw: dict[str, Any], source: str = "<config>") -> Experimen
     spec, task_table, origin = _task_table(raw, source)
     built = {"task": _section(spec.config, task_table, "task", source)}
     for name, value in raw.items():
-        if name == "task" or name in spec.tables:
+        if name == "task" or name in spec.tables or _unused_old_table(name, value, source):
             continue
         if name not in sections:
             raise _unknown(name, list(sections), "", source)
