@@ -147,14 +147,15 @@ def test_wilson_interval():
 
 
 def test_committed_result_balances(task):
+    """On MuJoCo's C engine (CPU tests use it; tests/test_mujoco_engine.py checks it follows MJX)."""
     x = load_params_vector(RESULT)
     assert x.shape == (task.dim,) and x.dtype == np.float32
-    result = task.evaluate(x, 4, DEV_SEED, EvalOptions())
+    result = task.evaluate(x, 4, DEV_SEED, EvalOptions(simulator="mujoco"))
     assert result["success_rate"] == 1.0 and result["mean_ticks_balanced"] == cp.SUCCESS_TICKS
     assert result["scenes"] == 4 and result["seed"] == DEV_SEED and len(result["success_ci95"]) == 2
     assert result["max_abs_x_m_success"] < cp.X_LIMIT_M / 2
     for angle in (cp.START_ANGLE_RAD, -cp.START_ANGLE_RAD):  # the hardest starts
-        traj, metrics = task.episode(x, angle)
+        traj, metrics = task.episode(x, angle, "mujoco")
         assert not metrics["failed"] and metrics["ticks_balanced"] == cp.SUCCESS_TICKS
         after_catch = np.abs(traj["obs"][200:, cp.obs_index("angle_rad")])
         assert after_catch.max() < cp.ANGLE_LIMIT_RAD / 2  # far from the edge once caught
@@ -162,10 +163,10 @@ def test_committed_result_balances(task):
 
 def test_weight_noise_and_figures(task, tmp_path):
     x = load_params_vector(RESULT)
-    out = weight_noise(task, x, 0.001, draws=2, scenes=4, seed=DEV_SEED)
+    out = weight_noise(task, x, 0.001, draws=2, scenes=4, seed=DEV_SEED, simulator="mujoco")
     assert out["success_rate"] == 1.0 and out["noisy_success_min"] == 1.0
     assert len(out["noisy_success_rates"]) == 2 and out["noisy_lost_scenes"] == 0
-    paths = task.render(x, DEV_SEED, tmp_path, EvalOptions())
+    paths = task.render(x, DEV_SEED, tmp_path, EvalOptions(simulator="mujoco"))
     assert [p.name for p in paths] == ["episode.png", "commands.png"]
     assert all(p.stat().st_size > 0 for p in paths)
     with pytest.raises(ValueError, match="mjx"):

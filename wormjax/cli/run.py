@@ -219,7 +219,7 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
     )
     p.add_argument(
         "--simulator",
-        help="the task's simulator (arm: mjx or surrogate; default mjx)",
+        help="the task's simulator (default mjx; arm: mjx or surrogate; cartpole: mjx or mujoco)",
     )
     p.add_argument("--json", action="store_true", help="print only the JSON line")
     p.set_defaults(run=_cmd_evaluate)
@@ -232,7 +232,7 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--every", type=int, default=10, help="ticks per animation frame")
     p.add_argument(
         "--simulator",
-        help="the task's simulator (arm: mjx or surrogate; default mjx; parking: mjx)",
+        help="the task's simulator (default mjx; arm: mjx or surrogate; cartpole: mjx or mujoco)",
     )
     p.set_defaults(run=_cmd_render)
 

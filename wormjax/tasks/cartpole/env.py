@@ -15,6 +15,11 @@ A scene (:func:`reset`) starts the pole at an angle drawn uniformly from
 (``EnvState.failed``), and ``EnvState.ticks_balanced`` counts the ticks before it. Success: no
 failure in :data:`SUCCESS_TICKS` ticks (10 s).
 
+The same task runs on MuJoCo's C engine (:func:`host_simulator`): observations, the failure test
+and the bookkeeping of a tick (:func:`observe`, :func:`out_of_bounds`, :func:`start_state`,
+:func:`advance`) are functions of a :class:`~wormjax.envs.mujoco_engine.Physics` pytree, which
+the MJX path builds from ``mjx.Data``.
+
 Observations (:data:`OBS_NAMES`): cart position x (m), velocity (m/s), pole angle (rad) and
 angular velocity (rad/s); read them by name (:func:`obs_index`).
 """
@@ -27,8 +32,10 @@ from dataclasses import dataclass
 import jax
 import jax.numpy as jnp
 import mujoco
+import numpy as np
 from mujoco import mjx
 
+from wormjax.envs.mujoco_engine import HostSimulator, Physics, physics_of
 from wormjax.envs.observations import name_index
 from wormjax.tasks.cartpole.limits import (
     ANGLE_LIMIT_RAD,
@@ -53,6 +60,13 @@ __all__ = [
     "obs_index",
     "CartpoleEnv",
     "EnvState",
+    "observe",
+    "out_of_bounds",
+    "start_state",
+    "control",
+    "advance",
+    "host_simulator",
+    "start_physics",
     "load_model",
     "make_env",
     "reset",
@@ -131,12 +145,18 @@ class CartpoleEnv:
 class EnvState:
     """One episode's state (a pytree; vmap for batches).
 
-    Attributes:
-        data: The MJX simulation state (frozen from the failing tick on).
-        obs: Observations (:data:`OBS_NAMES`), shape (4,).
-        failed: Whether a limit has been reached (sticky).
-        ticks_balanced: Ticks completed before the failure (all ticks if none).
-        t: Control ticks so far.
+        Attributes:
+            data: The MJX simulation state (frozen from the failing tick on); None under MuJoCo's C
+                engine, which holds the physics itself (:func:`host_simulator`).
+            obs: The same task runs on MuJoCo's C engine (:func:`host_simulator`): observations, the failure test
+    and the bookkeeping of a tick (:func:`observe`, :func:`out_of_bounds`, :func:`start_state`,
+    :func:`advance`) are functions of a :class:`~wormjax.envs.mujoco_engine.Physics` pytree, which
+    the MJX path builds from ``mjx.Data``.
+
+    Observations (:data:`OBS_NAMES`), shape (4,).
+            failed: Whether a limit has been reached (sticky).
+            ticks_balanced: Ticks completed before the failure (all ticks if none).
+            t: Control ticks so far.
     """
 
     data: mjx.Data
@@ -180,36 +200,70 @@ def make_env(start_angle_rad: float = START_ANGLE_RAD) -> CartpoleEnv:
     )
 
 
-def _observe(env: CartpoleEnv, data: mjx.Data) -> jax.Array:
+# ---- shared by both simulators: functions of a Physics pytree and of the task state ----------
+def observe(env: CartpoleEnv, physics: Physics) -> jax.Array:
+    """The observations (:data:`OBS_NAMES`), shape (4,) float32, of a scene's physics (from
+    ``mjx.Data`` or MuJoCo's C engine, :mod:`wormjax.envs.mujoco_engine`)."""
     return jnp.stack(
         [
-            data.qpos[env.x_qpos],
-            data.qvel[env.x_qvel],
-            data.qpos[env.angle_qpos],
-            data.qvel[env.angle_qvel],
+            physics.qpos[env.x_qpos],
+            physics.qvel[env.x_qvel],
+            physics.qpos[env.angle_qpos],
+            physics.qvel[env.angle_qvel],
         ]
     ).astype(jnp.float32)
 
 
-def _out_of_bounds(obs: jax.Array) -> jax.Array:
+def out_of_bounds(obs: jax.Array) -> jax.Array:
+    """Whether observations are at or past a failure limit (|angle| or |x|)."""
     angle = obs[obs_index("angle_rad")]
     x = obs[obs_index("x_m")]
     return (jnp.abs(angle) >= ANGLE_LIMIT_RAD) | (jnp.abs(x) >= X_LIMIT_M)
 
 
+def start_state(env: CartpoleEnv, physics: Physics, data: mjx.Data | None = None) -> EnvState:
+    """The task state at the start of an episode whose physics is ``physics`` (``data``: the MJX
+    state, None under the C engine)."""
+    obs = observe(env, physics)
+    return EnvState(
+        data=data,
+        obs=obs,
+        failed=out_of_bounds(obs),
+        ticks_balanced=jnp.zeros((), jnp.int32),
+        t=jnp.zeros((), jnp.int32),
+    )
+
+
+def control(action: jax.Array) -> jax.Array:
+    """The actuator input of an action: the force on the cart, N, shape (1,) (MuJoCo clips it to
+    +-:data:`MAX_FORCE_N`)."""
+    return jnp.reshape(action, (1,))
+
+
+def advance(
+    env: CartpoleEnv, state: EnvState, physics: Physics, data: mjx.Data | None = None
+) -> EnvState:
+    """The task's bookkeeping of one tick whose physics ended at ``physics`` (frozen already if
+    ``state.failed``): observations, the limits, the counters; ``data`` as in
+    :func:`start_state`."""
+    obs = jnp.where(state.failed, state.obs, observe(env, physics))
+    failed = state.failed | out_of_bounds(obs)
+    return EnvState(
+        data=data,
+        obs=obs,
+        failed=failed,
+        ticks_balanced=state.ticks_balanced + (~failed).astype(jnp.int32),
+        t=state.t + 1,
+    )
+
+
+# ---- MJX -------------------------------------------------------------------------------------
 def reset_angle(env: CartpoleEnv, angle_rad: jax.Array) -> EnvState:
     """The cart at rest at x = 0, the pole at rest at ``angle_rad`` (rad)."""
     data = mjx.make_data(env.model)
     data = data.replace(qpos=data.qpos.at[env.angle_qpos].set(angle_rad))
     data = mjx.forward(env.model, data)
-    obs = _observe(env, data)
-    return EnvState(
-        data=data,
-        obs=obs,
-        failed=_out_of_bounds(obs),
-        ticks_balanced=jnp.zeros((), jnp.int32),
-        t=jnp.zeros((), jnp.int32),
-    )
+    return start_state(env, physics_of(data), data)
 
 
 def start_angle(env: CartpoleEnv, key: jax.Array) -> jax.Array:
@@ -227,18 +281,10 @@ def step(env: CartpoleEnv, state: EnvState, action: jax.Array) -> EnvState:
     """One control tick: ``action`` (shape (1,), the force on the cart, N, clipped to
     +-:data:`MAX_FORCE_N`) for ``env.substeps`` physics steps, then the limits. A failed episode
     does not change any more (its ``t`` still counts)."""
-    data = state.data.replace(ctrl=jnp.reshape(action, (1,)).astype(state.data.ctrl.dtype))
+    data = state.data.replace(ctrl=control(action).astype(state.data.ctrl.dtype))
     data = jax.lax.fori_loop(0, env.substeps, lambda _, d: mjx.step(env.model, d), data)
     data = jax.tree.map(lambda old, new: jnp.where(state.failed, old, new), state.data, data)
-    obs = jnp.where(state.failed, state.obs, _observe(env, data))
-    failed = state.failed | _out_of_bounds(obs)
-    return EnvState(
-        data=data,
-        obs=obs,
-        failed=failed,
-        ticks_balanced=state.ticks_balanced + (~failed).astype(jnp.int32),
-        t=state.t + 1,
-    )
+    return advance(env, state, physics_of(data), data)
 
 
 def episode_metrics(state: EnvState) -> dict[str, jax.Array]:
@@ -250,3 +296,29 @@ def episode_metrics(state: EnvState) -> dict[str, jax.Array]:
         "final_angle_rad": state.obs[obs_index("angle_rad")],
         "final_x_m": state.obs[obs_index("x_m")],
     }
+
+
+# ---- MuJoCo's C engine ---------------------------------------------------------------------
+def host_simulator(env: CartpoleEnv) -> HostSimulator:
+    """The cart-pole on MuJoCo's C engine (:mod:`wormjax.envs.mujoco_engine`): the same MJCF,
+    :data:`CTRL_DT_S` ticks, and the shared :func:`observe`, :func:`control`, :func:`advance` and
+    failure freeze as the MJX :func:`step`. Its task state is an :class:`EnvState` without
+    ``data``."""
+    return HostSimulator(
+        model=load_model(),
+        nstep=env.substeps,
+        init=lambda physics: start_state(env, physics),
+        control=lambda state, action: control(action),
+        update=lambda state, physics: advance(env, state, physics),
+        hold=lambda state: state.failed,
+        metrics=episode_metrics,
+    )
+
+
+def start_physics(env: CartpoleEnv, angle_rad) -> tuple[np.ndarray, np.ndarray]:
+    """``(qpos (scenes, 2), qvel (scenes, 2))`` of scenes starting with the pole at rest at
+    ``angle_rad`` (scenes,) rad and the cart at rest at 0 (as :func:`reset_angle`)."""
+    angle = np.asarray(angle_rad, np.float32).reshape(-1)
+    qpos = np.zeros((angle.shape[0], env.model.nq))
+    qpos[:, env.angle_qpos] = angle
+    return qpos, np.zeros((angle.shape[0], env.model.nv))

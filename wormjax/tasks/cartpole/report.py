@@ -19,7 +19,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from wormjax.tasks.base import load_params_vector
-from wormjax.tasks.cartpole.task import CartpoleTask, run_record, wilson_interval
+from wormjax.tasks.cartpole.task import SIMULATORS, CartpoleTask, run_record, wilson_interval
 
 __all__ = ["perturbed_vectors", "weight_noise", "main"]
 
@@ -39,21 +39,23 @@ def weight_noise(
     scenes: int,
     seed: int,
     noise_seed: int = 0,
+    simulator: str = "mjx",
 ) -> dict[str, Any]:
     """Held-out success (:meth:`CartpoleTask.scene_metrics`, ``scenes`` start states from
     ``seed``) of ``x`` and of ``draws`` perturbed copies (:func:`perturbed_vectors`, from
-    ``noise_seed``). JSON-ready: ``success_rate`` (of ``x``), ``noisy_success_rates`` (one a
+    ``noise_seed``), on ``simulator`` (``mjx`` or ``mujoco``). JSON-ready: ``success_rate`` (of ``x``), ``noisy_success_rates`` (one a
     copy), their ``min`` and ``mean``, ``noisy_lost_scenes`` (held-out scenes that ``x`` balances
     and some copy does not), the device and versions."""
     x = jnp.asarray(np.asarray(x), task.params.w.dtype)
-    base = ~task.scene_metrics(x, scenes, seed)["failed"]
+    base = ~task.scene_metrics(x, scenes, seed, simulator)["failed"]
     copies = perturbed_vectors(jax.random.key(noise_seed), x, std, draws)
-    ok = np.stack([~task.scene_metrics(c, scenes, seed)["failed"] for c in copies])
+    ok = np.stack([~task.scene_metrics(c, scenes, seed, simulator)["failed"] for c in copies])
     rates = ok.mean(axis=1)
     lo, hi = wilson_interval(int(base.sum()), scenes)
     return {
         "task": "cartpole",
         "check": "weight_noise",
+        "simulator": simulator,
         "scenes": int(scenes),
         "seed": int(seed),
         "noise_std": float(std),
@@ -78,6 +80,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--std", type=float, required=True, help="std of the weight noise")
     p.add_argument("--draws", type=int, default=20, help="perturbed copies")
     p.add_argument("--noise-seed", type=int, default=0)
+    p.add_argument("--simulator", choices=SIMULATORS, default="mjx", help="default mjx")
     args = p.parse_args(argv)
     if args.scenes < 1 or args.draws < 1 or args.std < 0:
         p.error(
@@ -88,7 +91,14 @@ def main(argv: list[str] | None = None) -> int:
     if x.shape != (task.dim,):
         p.error(f"{args.params}: vector of shape {x.shape}; the controller has {task.dim}")
     result = weight_noise(
-        task, x, args.std, args.draws, args.scenes, args.seed, noise_seed=args.noise_seed
+        task,
+        x,
+        args.std,
+        args.draws,
+        args.scenes,
+        args.seed,
+        noise_seed=args.noise_seed,
+        simulator=args.simulator,
     )
     print(json.dumps(result, separators=(",", ":")))
     return 0

@@ -11,7 +11,8 @@ and the cart near the centre (far from the success thresholds) wins.
 :func:`closed_loop` is the one rollout (:func:`wormjax.rollout.rollout`) the training, the
 evaluation and the figures use. Held-out evaluation (:meth:`CartpoleTask.evaluate`): ``scenes``
 start states drawn i.i.d. from ``seed``, :data:`~wormjax.tasks.cartpole.env.SUCCESS_TICKS` ticks,
-success = never failed.
+success = never failed. ``--simulator mujoco`` runs the same evaluation and figures on MuJoCo's C
+engine (:func:`host_closed_loop`).
 """
 
 from __future__ import annotations
@@ -37,6 +38,7 @@ from wormjax.circuit.compiled import (
     unravel_trainable,
 )
 from wormjax.controllers.base import CircuitController, circuit_policy
+from wormjax.envs.mujoco_engine import HostRollout, full_state, host_rollout
 from wormjax.rollout import Simulator, rollout
 from wormjax.tasks.base import EvalOptions, WholeVector, finite_cost
 from wormjax.tasks.cartpole import env as cp
@@ -48,11 +50,21 @@ __all__ = [
     "tick_cost",
     "simulator",
     "closed_loop",
+    "host_closed_loop",
+    "SIMULATORS",
     "wilson_interval",
     "run_record",
     "CartpoleTask",
 ]
 
+
+SIMULATORS = ("mjx", "mujoco")
+"""``--simulator`` values: MJX (default; one jitted scan) or MuJoCo's C engine
+(:func:`host_closed_loop`)."""
+
+HOST_THREADS = 0
+"""Threads of ``mujoco.rollout``'s pool under the C engine (0: the calling thread, measured the
+fastest for the cart-pole on 2 cores; docs/adding_a_task.md)."""
 
 CAUGHT_TICKS = 200
 """Ticks (2 s) after which :meth:`CartpoleTask.evaluate` reports the largest |angle| again: how
@@ -117,6 +129,74 @@ def closed_loop(
         score=lambda s, t: tick_cost(s, penalty_weight),
         record=_record_tick if record else None,
     )
+
+
+def host_closed_loop(
+    env: cp.CartpoleEnv,
+    controller: CircuitController,
+    params: CircuitParams,
+    angles: Any,
+    ticks: int,
+    penalty_weight: float = 0.0,
+    record: bool = False,
+    nthread: int = HOST_THREADS,
+) -> HostRollout:
+    """:func:`closed_loop` of a batch of scenes on MuJoCo's C engine
+    (:func:`wormjax.envs.mujoco_engine.host_rollout`), the pole starting at rest at ``angles``
+    (scenes,) rad: the same policy, observations, failure test, cost and record, batched over
+    scenes (records (scenes, ticks, ...))."""
+    sim, policy_of = _host_parts(env, controller)
+    start = full_state(sim.model, *cp.start_physics(env, angles))
+    return host_rollout(
+        sim,
+        policy_of,
+        start,
+        ticks,
+        policy_params=params,
+        score=_score_of(float(penalty_weight)),
+        record=_record_tick if record else None,
+        nthread=nthread,
+    )
+
+
+_HOST_PARTS: dict[tuple[int, int], tuple[Any, ...]] = {}
+
+
+def _host_parts(env: cp.CartpoleEnv, controller: CircuitController) -> tuple[Any, Any]:
+    """The C engine's simulator and ``params -> Policy`` of ``env`` and ``controller``, the same
+    objects on every call, so :func:`~wormjax.envs.mujoco_engine.host_rollout` reuses its
+    compiled ticks (its cache is keyed on the functions' identity)."""
+    key = (id(env), id(controller))
+    hit = _HOST_PARTS.get(key)
+    if hit is None or hit[0] is not env or hit[1] is not controller:
+        if len(_HOST_PARTS) >= 8:
+            _HOST_PARTS.pop(next(iter(_HOST_PARTS)))
+        hit = (
+            env,
+            controller,
+            cp.host_simulator(env),
+            functools.partial(circuit_policy, controller),
+        )
+        _HOST_PARTS[key] = hit
+    return hit[2], hit[3]
+
+
+@functools.lru_cache(maxsize=8)
+def _score_of(penalty_weight: float):
+    return lambda s, t: tick_cost(s, penalty_weight)
+
+
+def _scene_figures(start_angle: jax.Array, final: cp.EnvState, obs: jax.Array) -> dict[str, Any]:
+    """Per-scene figures of an episode from its start angle (rad), final state and observations
+    (ticks, 4) (both simulators)."""
+    angle, x = cp.obs_index("angle_rad"), cp.obs_index("x_m")
+    return {
+        **cp.episode_metrics(final),
+        "start_angle_rad": start_angle,
+        "max_abs_angle_rad": jnp.max(jnp.abs(obs[:, angle])),
+        "max_abs_angle_rad_after_2s": jnp.max(jnp.abs(obs[CAUGHT_TICKS:, angle])),
+        "max_abs_x_m": jnp.max(jnp.abs(obs[:, x])),
+    }
 
 
 def wilson_interval(successes: int, n: int, z: float = 1.959964) -> tuple[float, float]:
@@ -240,29 +320,46 @@ class CartpoleTask(WholeVector):
                 out = closed_loop(
                     self.env, self.controller, params, start, cp.SUCCESS_TICKS, record=True
                 )
-                obs = out.record["obs"]
-                return {
-                    **cp.episode_metrics(out.state),
-                    "start_angle_rad": start.obs[cp.obs_index("angle_rad")],
-                    "max_abs_angle_rad": jnp.max(jnp.abs(obs[:, cp.obs_index("angle_rad")])),
-                    "max_abs_angle_rad_after_2s": jnp.max(
-                        jnp.abs(obs[CAUGHT_TICKS:, cp.obs_index("angle_rad")])
-                    ),
-                    "max_abs_x_m": jnp.max(jnp.abs(obs[:, cp.obs_index("x_m")])),
-                }
+                return _scene_figures(
+                    start.obs[cp.obs_index("angle_rad")], out.state, out.record["obs"]
+                )
 
             return jax.vmap(one)(keys)
 
         return run
 
-    def scene_metrics(self, x: Any, scenes: int, seed: int) -> dict[str, np.ndarray]:
+    @functools.cached_property
+    def _start_angles(self):
+        return jax.jit(jax.vmap(functools.partial(cp.start_angle, self.env)))
+
+    @functools.cached_property
+    def _host_figures(self):
+        return jax.jit(jax.vmap(_scene_figures))
+
+    def _host_episodes(self, x: Any, angles: Any) -> HostRollout:
+        """Whole recorded episodes of ``x`` on the C engine from ``angles`` (scenes,) rad."""
+        params = jax.jit(self._params)(self._vector(x))
+        return host_closed_loop(
+            self.env, self.controller, params, angles, cp.SUCCESS_TICKS, record=True
+        )
+
+    def scene_metrics(
+        self, x: Any, scenes: int, seed: int, simulator: str = "mjx"
+    ) -> dict[str, np.ndarray]:
         """Per-scene metrics of whole episodes (:data:`~wormjax.tasks.cartpole.env.SUCCESS_TICKS`
-        ticks) of ``x`` from ``scenes`` start states drawn i.i.d. from ``seed``."""
+        ticks) of ``x`` from ``scenes`` start states drawn i.i.d. from ``seed``, on ``simulator``
+        (:data:`SIMULATORS`; the same start states on both)."""
         keys = jax.random.split(jax.random.key(seed), scenes)
-        return {k: np.asarray(v) for k, v in self._evaluator(self._vector(x), keys).items()}
+        if simulator == "mjx":
+            out = self._evaluator(self._vector(x), keys)
+        else:
+            angles = self._start_angles(keys)
+            run = self._host_episodes(x, angles)
+            out = self._host_figures(angles, run.state, run.record["obs"])
+        return {k: np.asarray(v) for k, v in out.items()}
 
     SCENES = ("balance",)
-    SIMULATORS = ("mjx",)
+    SIMULATORS = SIMULATORS
 
     def evaluate(self, x: Any, scenes: int, seed: int, options: EvalOptions) -> dict[str, Any]:
         """Success figures of ``x`` on ``scenes`` held-out start states drawn from ``seed``.
@@ -272,16 +369,17 @@ class CartpoleTask(WholeVector):
         ``mean_ticks_balanced``, the largest |angle| (rad; over the whole episode, which includes
         the start, and after :data:`CAUGHT_TICKS`) and |x| (m) reached by the successful episodes
         (how far from the limits they stay), ``scenes``, ``seed``, the device and the package
-        versions.
+        versions, and ``simulator`` (``options.simulator``: ``mjx`` or ``mujoco``).
         """
-        options.pick("simulator", self.SIMULATORS)
+        simulator = options.pick("simulator", self.SIMULATORS)
         options.pick("scene", self.SCENES)
-        m = self.scene_metrics(x, scenes, seed)
+        m = self.scene_metrics(x, scenes, seed, simulator)
         ok = ~m["failed"]
         k = int(ok.sum())
         lo, hi = wilson_interval(k, scenes)
         return {
             "task": "cartpole",
+            "simulator": simulator,
             "scenes": int(scenes),
             "seed": int(seed),
             "ticks": cp.SUCCESS_TICKS,
@@ -309,31 +407,42 @@ class CartpoleTask(WholeVector):
 
         return run
 
-    def episode(self, x: Any, angle_rad: float) -> tuple[dict[str, np.ndarray], dict[str, Any]]:
-        """One whole episode of ``x`` from ``angle_rad``: (per-tick record, final metrics)."""
-        traj, metrics = self._episode(self._vector(x), jnp.float32(angle_rad))
+    def episode(
+        self, x: Any, angle_rad: float, simulator: str = "mjx"
+    ) -> tuple[dict[str, np.ndarray], dict[str, Any]]:
+        """One whole episode of ``x`` from ``angle_rad`` on ``simulator`` (:data:`SIMULATORS`):
+        (per-tick record, final metrics)."""
+        if simulator == "mjx":
+            traj, metrics = self._episode(self._vector(x), jnp.float32(angle_rad))
+        else:
+            run = self._host_episodes(x, [angle_rad])
+            traj = jax.tree.map(lambda a: a[0], run.record)
+            metrics = cp.episode_metrics(jax.tree.map(lambda a: a[0], run.state))
         return {k: np.asarray(v) for k, v in traj.items()}, {
             k: np.asarray(v).item() for k, v in metrics.items()
         }
 
     def render(self, x: Any, seed: int, out_dir: Path, options: EvalOptions) -> list[Path]:
         """``episode.png`` (angle, position, force) and ``commands.png`` of one episode from the
-        start state of ``reset(key(seed))``."""
-        options.pick("simulator", self.SIMULATORS)
+        start state of ``reset(key(seed))``, on ``options.simulator`` (``mjx`` or ``mujoco``)."""
+        simulator = options.pick("simulator", self.SIMULATORS)
         options.pick("scene", self.SCENES)
         angle = float(cp.start_angle(self.env, jax.random.key(seed)))
-        return self._figures(x, angle, Path(out_dir), f"start state of seed {seed}")
+        title = f"start state of seed {seed} ({simulator})"
+        return self._figures(x, angle, Path(out_dir), title, simulator)
 
     def write_figures(self, x: Any, run_dir, title: str) -> None:
         """Episode and command-neuron plots of ``x`` from the training start farthest from upright."""
         angles = np.asarray(self.start_angles)
         self._figures(x, float(angles[np.argmax(np.abs(angles))]), Path(run_dir), title)
 
-    def _figures(self, x: Any, angle: float, out_dir: Path, title: str) -> list[Path]:
+    def _figures(
+        self, x: Any, angle: float, out_dir: Path, title: str, simulator: str = "mjx"
+    ) -> list[Path]:
         from wormjax.tasks.cartpole.viz import plot_episode
         from wormjax.viz.controller import plot_command_neurons
 
-        traj, metrics = self.episode(x, angle)
+        traj, metrics = self.episode(x, angle, simulator)
         title = (
             f"{title}: start {angle:+.3f} rad, balanced {metrics['ticks_balanced']} / "
             f"{cp.SUCCESS_TICKS} ticks"
