@@ -291,6 +291,7 @@ def test_render_writes_gif_and_figures(trained, tmp_path, capsys):
     assert "position error" not in capsys.readouterr().err
 
 
+@pytest.mark.slow  # 45 s: keeps the default suite under 10 minutes on 2 cores
 def test_mjx_stage_runs_from_the_cli_cpu_profile(trained, tmp_path, capsys):
     """The MJX fine-tuning stage with the CPU profile (tiny population, one scene) through
     ``wormjax run``: it starts from the shipped vector and writes a vector of its own."""
