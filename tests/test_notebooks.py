@@ -11,8 +11,9 @@ nbformat = pytest.importorskip("nbformat")
 nbclient = pytest.importorskip("nbclient")
 
 NOTEBOOKS = Path(__file__).resolve().parents[1] / "experiments" / "notebooks"
+RESULTS = NOTEBOOKS.parent / "results"
 SMALL = {
-    "quickstart.ipynb": "SECONDS = 4.0",
+    "quickstart.ipynb": f"SECONDS = 4.0\nCARTPOLE_RESULT = {str(RESULTS / 'cartpole')!r}",
     "legacy_parking_and_table1.ipynb": (
         "ROUNDS = 2\nPOP = 16\nEPISODES = (2, 1)\nSTEPS = 3\nMODELS = ('TDNN-10D-10-3', 'LSTM-4-3')"
     ),
