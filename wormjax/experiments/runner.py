@@ -190,8 +190,10 @@ def _stage(name: str, task: Task, config: ExperimentConfig) -> _Stage:
     own = section.steps if name == "gradient" else section.max_rounds
     truncate = config.gradient.truncate_steps
 
-    def vector_cost(x: jax.Array) -> jax.Array:  # differentiable, truncated back-propagation
-        return task.cost(x, truncate)
+    def vector_cost(x: jax.Array) -> jax.Array:  # differentiable; truncated BPTT where asked for
+        # Task.cost(x) is the protocol; only a task with truncated back-propagation (the legacy
+        # loop) takes truncate_every, and only gradient.truncate_steps > 0 passes it
+        return task.cost(x, truncate_every=truncate) if truncate else task.cost(x)
 
     cost_fn = task.population_cost if optimizer.batched else vector_cost
     return _Stage(optimizer, cost_fn, config.experiment.max_rounds or own)
