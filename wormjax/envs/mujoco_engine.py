@@ -86,8 +86,10 @@ class HostSimulator:
     Attributes:
         model: The plain MuJoCo model (the same MJCF as the task's MJX model).
         nstep: Physics steps a control tick (>= 1).
-        init: ``Physics -> state``: the task state of a scene at its start.
-        control: ``(state, action) -> ctrl``, shape (nu,): what the actuators get this tick.
+        init: ``Physics -> state``: the task state of a scene at its start; with
+            :func:`host_rollout`'s ``init_args``, ``(Physics, args of the scene) -> state``.
+        control: ``(state, action) -> (state, ctrl)``: what the actuators get this tick, shape
+            (nu,), and the task state with the action taken in (e.g. an actuator-latency queue).
         update: ``(state, Physics after the tick) -> state``: the task's bookkeeping of a tick
             (observations, failure, counters).
         observe: ``state -> obs``: what the policy sees (default ``state.obs``).
@@ -99,7 +101,7 @@ class HostSimulator:
     model: mujoco.MjModel
     nstep: int
     init: Callable[[Physics], Any]
-    control: Callable[[Any, Any], jax.Array]
+    control: Callable[[Any, Any], tuple[Any, jax.Array]]
     update: Callable[[Any, Physics], Any]
     observe: Callable[[Any], Any] = _own_obs
     hold: Callable[[Any], jax.Array] | None = None
@@ -217,9 +219,9 @@ def _compiled(
     def act(params, state, c):
         obs = simulator.observe(state)
         c, action = policy_of(params).step(c, obs)
-        ctrl = jnp.reshape(simulator.control(state, action), (nu,))
         hold = simulator.hold(state) if simulator.hold is not None else jnp.zeros((), bool)
-        return c, obs, action, ctrl, hold
+        state, ctrl = simulator.control(state, action)
+        return state, c, obs, action, jnp.reshape(ctrl, (nu,)), hold
 
     def settle(state, c, obs, action, physics, t):
         state = simulator.update(state, physics)
@@ -228,14 +230,17 @@ def _compiled(
         return state, s, r
 
     @jax.jit
-    def begin(params, physics, c):
-        state = jax.vmap(simulator.init)(physics)
-        return state, jax.vmap(act, (None, 0, 0))(params, state, c)
+    def begin(params, physics, c, init_args):
+        if init_args is None:
+            state = jax.vmap(simulator.init)(physics)
+        else:
+            state = jax.vmap(simulator.init)(physics, init_args)
+        return jax.vmap(act, (None, 0, 0))(params, state, c)
 
     @jax.jit
     def tick(params, state, c, total, obs, action, physics, t):
         state, s, r = jax.vmap(settle, (0, 0, 0, 0, 0, None))(state, c, obs, action, physics, t)
-        return state, total + s, r, jax.vmap(act, (None, 0, 0))(params, state, c)
+        return total + s, r, jax.vmap(act, (None, 0, 0))(params, state, c)
 
     return begin, tick
 
@@ -252,6 +257,8 @@ def host_rollout(
     policy_state: Any = None,
     nthread: int = 0,
     score_dtype: Any = jnp.float32,
+    models: Any = None,
+    init_args: Any = None,
 ) -> HostRollout:
     """Run ``policy`` on ``simulator`` for ``ticks`` control ticks, a batch of scenes at once, the
     physics on MuJoCo's C engine (module docstring). The same contract as
@@ -274,6 +281,11 @@ def host_rollout(
         nthread: Threads of ``mujoco.rollout``'s persistent pool stepping the scenes (0 or 1: the
             calling thread).
         score_dtype: dtype of the summed score.
+        models: One ``mujoco.MjModel`` a scene (copies of ``simulator.model`` with per-scene
+            physical parameters, e.g. friction and mass for domain randomisation), or None for
+            ``simulator.model`` in every scene.
+        init_args: A pytree batched over scenes handed to ``simulator.init`` with each scene's
+            start physics (e.g. the scenes' descriptions), or None.
 
     Returns:
         A :class:`HostRollout`.
@@ -294,6 +306,12 @@ def host_rollout(
             f"start must have shape (scenes >= 1, nstate={nstate}) (full_state), got {start.shape}"
         )
     scenes = start.shape[0]
+    if models is not None:
+        models = list(models)
+        if len(models) != scenes:
+            raise ValueError(f"models must hold one model a scene ({scenes}), got {len(models)}")
+        if any(m.nq != model.nq or m.nv != model.nv or m.nu != model.nu for m in models):
+            raise ValueError("models must all have the simulator model's nq, nv and nu")
     policy_of = policy if policy_params is not None else (lambda _: policy)
     if policy_state is None:
         policy_state = _batched(policy_of(policy_params).init(), scenes)
@@ -310,8 +328,8 @@ def host_rollout(
     out_sensor = np.empty((scenes, simulator.nstep, model.nsensordata))
     physics_state = start
     last_sensors = _start_sensors(model, start)
-    state, (c_next, obs, action, ctrl, hold) = begin(
-        policy_params, physics_from_state(model, start, last_sensors), policy_state
+    state, c_next, obs, action, ctrl, hold = begin(
+        policy_params, physics_from_state(model, start, last_sensors), policy_state, init_args
     )
     c = policy_state
     total = jnp.zeros((scenes,), score_dtype)
@@ -320,7 +338,7 @@ def host_rollout(
         c = c_next
         control = np.asarray(ctrl, np.float64).reshape(scenes, 1, model.nu)
         mujoco.rollout.rollout(
-            model,
+            model if models is None else models,
             datas,
             physics_state,
             control,
@@ -338,7 +356,7 @@ def host_rollout(
             sensors = np.where(np.asarray(hold)[:, None], last_sensors, sensors)
         last_sensors = sensors
         physics = physics_from_state(model, physics_state, sensors)
-        state, total, r, (c_next, obs, action, ctrl, hold) = tick(
+        total, r, (state, c_next, obs, action, ctrl, hold) = tick(
             policy_params, state, c, total, obs, action, physics, jnp.int32(t)
         )
         if record is not None:

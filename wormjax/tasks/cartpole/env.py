@@ -308,7 +308,7 @@ def host_simulator(env: CartpoleEnv) -> HostSimulator:
         model=load_model(),
         nstep=env.substeps,
         init=lambda physics: start_state(env, physics),
-        control=lambda state, action: control(action),
+        control=lambda state, action: (state, control(action)),
         update=lambda state, physics: advance(env, state, physics),
         hold=lambda state: state.failed,
         metrics=episode_metrics,
