@@ -18,10 +18,7 @@ engine (:func:`host_closed_loop`).
 from __future__ import annotations
 
 import functools
-import math
-import os
 from dataclasses import dataclass
-from importlib import metadata
 from pathlib import Path
 from typing import Any
 
@@ -43,6 +40,7 @@ from wormjax.rollout import Simulator, rollout
 from wormjax.tasks.base import EvalOptions, WholeVector, finite_cost
 from wormjax.tasks.cartpole import env as cp
 from wormjax.tasks.cartpole.controller import make_controller
+from wormjax.tasks.evaluation import run_record, wilson_interval
 
 __all__ = [
     "CAUGHT_TICKS",
@@ -196,33 +194,6 @@ def _scene_figures(start_angle: jax.Array, final: cp.EnvState, obs: jax.Array) -
         "max_abs_angle_rad": jnp.max(jnp.abs(obs[:, angle])),
         "max_abs_angle_rad_after_2s": jnp.max(jnp.abs(obs[CAUGHT_TICKS:, angle])),
         "max_abs_x_m": jnp.max(jnp.abs(obs[:, x])),
-    }
-
-
-def wilson_interval(successes: int, n: int, z: float = 1.959964) -> tuple[float, float]:
-    """The Wilson score interval of a success rate (95 % for the default ``z``)."""
-    if n < 1:
-        raise ValueError(f"n must be >= 1, got {n}")
-    p = successes / n
-    centre = (p + z * z / (2 * n)) / (1 + z * z / n)
-    half = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / (1 + z * z / n)
-    return max(0.0, centre - half), min(1.0, centre + half)
-
-
-def run_record() -> dict[str, Any]:
-    """Where a figure was computed: the device (``jax.devices()[0]``) and package versions."""
-    versions = {}
-    for name in ("wormjax", "jax", "jaxlib", "mujoco", "mujoco-mjx"):
-        try:
-            versions[name] = metadata.version(name)
-        except metadata.PackageNotFoundError:
-            versions[name] = "not installed"
-    device = jax.devices()[0]
-    return {
-        "device": str(device),
-        "device_kind": getattr(device, "device_kind", ""),
-        "cpu_count": os.cpu_count(),
-        "versions": versions,
     }
 
 

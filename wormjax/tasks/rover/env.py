@@ -107,7 +107,7 @@ def obs_index(wanted):
 
 
 @jax.tree_util.register_dataclass
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class RoverEnv:
     """The MJX model and the static facts the task functions need.
 

@@ -1,0 +1,78 @@
+"""The scripted parking controller (wormjax.tasks.rover.scripted) on the test scenes of a seed:
+success and errors on MJX or MuJoCo's C engine, and the wall time. Appends one JSON line to
+``experiments/results/rover_scripted/results.jsonl`` (device, versions, seed).
+
+    python benchmarks/rover_scripted.py --scenes 200 --seed 20261217 --simulator mujoco
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import time
+from pathlib import Path
+
+import numpy as np
+
+from wormjax.tasks.evaluation import run_record
+from wormjax.tasks.rover import env as rv
+from wormjax.tasks.rover.episodes import EPISODE_TICKS, SIMULATORS, run_episodes, summary
+from wormjax.tasks.rover.scripted import SCRIPT, scripted_policy
+from wormjax.tasks.rover.street import TEST_RANGES, TRAIN_RANGES, draw_scenes, scene_key
+
+OUT = Path(__file__).resolve().parents[1] / "experiments" / "results" / "rover_scripted"
+
+
+def main(argv=None) -> dict:
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--scenes", type=int, default=200)
+    p.add_argument("--seed", type=int, default=20261217)
+    p.add_argument("--split", choices=("train", "test"), default="test")
+    p.add_argument("--simulator", choices=SIMULATORS, default="mujoco")
+    p.add_argument("--ticks", type=int, default=EPISODE_TICKS)
+    p.add_argument("--chunk", type=int, default=0, help="scenes a batch (0: all at once)")
+    p.add_argument("--out", default=str(OUT / "results.jsonl"), help="JSONL to append to (\"\": none)")
+    p.add_argument("--per-scene", type=Path, default=None)
+    args = p.parse_args(argv)
+    ranges = TEST_RANGES if args.split == "test" else TRAIN_RANGES
+    env = rv.make_env(ranges)
+    scenes = draw_scenes(scene_key(args.seed, args.split), args.scenes, ranges, rv.CTRL_DT_S)
+    policy = scripted_policy(SCRIPT)
+    chunk = args.chunk or args.scenes
+    t0 = time.perf_counter()
+    parts = []
+    import jax
+
+    for lo in range(0, args.scenes, chunk):
+        part = jax.tree.map(lambda a: a[lo : lo + chunk], scenes)
+        parts.append(run_episodes(env, policy, part, args.simulator, args.ticks)[0])
+    wall = time.perf_counter() - t0
+    metrics = {k: np.concatenate([m[k] for m in parts]) for k in parts[0]}
+    rec = {
+        "what": "scripted parking controller",
+        "command": "python benchmarks/rover_scripted.py "
+        f"--scenes {args.scenes} --seed {args.seed} --split {args.split} "
+        f"--simulator {args.simulator} --ticks {args.ticks}",
+        "seed": args.seed,
+        "split": args.split,
+        "simulator": args.simulator,
+        "ticks": args.ticks,
+        "wall_s_with_compile": round(wall, 2),
+        **summary(metrics, ranges),
+        "failed_scenes": [int(i) for i in np.flatnonzero(~metrics["parked"])],
+        **run_record(),
+    }
+    if args.out:
+        Path(args.out).parent.mkdir(parents=True, exist_ok=True)
+        with open(args.out, "a") as f:
+            f.write(json.dumps(rec) + "\n")
+    if args.per_scene:
+        with open(args.per_scene, "w") as f:
+            for i in range(args.scenes):
+                f.write(json.dumps({k: float(v[i]) for k, v in metrics.items()}) + "\n")
+    print(json.dumps(rec))
+    return rec
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,166 @@
+"""The parking street (wormjax.tasks.rover): geometry, scenes, sensors, locator, latency, and the
+scripted controller's behaviour on MuJoCo's C engine (one small MJX agreement test)."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+import pytest
+
+from wormjax.envs.mujoco_engine import full_state, physics_from_state
+from wormjax.tasks.rover import env as rv
+from wormjax.tasks.rover import robot
+from wormjax.tasks.rover.episodes import run_episodes
+from wormjax.tasks.rover.geometry import corners, ray_box, separation
+from wormjax.tasks.rover.locator import locator_start, locator_step
+from wormjax.tasks.rover.scripted import scripted_policy
+from wormjax.tasks.rover.street import (
+    BAND_M,
+    ROBOT_LENGTH_M,
+    TEST_RANGES,
+    TRAIN_RANGES,
+    SceneRanges,
+    draw_scenes,
+    scene_key,
+)
+
+DEV_SEED = 123  # the seed the scripted controller's set points were developed on (train split)
+
+
+@pytest.fixture(scope="module")
+def env():
+    return rv.make_env(TRAIN_RANGES)
+
+
+def box(cx, cy, th, hl, hw):
+    return jnp.asarray([cx, cy, th, hl, hw], jnp.float32)
+
+
+def test_separation_of_boxes():
+    a = box(0, 0, 0, 1, 0.5)
+    assert float(separation(a, box(3, 0, 0, 1, 0.5))) == pytest.approx(1.0, abs=1e-6)
+    assert float(separation(a, box(0, 1.2, 0, 1, 0.5))) == pytest.approx(0.2, abs=1e-6)
+    assert float(separation(a, box(1.5, 0, 0, 1, 0.5))) < 0  # overlapping
+    # a rotated box whose corner reaches into the other
+    assert float(separation(a, box(2.0, 0, np.pi / 4, 1, 0.5))) < 0
+    c = np.asarray(corners(box(1, 2, np.pi / 2, 0.5, 0.25)))
+    assert np.allclose(sorted(c[:, 0]), [0.75, 0.75, 1.25, 1.25], atol=1e-6)
+
+
+def test_ray_against_a_box():
+    b = box(0, -1, 0, 1, 0.5)  # y from -1.5 to -0.5
+    down = jnp.asarray([0.0, -1.0])
+    assert float(ray_box(jnp.zeros(2), down, b, 4.0)) == pytest.approx(0.5, abs=1e-6)
+    assert float(ray_box(jnp.asarray([2.0, 0.0]), down, b, 4.0)) == 4.0  # misses
+    assert float(ray_box(jnp.zeros(2), -down, b, 4.0)) == 4.0  # behind the ray
+
+
+def test_scenes_stay_in_their_ranges_and_splits_differ():
+    n = 256
+    s = draw_scenes(scene_key(5, "train"), n, TRAIN_RANGES, rv.CTRL_DT_S)
+    spot_len = np.asarray(s.spot[:, 1] - s.spot[:, 0]) / ROBOT_LENGTH_M
+    assert spot_len.min() >= 1.8 - 1e-5 and spot_len.max() <= 2.3 + 1e-5
+    assert np.ptp(spot_len) > 0.4  # the spot length really varies
+    heading = np.rad2deg(np.asarray(s.start[:, 2]))
+    assert np.abs(heading).max() <= 5.0 + 1e-4 and np.ptp(heading) > 8
+    lat = np.asarray(s.latency_ticks)
+    assert lat.min() >= 0 and lat.max() <= 15 and len(set(lat.tolist())) > 10
+    assert np.allclose(np.asarray(s.target[:, 1]), -BAND_M / 2)
+    t = draw_scenes(scene_key(5, "test"), n, TEST_RANGES, rv.CTRL_DT_S)
+    assert not np.allclose(np.asarray(s.spot), np.asarray(t.spot))
+    assert TEST_RANGES.covers(TRAIN_RANGES)
+    assert not SceneRanges(heading_deg=(-1.0, 1.0)).covers(TRAIN_RANGES)
+    with pytest.raises(ValueError, match="split"):
+        scene_key(5, "validation")
+
+
+def test_the_locator_flags_a_long_gap_not_a_short_one():
+    """A synthetic drive along a row at 0.4 m from it: a 0.3 m gap, then a 1.0 m one."""
+    edges = [(0.0, 1.0), (1.3, 2.3), (3.3, 5.0)]  # cars' x spans; gaps 0.3 and 1.0 m
+
+    def reading(x):
+        beside = any(lo <= x <= hi for lo, hi in edges)
+        return 0.4 if beside else 1.2
+
+    pose = jnp.asarray([0.2, 0.0, 0.0])
+    loc = locator_start(jnp.float32(reading(0.2)), pose)
+    xs = np.arange(0.2, 4.5, 0.004, dtype=np.float32)
+    readings = np.asarray([reading(x) for x in xs], np.float32)
+    poses = np.stack([xs, 0 * xs, 0 * xs], axis=1)
+
+    def scan(loc, inputs):
+        loc = locator_step(loc, inputs[0], inputs[1])
+        return loc, loc.found
+
+    loc, found = jax.jit(lambda s, r, p: jax.lax.scan(scan, s, (r, p)))(loc, readings, poses)
+    found = np.asarray(found)
+    found_at = xs[np.argmax(found)] if found.any() else None
+    assert found_at is not None and 3.3 < found_at < 3.4
+    # the target: the long gap's centre, BAND_M / 2 inside the row's edge (0.4 m + the beam's
+    # offset from the centre below the rover), parallel to the row
+    from wormjax.tasks.rover.sensors import LIDAR
+
+    row_y = LIDAR.origin[1] - 0.4
+    assert np.allclose(np.asarray(loc.target), [2.8, row_y - BAND_M / 2, 0.0], atol=0.02)
+
+
+def test_latency_delays_the_command(env):
+    s = draw_scenes(scene_key(0, "train"), 1, TRAIN_RANGES, rv.CTRL_DT_S)
+    scene = jax.tree.map(lambda a: a[0], s)
+    scene = dataclasses.replace(scene, latency_ticks=jnp.int32(3))
+    model = robot.load_model()
+    physics = physics_from_state(
+        model, full_state(model, np.asarray(rv.start_qpos(env, scene))[None])
+    )
+    physics = jax.tree.map(lambda a: a[0], physics)
+    state = jax.jit(lambda sc, ph: rv.start_state(env, sc, ph))(scene, physics)
+    control = jax.jit(rv.control)
+    out = []
+    for k in range(6):
+        state, ctrl = control(state, jnp.asarray([0.5 if k == 0 else 0.0, 0.0]))
+        out.append(float(ctrl[0]))
+        state = dataclasses.replace(state, t=state.t + 1)
+    assert out[:3] == [0.0, 0.0, 0.0] and out[3] > 0 and out[4] == 0.0
+
+
+@pytest.fixture(scope="module")
+def scripted_run(env):
+    scenes = draw_scenes(scene_key(DEV_SEED, "train"), 6, TRAIN_RANGES, rv.CTRL_DT_S)
+    return scenes, run_episodes(env, scripted_policy(), scenes, "mujoco", record=True)
+
+
+def test_the_scripted_controller_parks_on_the_c_engine(scripted_run):
+    _, (m, rec) = scripted_run
+    assert m["flagged"].all() and not m["contact"].any()
+    assert m["parked"].all(), m
+    assert m["position_error_m"].max() < 0.08 and m["heading_error_deg"].max() < 6
+    # it reversed into the spot: the heading swung by more than 45 deg on the way
+    assert np.abs(rec["pose"][:, :, 2]).max() > np.deg2rad(45)
+    # odometry drifts, but by centimetres
+    assert m["odometry_error_m"].max() < 0.15
+
+
+def test_contact_freezes_the_episode(env):
+    """Driving straight into the row: a contact, and the state stops changing."""
+    scenes = draw_scenes(scene_key(1, "train"), 2, TRAIN_RANGES, rv.CTRL_DT_S)
+    from wormjax.rollout import Policy
+
+    into_row = Policy(lambda: jnp.zeros(()), lambda c, obs: (c, jnp.asarray([0.3, -0.8])))
+    m, rec = run_episodes(env, into_row, scenes, "mujoco", ticks=600, record=True)
+    assert m["contact"].all() and not m["parked"].any()
+    assert (m["min_clearance_m"] <= 0).all()
+    assert np.allclose(rec["pose"][:, -1], rec["pose"][:, -50])
+
+
+def test_mjx_and_the_c_engine_agree(env):
+    """The same scenes and policy on both simulators, 150 ticks of the search (straight driving,
+    the locator on): the true poses agree to a millimetre or so."""
+    scenes = draw_scenes(scene_key(DEV_SEED, "train"), 2, TRAIN_RANGES, rv.CTRL_DT_S)
+    policy = scripted_policy()
+    _, a = run_episodes(env, policy, scenes, "mjx", ticks=150, record=True)
+    _, b = run_episodes(env, policy, scenes, "mujoco", ticks=150, record=True)
+    assert np.abs(a["pose"][:, :, :2] - b["pose"][:, :, :2]).max() < 5e-3
+    assert np.abs(a["obs"] - b["obs"]).max() < 0.05
