@@ -12,8 +12,9 @@ Scale: the rover is the 0.508 x 0.497 m Pioneer 3-AT, the cars are 1.0 x 0.5 m b
 about 1:4.5). Spot lengths are in units of the rover's length: :data:`SPOT_FACTOR` (1.8-2.3 L).
 The issue asked for 1.3-1.8 L; a near-square skid-steer robot cannot reverse-park in a spot that
 short in one manoeuvre without touching a car: ``benchmarks/parking_geometry.py`` searches the
-reverse-S paths (arc, diagonal, arc, every turn radius and angle) and finds none below 1.7 L that
-keeps 2 cm from the cars and the curb (docs/rover.md, "Spot length").
+reverse-S paths (arc, diagonal, arc over a grid of turn radii and angles) and finds none below
+1.8 L that keeps 2 cm from the cars and the curb (1.7 L: 2 mm at best; 1.3 L: every path overlaps
+a car by 10 cm or more; docs/rover.md, "Spot length").
 
 A scene (:class:`Scene`) holds everything that varies: the street's geometry, the start pose, the
 robot's physics (wheel-ground friction and chassis mass factors), its actuator latency, the
