@@ -143,6 +143,7 @@ def test_the_scripted_controller_parks_on_the_c_engine(scripted_run):
     assert m["odometry_error_m"].max() < 0.15
 
 
+@pytest.mark.slow
 def test_contact_freezes_the_episode(env):
     """Driving straight into the row: a contact, and the state stops changing."""
     scenes = draw_scenes(scene_key(1, "train"), 2, TRAIN_RANGES, rv.CTRL_DT_S)
@@ -155,6 +156,7 @@ def test_contact_freezes_the_episode(env):
     assert np.allclose(rec["pose"][:, -1], rec["pose"][:, -50])
 
 
+@pytest.mark.slow
 def test_mjx_and_the_c_engine_agree(env):
     """The same scenes and policy on both simulators, 150 ticks of the search (straight driving,
     the locator on): the true poses agree to a millimetre or so."""
