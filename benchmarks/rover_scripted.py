@@ -12,6 +12,7 @@ import json
 import time
 from pathlib import Path
 
+import jax
 import numpy as np
 
 from wormjax.tasks.evaluation import run_record
@@ -31,7 +32,9 @@ def main(argv=None) -> dict:
     p.add_argument("--simulator", choices=SIMULATORS, default="mujoco")
     p.add_argument("--ticks", type=int, default=EPISODE_TICKS)
     p.add_argument("--chunk", type=int, default=0, help="scenes a batch (0: all at once)")
-    p.add_argument("--out", default=str(OUT / "results.jsonl"), help="JSONL to append to (\"\": none)")
+    p.add_argument(
+        "--out", default=str(OUT / "results.jsonl"), help='JSONL to append to ("": none)'
+    )
     p.add_argument("--per-scene", type=Path, default=None)
     args = p.parse_args(argv)
     ranges = TEST_RANGES if args.split == "test" else TRAIN_RANGES
@@ -41,8 +44,6 @@ def main(argv=None) -> dict:
     chunk = args.chunk or args.scenes
     t0 = time.perf_counter()
     parts = []
-    import jax
-
     for lo in range(0, args.scenes, chunk):
         part = jax.tree.map(lambda a: a[lo : lo + chunk], scenes)
         parts.append(run_episodes(env, policy, part, args.simulator, args.ticks)[0])

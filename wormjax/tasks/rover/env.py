@@ -231,7 +231,7 @@ def _wheels(env: RoverEnv, physics: Physics) -> jax.Array:
     return jnp.stack([q[:2].mean(), q[2:].mean()])
 
 
-def _obstacle_box(state_obstacle, pose):
+def _obstacle_box(pose):
     back = pose[2] + jnp.pi
     d = ROBOT_HALF_LENGTH_M + OBSTACLE_BEHIND_M + _OBSTACLE_HALF_M
     return jnp.stack(
@@ -312,12 +312,12 @@ def advance(
     ``state.contact``): true pose, obstacle, contact, sensors, odometry, locator, observations."""
     t = state.t + 1
     scene = state.scene
-    pose = jnp.where(state.contact, state.pose, true_pose(physics))
+    pose = true_pose(physics)  # (a failed episode's whole state is frozen below)
     since_flag = jnp.where(state.flag_tick >= 0, t - state.flag_tick, -1)
     obstacle = state.obstacle
     if env.obstacle_after_ticks >= 0:
         appear = since_flag == env.obstacle_after_ticks
-        obstacle = jnp.where(appear, _obstacle_box(obstacle, pose), obstacle)
+        obstacle = jnp.where(appear, _obstacle_box(pose), obstacle)
         if env.obstacle_removed_after_ticks >= 0:
             gone = since_flag == env.obstacle_after_ticks + env.obstacle_removed_after_ticks
             obstacle = jnp.where(gone, obstacle.at[:2].set(_FAR), obstacle)
@@ -414,15 +414,12 @@ def success(state: EnvState) -> dict[str, jax.Array]:
     street side of the curb and inside the row's edge), contact, and ``parked`` (errors < 0.10 m
     and 10 deg, corners in, no contact)."""
     scene = state.scene
-    err = state.pose[:2] - scene.target[:2]
-    dth = jnp.arctan2(
-        jnp.sin(state.pose[2] - scene.target[2]), jnp.cos(state.pose[2] - scene.target[2])
-    )
+    rel = to_target_frame(state.pose, scene.target)
     c = corners(footprint(state.pose))
     x_lo, x_hi, y_lo, y_hi = scene.spot[0], scene.spot[1], scene.spot[2], scene.spot[3]
     inside = jnp.all((c[:, 0] > x_lo) & (c[:, 0] < x_hi) & (c[:, 1] > y_lo) & (c[:, 1] < y_hi))
-    pos = jnp.linalg.norm(err)
-    head = jnp.rad2deg(jnp.abs(dth))
+    pos = jnp.linalg.norm(rel[:2])
+    head = jnp.rad2deg(jnp.abs(rel[2]))
     parked = (pos < 0.10) & (head < 10.0) & inside & ~state.contact
     return {
         "position_error_m": pos,
