@@ -24,13 +24,20 @@ from wormjax.tasks.rover.street import TEST_RANGES, TRAIN_RANGES, draw_scenes, s
 OUT = Path(__file__).resolve().parents[1] / "experiments" / "results" / "rover_scripted"
 
 
+def _positive(text: str) -> int:
+    value = int(text)
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"must be an integer >= 1, got {text}")
+    return value
+
+
 def main(argv=None) -> dict:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    p.add_argument("--scenes", type=int, default=200)
+    p.add_argument("--scenes", type=_positive, default=200)
     p.add_argument("--seed", type=int, default=20261217)
     p.add_argument("--split", choices=("train", "test"), default="test")
     p.add_argument("--simulator", choices=SIMULATORS, default="mujoco")
-    p.add_argument("--ticks", type=int, default=EPISODE_TICKS)
+    p.add_argument("--ticks", type=_positive, default=EPISODE_TICKS)
     p.add_argument("--chunk", type=int, default=0, help="scenes a batch (0: all at once)")
     p.add_argument(
         "--out", default=str(OUT / "results.jsonl"), help='JSONL to append to ("": none)'

@@ -75,6 +75,12 @@ def test_scenes_stay_in_their_ranges_and_splits_differ():
     assert not SceneRanges(heading_deg=(-1.0, 1.0)).covers(TRAIN_RANGES)
     with pytest.raises(ValueError, match="split"):
         scene_key(5, "validation")
+    with pytest.raises(ValueError, match="heading_deg"):
+        SceneRanges(heading_deg=(5.0, -5.0))
+    with pytest.raises(ValueError, match="dropout"):
+        SceneRanges(dropout=1.5)
+    with pytest.raises(ValueError, match="range_noise_m"):
+        SceneRanges(range_noise_m=float("nan"))
 
 
 def test_the_locator_flags_a_long_gap_not_a_short_one():

@@ -61,10 +61,12 @@ def run_episodes(
         state, (scenes, ticks, ...).
 
     Raises:
-        ValueError: An unknown ``simulator``.
+        ValueError: An unknown ``simulator``, or ``ticks`` < 1.
     """
     if simulator not in SIMULATORS:
         raise ValueError(f"simulator must be one of {SIMULATORS}, got {simulator!r}")
+    if isinstance(ticks, bool) or not isinstance(ticks, int | np.integer) or ticks < 1:
+        raise ValueError(f"ticks must be an int >= 1, got {ticks!r}")
     if simulator == "mjx":
         metrics, rec = _mjx_runner(env, policy, int(ticks), bool(record))(scenes)
     else:

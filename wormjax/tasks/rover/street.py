@@ -72,7 +72,8 @@ _FAR_M = 1.0e3
 
 @dataclass(frozen=True)
 class SceneRanges:
-    """Uniform ranges (low, high) a scene is drawn from.
+    """Uniform ranges (low, high) a scene is drawn from (checked when made: ValueError naming the
+    field for a reversed or non-finite range, negative noise or a dropout of 1 or more).
 
     Attributes:
         start_to_spot_m: From the rover's start centre to the spot's near end, along the street.
@@ -105,6 +106,24 @@ class SceneRanges:
     range_noise_frac: float = 0.01
     dropout: float = 0.01
     gyro_noise_degps: float = 0.5
+
+    def __post_init__(self) -> None:
+        for f in dataclasses.fields(self):
+            v = getattr(self, f.name)
+            if isinstance(v, tuple):
+                if len(v) != 2 or not all(np.isfinite(v)) or v[0] > v[1]:
+                    raise ValueError(
+                        f"SceneRanges.{f.name} must be (low, high), low <= high, finite; got {v!r}"
+                    )
+            elif not np.isfinite(v) or v < 0:
+                raise ValueError(f"SceneRanges.{f.name} must be finite and >= 0, got {v!r}")
+        if self.dropout >= 1:
+            raise ValueError(f"SceneRanges.dropout must be below 1, got {self.dropout!r}")
+        for name in ("spot_factor", "friction", "mass"):
+            if getattr(self, name)[0] <= 0:
+                raise ValueError(f"SceneRanges.{name} must be > 0, got {getattr(self, name)!r}")
+        if self.latency_s[0] < 0:
+            raise ValueError(f"SceneRanges.latency_s must be >= 0, got {self.latency_s!r}")
 
     def as_dict(self) -> dict:
         """The ranges as JSON-ready lists (``evaluate --json``'s ``scene_ranges``)."""
