@@ -17,7 +17,15 @@ import numpy as np
 
 from wormjax.tasks.evaluation import run_record
 from wormjax.tasks.rover import env as rv
-from wormjax.tasks.rover.episodes import EPISODE_TICKS, SIMULATORS, run_episodes, summary
+from wormjax.tasks.rover.episodes import (
+    EPISODE_TICKS,
+    SCENE_KINDS,
+    SIMULATORS,
+    avoidance_summary,
+    run_avoidance,
+    run_episodes,
+    summary,
+)
 from wormjax.tasks.rover.scripted import SCRIPT, scripted_policy
 from wormjax.tasks.rover.street import TEST_RANGES, TRAIN_RANGES, draw_scenes, scene_key
 
@@ -37,6 +45,7 @@ def main(argv=None) -> dict:
     p.add_argument("--seed", type=int, default=20261217)
     p.add_argument("--split", choices=("train", "test"), default="test")
     p.add_argument("--simulator", choices=SIMULATORS, default="mujoco")
+    p.add_argument("--scene", choices=SCENE_KINDS, default="parking")
     p.add_argument("--ticks", type=_positive, default=EPISODE_TICKS)
     p.add_argument("--chunk", type=int, default=0, help="scenes a batch (0: all at once)")
     p.add_argument(
@@ -50,23 +59,29 @@ def main(argv=None) -> dict:
     policy = scripted_policy(SCRIPT)
     chunk = args.chunk or args.scenes
     t0 = time.perf_counter()
-    parts = []
-    for lo in range(0, args.scenes, chunk):
-        part = jax.tree.map(lambda a: a[lo : lo + chunk], scenes)
-        parts.append(run_episodes(env, policy, part, args.simulator, args.ticks)[0])
+    if args.scene == "avoidance":
+        metrics = run_avoidance(ranges, policy, scenes, args.simulator, args.ticks)
+        figures = avoidance_summary(metrics, ranges)
+    else:
+        parts = []
+        for lo in range(0, args.scenes, chunk):
+            part = jax.tree.map(lambda a: a[lo : lo + chunk], scenes)
+            parts.append(run_episodes(env, policy, part, args.simulator, args.ticks)[0])
+        metrics = {k: np.concatenate([m[k] for m in parts]) for k in parts[0]}
+        figures = summary(metrics, ranges)
     wall = time.perf_counter() - t0
-    metrics = {k: np.concatenate([m[k] for m in parts]) for k in parts[0]}
     rec = {
         "what": "scripted parking controller",
         "command": "python benchmarks/rover_scripted.py "
         f"--scenes {args.scenes} --seed {args.seed} --split {args.split} "
-        f"--simulator {args.simulator} --ticks {args.ticks}",
+        f"--simulator {args.simulator} --scene {args.scene} --ticks {args.ticks}",
         "seed": args.seed,
         "split": args.split,
+        "scene": args.scene,
         "simulator": args.simulator,
         "ticks": args.ticks,
         "wall_s_with_compile": round(wall, 2),
-        **summary(metrics, ranges),
+        **figures,
         "failed_scenes": [int(i) for i in np.flatnonzero(~metrics["parked"])],
         **run_record(),
     }

@@ -66,6 +66,7 @@ def test_ik_puts_the_grip_point_there_pointing_down():
         assert np.all((d.qpos[:7] >= m.jnt_range[:7, 0]) & (d.qpos[:7] <= m.jnt_range[:7, 1]))
 
 
+@pytest.mark.slow  # 60 s of MJX compile and rollout on 2 cores (the arm issue moves it to the C engine)
 def test_scripted_grasp_lifts_carries_and_places_the_cube(task, scripted):
     metrics, obs, _, _ = scripted
     assert bool(np.all(metrics["success"])), metrics
@@ -88,6 +89,7 @@ def test_bad_action_mode_is_named():
         arm.ArmConfig(action_mode="torque")
 
 
+@pytest.mark.slow  # shares the scripted episode above
 def test_environment_is_deterministic_under_a_seed(scripted):
     metrics, obs, again, obs_again = scripted
     np.testing.assert_array_equal(obs, obs_again)

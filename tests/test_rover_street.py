@@ -172,3 +172,18 @@ def test_mjx_and_the_c_engine_agree(env):
     _, b = run_episodes(env, policy, scenes, "mujoco", ticks=150, record=True)
     assert np.abs(a["pose"][:, :, :2] - b["pose"][:, :, :2]).max() < 5e-3
     assert np.abs(a["obs"] - b["obs"]).max() < 0.05
+
+
+@pytest.mark.slow
+def test_avoidance_scenes_place_and_remove_the_obstacle():
+    """The obstacle appears behind the reversing rover (it stops for it in some scene) and the
+    first half of the scenes are those where it is taken away."""
+    from wormjax.tasks.rover.episodes import avoidance_summary, run_avoidance
+
+    scenes = draw_scenes(scene_key(DEV_SEED, "train"), 4, TRAIN_RANGES, rv.CTRL_DT_S)
+    m = run_avoidance(TRAIN_RANGES, scripted_policy(), scenes, "mujoco")
+    assert m["removed"].tolist() == [True, True, False, False]
+    assert m["flagged"].all() and m["stopped"].any()
+    out = avoidance_summary(m, TRAIN_RANGES)
+    assert out["scenes"] == 4 and 0.0 <= out["stopped_rate"] <= 1.0
+    assert out["min_clearance_m"] == pytest.approx(float(m["min_clearance_m"].min()))

@@ -22,12 +22,29 @@ from wormjax.tasks.evaluation import wilson_interval
 from wormjax.tasks.rover import env as rv
 from wormjax.tasks.rover.street import Scene, SceneRanges
 
-__all__ = ["SIMULATORS", "EPISODE_TICKS", "run_episodes", "summary"]
+__all__ = [
+    "SIMULATORS",
+    "SCENE_KINDS",
+    "EPISODE_TICKS",
+    "AVOIDANCE_APPEAR_TICKS",
+    "AVOIDANCE_REMOVE_TICKS",
+    "run_episodes",
+    "run_avoidance",
+    "summary",
+    "avoidance_summary",
+]
 
 SIMULATORS = ("mjx", "mujoco")
 """``--simulator`` values."""
+SCENE_KINDS = ("parking", "avoidance")
+"""``--scene`` values."""
 EPISODE_TICKS = 2000
 """Ticks of a whole episode (20 s: search, then parking)."""
+AVOIDANCE_APPEAR_TICKS = 150
+"""In avoidance scenes, ticks after the spot is flagged that the obstacle appears behind the
+rover (1.5 s: it is reversing into the spot)."""
+AVOIDANCE_REMOVE_TICKS = 500
+"""Ticks after it appears that the obstacle is taken away, in half of the avoidance scenes."""
 
 
 def _record(state, c, obs, action):
@@ -87,6 +104,36 @@ def run_episodes(
     return metrics, rec
 
 
+def run_avoidance(
+    ranges: SceneRanges,
+    policy: Policy,
+    scenes: Scene,
+    simulator: str = "mjx",
+    ticks: int = EPISODE_TICKS,
+) -> dict[str, np.ndarray]:
+    """Avoidance episodes: in every scene an obstacle appears :data:`AVOIDANCE_APPEAR_TICKS` after
+    the flag, :data:`~wormjax.tasks.rover.env.OBSTACLE_BEHIND_M` behind the rover; in the first
+    half of the scenes it is taken away :data:`AVOIDANCE_REMOVE_TICKS` later, in the second half it
+    stays. Returns the per-scene metrics with ``removed`` (bool) added."""
+    n = int(np.shape(scenes.friction)[0])
+    half = (n + 1) // 2
+    parts = []
+    for lo, hi, remove in ((0, half, AVOIDANCE_REMOVE_TICKS), (half, n, -1)):
+        if hi <= lo:
+            continue
+        env = _avoidance_env(ranges, remove)
+        part = jax.tree.map(lambda a: a[lo:hi], scenes)
+        m, _ = run_episodes(env, policy, part, simulator, ticks)
+        m["removed"] = np.full(hi - lo, remove >= 0)
+        parts.append(m)
+    return {k: np.concatenate([p[k] for p in parts]) for k in parts[0]}
+
+
+@functools.lru_cache(maxsize=4)
+def _avoidance_env(ranges: SceneRanges, remove_after: int) -> rv.RoverEnv:
+    return rv.make_env(ranges, AVOIDANCE_APPEAR_TICKS, remove_after)
+
+
 @functools.lru_cache(maxsize=4)
 def _host_simulator(env: rv.RoverEnv):
     return rv.host_simulator(env)
@@ -109,5 +156,31 @@ def summary(metrics: dict[str, np.ndarray], ranges: SceneRanges) -> dict[str, An
         "corners_in_spot_rate": float(metrics["corners_in_spot"].mean()),
         "min_clearance_m": float(metrics["min_clearance_m"].min()),
         "mean_odometry_error_m": float(metrics["odometry_error_m"].mean()),
+        "scene_ranges": ranges.as_dict(),
+    }
+
+
+def avoidance_summary(metrics: dict[str, np.ndarray], ranges: SceneRanges) -> dict[str, Any]:
+    """The figures of avoidance episodes (:func:`run_avoidance`): ``collision_rate``,
+    ``min_clearance_m`` (the smallest footprint-obstacle separation over all scenes and ticks, m),
+    ``stopped_rate`` (scenes where the rover came to rest while the obstacle was there),
+    ``parked_after_removal_rate`` (of the scenes whose obstacle was taken away) and
+    ``success_rate`` (no collision and stopped) with its Wilson interval."""
+    n = int(metrics["contact"].shape[0])
+    ok = ~metrics["contact"] & metrics["stopped"]
+    removed = metrics["removed"]
+    return {
+        "scenes": n,
+        "scene": "avoidance",
+        "success_rate": float(ok.mean()),
+        "success_ci95": list(wilson_interval(int(ok.sum()), n)),
+        "collision_rate": float(metrics["contact"].mean()),
+        "min_clearance_m": float(metrics["min_clearance_m"].min()),
+        "stopped_rate": float(metrics["stopped"].mean()),
+        "parked_after_removal_rate": float(metrics["parked"][removed].mean())
+        if removed.any()
+        else None,
+        "mean_position_error_m": float(metrics["position_error_m"].mean()),
+        "mean_heading_error_deg": float(metrics["heading_error_deg"].mean()),
         "scene_ranges": ranges.as_dict(),
     }
