@@ -18,6 +18,7 @@ import numpy as np
 from wormjax.tasks.evaluation import run_record
 from wormjax.tasks.rover import env as rv
 from wormjax.tasks.rover.episodes import (
+    AVOIDANCE_REMOVE_TICKS,
     EPISODE_TICKS,
     SCENE_KINDS,
     SIMULATORS,
@@ -46,7 +47,9 @@ def main(argv=None) -> dict:
     p.add_argument("--split", choices=("train", "test"), default="test")
     p.add_argument("--simulator", choices=SIMULATORS, default="mujoco")
     p.add_argument("--scene", choices=SCENE_KINDS, default="parking")
-    p.add_argument("--ticks", type=_positive, default=EPISODE_TICKS)
+    p.add_argument(
+        "--ticks", type=_positive, default=None, help="default: the scene kind's episode length"
+    )
     p.add_argument("--chunk", type=int, default=0, help="scenes a batch (0: all at once)")
     p.add_argument(
         "--out", default=str(OUT / "results.jsonl"), help='JSONL to append to ("": none)'
@@ -61,12 +64,14 @@ def main(argv=None) -> dict:
     t0 = time.perf_counter()
     if args.scene == "avoidance":
         metrics = run_avoidance(ranges, policy, scenes, args.simulator, args.ticks)
+        ticks = args.ticks or EPISODE_TICKS + AVOIDANCE_REMOVE_TICKS
         figures = avoidance_summary(metrics, ranges)
     else:
+        ticks = args.ticks or EPISODE_TICKS
         parts = []
         for lo in range(0, args.scenes, chunk):
             part = jax.tree.map(lambda a: a[lo : lo + chunk], scenes)
-            parts.append(run_episodes(env, policy, part, args.simulator, args.ticks)[0])
+            parts.append(run_episodes(env, policy, part, args.simulator, ticks)[0])
         metrics = {k: np.concatenate([m[k] for m in parts]) for k in parts[0]}
         figures = summary(metrics, ranges)
     wall = time.perf_counter() - t0
@@ -74,12 +79,12 @@ def main(argv=None) -> dict:
         "what": "scripted parking controller",
         "command": "python benchmarks/rover_scripted.py "
         f"--scenes {args.scenes} --seed {args.seed} --split {args.split} "
-        f"--simulator {args.simulator} --scene {args.scene} --ticks {args.ticks}",
+        f"--simulator {args.simulator} --scene {args.scene} --ticks {ticks}",
         "seed": args.seed,
         "split": args.split,
         "scene": args.scene,
         "simulator": args.simulator,
-        "ticks": args.ticks,
+        "ticks": ticks,
         "wall_s_with_compile": round(wall, 2),
         **figures,
         "failed_scenes": [int(i) for i in np.flatnonzero(~metrics["parked"])],

@@ -109,12 +109,14 @@ def run_avoidance(
     policy: Policy,
     scenes: Scene,
     simulator: str = "mjx",
-    ticks: int = EPISODE_TICKS,
+    ticks: int | None = None,
 ) -> dict[str, np.ndarray]:
-    """Avoidance episodes: in every scene an obstacle appears :data:`AVOIDANCE_APPEAR_TICKS` after
+    """Avoidance episodes (``ticks`` default: :data:`EPISODE_TICKS` plus the
+    :data:`AVOIDANCE_REMOVE_TICKS` the rover waits): in every scene an obstacle appears :data:`AVOIDANCE_APPEAR_TICKS` after
     the flag, :data:`~wormjax.tasks.rover.env.OBSTACLE_BEHIND_M` behind the rover; in the first
     half of the scenes it is taken away :data:`AVOIDANCE_REMOVE_TICKS` later, in the second half it
     stays. Returns the per-scene metrics with ``removed`` (bool) added."""
+    ticks = EPISODE_TICKS + AVOIDANCE_REMOVE_TICKS if ticks is None else ticks
     n = int(np.shape(scenes.friction)[0])
     half = (n + 1) // 2
     parts = []

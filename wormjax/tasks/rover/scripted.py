@@ -12,9 +12,7 @@ centring) and is the baseline the circuit is compared with.
  1    pull_up      (+SEARCH, hold heading 0)                         x >= ``arc_start_x_m`` +
                                                                       ``arc_start_slope`` y
  2    arc_in       (-ARC_IN_V, +ARC_IN_W): rear swings into the spot  heading >= ``diagonal_rad``
- 3    back_in      (-REVERSE, aim the rear at (0, ``arc_out_y_m``))   y <= ``arc_out_y_m``, or a
-                                                                      sonar is within half the
-                                                                      slowing range
+ 3    back_in      (-REVERSE, aim the rear at (0, ``arc_out_y_m``))   y <= ``arc_out_y_m``
  4    arc_out      (-ARC_OUT_V, -ARC_OUT_W): back to the row's line   heading <= ``aligned_rad``
  5    centre       (-gain x, hold heading 0), at most CENTRE_V       |x| <= ``centred_m``
  6    stop         (0, 0)                                            (the end)
@@ -22,7 +20,8 @@ centring) and is the baseline the circuit is compared with.
 
 Reversing slows as a rear sonar's range falls below ``sonar_stop_m`` + ``sonar_slow_m`` and
 stops below ``sonar_stop_m`` (the collision-avoidance circuit's graded inhibition of the reverse
-motor); it resumes when the range clears. x, y, heading are the observations ``x_m``, ``y_m``,
+motor); while reversing is stopped the turn stops too, except in ``arc_out``, which ends as a
+pivot by the curb. It resumes when the range clears. x, y, heading are the observations ``x_m``, ``y_m``,
 ``theta_rad`` (the target frame: x along the row, y to the left; the target is 0, 0, 0).
 """
 
@@ -81,7 +80,7 @@ def _step(p: Script, phase: jax.Array, obs: jax.Array) -> tuple[jax.Array, jax.A
             obs[_FOUND] > 0.5,
             x >= p.arc_start_x_m + p.arc_start_slope * y,
             th >= p.diagonal_rad,
-            (y <= p.arc_out_y_m) | (sonar < p.sonar_stop_m + p.sonar_slow_m / 2),
+            y <= p.arc_out_y_m,
             th <= p.aligned_rad,
             jnp.abs(x) <= p.centred_m,
             jnp.zeros((), bool),
@@ -106,7 +105,10 @@ def _step(p: Script, phase: jax.Array, obs: jax.Array) -> tuple[jax.Array, jax.A
         [0.0, -k * th, p.arc_in_w_radps, k * (aim - th), -p.arc_out_w_radps, -k * th, 0.0]
     )[phase]
     room = jnp.clip((sonar - p.sonar_stop_m) / p.sonar_slow_m, 0.0, 1.0)
-    v = jnp.where(v < 0, v * room, v)  # the turn goes on: the arcs end as pivots if need be
+    reversing = v < 0
+    v = jnp.where(reversing, v * room, v)
+    # blocked behind: the turn stops too, except in arc_out, which ends as a pivot by the curb
+    w = jnp.where(reversing & (room <= 0.0) & (phase != PRIMITIVES.index("arc_out")), 0.0, w)
     return phase, jnp.stack([v, w]).astype(jnp.float32)
 
 

@@ -1,4 +1,4 @@
-"""The rover's sensors: a side LIDAR beam, two rear sonars, wheel encoders and a yaw-rate gyro,
+"""The rover's sensors: a side LIDAR beam, two pairs of rear sonars, wheel encoders and a yaw-rate gyro,
 with their noise, and the odometry the controller navigates by.
 
 Ranges are cast in the street's plane against the scene's boxes (:mod:`wormjax.tasks.rover.geometry`),
@@ -19,6 +19,7 @@ from dataclasses import dataclass
 
 import jax
 import jax.numpy as jnp
+import numpy as np
 
 from wormjax.tasks.rover.geometry import ray_boxes
 from wormjax.tasks.rover.robot import WHEEL_RADIUS_M
@@ -55,11 +56,15 @@ class Beam:
 
 LIDAR = Beam((0.0, -ROBOT_HALF_WIDTH_M), -jnp.pi / 2, LIDAR_MAX_M)
 """The LIDAR's beam looking right, square to the rover, from the middle of its right side."""
-SONARS = (
-    Beam((-ROBOT_HALF_LENGTH_M, 0.15), jnp.pi - 0.26, SONAR_MAX_M),
-    Beam((-ROBOT_HALF_LENGTH_M, -0.15), jnp.pi + 0.26, SONAR_MAX_M),
+_REAR_DEG = (10.0, 30.0)
+SONARS = tuple(
+    Beam((-ROBOT_HALF_LENGTH_M, side * 0.2), jnp.pi - side * float(np.deg2rad(a)), SONAR_MAX_M)
+    for side in (1.0, -1.0)
+    for a in _REAR_DEG
 )
-"""The rear sonars (left, right), at the rear face, 15 deg outward of straight back."""
+"""The rear sonars: on each side of the rear face, one 10 deg and one 30 deg outward of straight
+back (the P3-AT's rear ring has transducers at +-10, +-30, +-50 and +-90 deg; the +-50 and +-90
+ones look at the parked cars beside the spot and are not used). Left pair first."""
 
 
 def beam_world(beam: Beam, pose: jax.Array) -> tuple[jax.Array, jax.Array]:
@@ -75,7 +80,8 @@ def read_ranges(
     pose: jax.Array, boxes: jax.Array, key: jax.Array, ranges: SceneRanges
 ) -> jax.Array:
     """Noisy readings (lidar, sonar_left, sonar_right), m, at the true ``pose`` against
-    ``boxes``; ``key`` this tick's noise key."""
+    ``boxes``; ``key`` this tick's noise key. Each sonar side reads the nearer of its pair (a lost
+    echo of one of them does not hide the other's)."""
     beams = (LIDAR, *SONARS)
     true = jnp.stack([ray_boxes(*beam_world(b, pose), boxes, b.max_m) for b in beams])
     k_noise, k_drop = jax.random.split(key)
@@ -83,7 +89,9 @@ def read_ranges(
     noisy = true + sigma * jax.random.normal(k_noise, true.shape, true.dtype)
     max_m = jnp.asarray([b.max_m for b in beams], true.dtype)
     lost = jax.random.uniform(k_drop, true.shape) < ranges.dropout
-    return jnp.where(lost, max_m, jnp.clip(noisy, 0.0, max_m))
+    read = jnp.where(lost, max_m, jnp.clip(noisy, 0.0, max_m))
+    half = len(SONARS) // 2
+    return jnp.stack([read[0], read[1 : 1 + half].min(), read[1 + half :].min()])
 
 
 @jax.tree_util.register_dataclass
