@@ -18,7 +18,7 @@ import numpy as np
 from wormjax.tasks.evaluation import run_record
 from wormjax.tasks.rover import env as rv
 from wormjax.tasks.rover.episodes import (
-    AVOIDANCE_REMOVE_TICKS,
+    AVOIDANCE_EPISODE_TICKS,
     EPISODE_TICKS,
     SCENE_KINDS,
     SIMULATORS,
@@ -40,6 +40,13 @@ def _positive(text: str) -> int:
     return value
 
 
+def _non_negative(text: str) -> int:
+    value = int(text)
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"must be an integer >= 0, got {text}")
+    return value
+
+
 def main(argv=None) -> dict:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--scenes", type=_positive, default=200)
@@ -50,7 +57,7 @@ def main(argv=None) -> dict:
     p.add_argument(
         "--ticks", type=_positive, default=None, help="default: the scene kind's episode length"
     )
-    p.add_argument("--chunk", type=int, default=0, help="scenes a batch (0: all at once)")
+    p.add_argument("--chunk", type=_non_negative, default=0, help="scenes a batch (0: all at once)")
     p.add_argument(
         "--out", default=str(OUT / "results.jsonl"), help='JSONL to append to ("": none)'
     )
@@ -63,8 +70,8 @@ def main(argv=None) -> dict:
     chunk = args.chunk or args.scenes
     t0 = time.perf_counter()
     if args.scene == "avoidance":
-        metrics = run_avoidance(ranges, policy, scenes, args.simulator, args.ticks)
-        ticks = args.ticks or EPISODE_TICKS + AVOIDANCE_REMOVE_TICKS
+        ticks = args.ticks or AVOIDANCE_EPISODE_TICKS
+        metrics = run_avoidance(ranges, policy, scenes, args.simulator, ticks)
         figures = avoidance_summary(metrics, ranges)
     else:
         ticks = args.ticks or EPISODE_TICKS

@@ -14,7 +14,8 @@ Everything but the physics step is shared by both simulators: :func:`start_state
 :func:`control` (the latency queue and the skid-steer wheel map, no kinematic correction) and
 :func:`advance` (true pose, contact, sensors, odometry, locator, observations) are functions of a
 :class:`~wormjax.envs.mujoco_engine.Physics` pytree and the task state; :func:`step` adds the MJX
-step and :func:`host_simulator` hands the same functions to :func:`~wormjax.envs.mujoco_engine.host_rollout`.
+step and :func:`host_simulator` hands the same functions to
+:func:`~wormjax.envs.mujoco_engine.host_rollout`.
 
 The controller sees only :data:`OBS_NAMES` (read them by name, :func:`obs_index`): the three
 noisy ranges, the filtered LIDAR range, the spot flag, the odometry pose in the estimated target's

@@ -28,6 +28,7 @@ __all__ = [
     "EPISODE_TICKS",
     "AVOIDANCE_APPEAR_TICKS",
     "AVOIDANCE_REMOVE_TICKS",
+    "AVOIDANCE_EPISODE_TICKS",
     "run_episodes",
     "run_avoidance",
     "summary",
@@ -45,6 +46,8 @@ AVOIDANCE_APPEAR_TICKS = 150
 rover (1.5 s: it is reversing into the spot)."""
 AVOIDANCE_REMOVE_TICKS = 500
 """Ticks after it appears that the obstacle is taken away, in half of the avoidance scenes."""
+AVOIDANCE_EPISODE_TICKS = EPISODE_TICKS + AVOIDANCE_REMOVE_TICKS
+"""Ticks of an avoidance episode: a whole episode plus the time the rover waits."""
 
 
 def _record(state, c, obs, action):
@@ -109,14 +112,13 @@ def run_avoidance(
     policy: Policy,
     scenes: Scene,
     simulator: str = "mjx",
-    ticks: int | None = None,
+    ticks: int = AVOIDANCE_EPISODE_TICKS,
 ) -> dict[str, np.ndarray]:
-    """Avoidance episodes (``ticks`` default: :data:`EPISODE_TICKS` plus the
-    :data:`AVOIDANCE_REMOVE_TICKS` the rover waits): in every scene an obstacle appears :data:`AVOIDANCE_APPEAR_TICKS` after
-    the flag, :data:`~wormjax.tasks.rover.env.OBSTACLE_BEHIND_M` behind the rover; in the first
+    """Avoidance episodes of ``ticks`` ticks: in every scene an obstacle appears
+    :data:`AVOIDANCE_APPEAR_TICKS` after the flag,
+    :data:`~wormjax.tasks.rover.env.OBSTACLE_BEHIND_M` behind the rover; in the first
     half of the scenes it is taken away :data:`AVOIDANCE_REMOVE_TICKS` later, in the second half it
     stays. Returns the per-scene metrics with ``removed`` (bool) added."""
-    ticks = EPISODE_TICKS + AVOIDANCE_REMOVE_TICKS if ticks is None else ticks
     n = int(np.shape(scenes.friction)[0])
     half = (n + 1) // 2
     parts = []

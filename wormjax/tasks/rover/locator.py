@@ -40,7 +40,8 @@ WINDOW = 5
 OPEN_JUMP_M = 0.3
 """Rise of the filtered range above the car's that opens a gap, m (the band is 0.5 m deeper)."""
 CLOSE_JUMP_M = 0.05
-"""Filtered range above the car's at which a gap has closed again, m (about 3 sigma of the noise)."""
+"""Filtered range above the car's at which a gap has closed again, m (about 3 sigma of the
+noise)."""
 SETTLE_TICKS = 12
 """Ticks after a gap closes that its far edge is read (about 5 cm at the search speed)."""
 MAX_RISE_M = 0.005

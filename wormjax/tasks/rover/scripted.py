@@ -21,8 +21,9 @@ centring) and is the baseline the circuit is compared with.
 Reversing slows as a rear sonar's range falls below ``sonar_stop_m`` + ``sonar_slow_m`` and
 stops below ``sonar_stop_m`` (the collision-avoidance circuit's graded inhibition of the reverse
 motor); while reversing is stopped the turn stops too, except in ``arc_out``, which ends as a
-pivot by the curb. It resumes when the range clears. x, y, heading are the observations ``x_m``, ``y_m``,
-``theta_rad`` (the target frame: x along the row, y to the left; the target is 0, 0, 0).
+pivot by the curb. It resumes when the range clears. x, y, heading are the observations
+``x_m``, ``y_m``, ``theta_rad`` (the target frame: x along the row, y to the left; the target
+is 0, 0, 0).
 """
 
 from __future__ import annotations

@@ -1,7 +1,8 @@
-"""The rover's sensors: a side LIDAR beam, two pairs of rear sonars, wheel encoders and a yaw-rate gyro,
-with their noise, and the odometry the controller navigates by.
+"""The rover's sensors: a side LIDAR beam, two pairs of rear sonars, wheel encoders and a
+yaw-rate gyro, with their noise, and the odometry the controller navigates by.
 
-Ranges are cast in the street's plane against the scene's boxes (:mod:`wormjax.tasks.rover.geometry`),
+Ranges are cast in the street's plane against the scene's boxes
+(:mod:`wormjax.tasks.rover.geometry`),
 the same function of the true pose for MJX and the C engine; each reading gets Gaussian noise
 (sigma ``range_noise_m`` + ``range_noise_frac`` x range) and is lost (reads its maximum range,
 as a missing echo does) with probability ``dropout``. The noise of tick t comes from the scene's
