@@ -1,0 +1,317 @@
+"""The rover's parking controller: the three circuits of paper Fig. 3 as one LTC network, built
+with the design operators (every synapse names the rule that asked for it).
+
+* **Spot locator** (Fig. 3D): the ``search`` command neuron, held on by a parameter neuron, drives
+  the ``forward`` motor until the ``spot_found`` pulse neuron (the environment's flag: the
+  FIR-filtered side LIDAR's gap, :mod:`wormjax.tasks.rover.locator`) inhibits it; while it searches
+  it holds every trajectory neuron off. Fixed weights.
+* **Parking trajectory** (Fig. 3B/C): six command neurons in sequence (:data:`PRIMITIVES`, the
+  scripted controller's primitives, :mod:`wormjax.tasks.rover.scripted`), each a latch that starts
+  when its predecessor and its trigger are both active and is ended by its successors (rule 1);
+  one trigger interneuron a primitive (rule 2), conditioned on a parameter neuron at -20 mV (rule
+  3) and inhibited by the sensory neuron that says its condition is not yet met (rule 4); the
+  commands drive the motor neurons directly and through six servo interneurons (rule 5: the
+  heading hold of ``pull_up`` and ``centre``, the rear aim of ``back_in``, the creep to the centre
+  of ``centre``), each inhibited by every command that does not servo. Trainable weights.
+* **Rear collision avoidance** (Fig. 3E): the two rear sonars' sensory neurons inhibit the
+  ``backward`` motor, graded from :data:`SONAR_SENSE_M` to :data:`SONAR_STOP_M` (inhibition DO).
+  Fixed weights.
+
+Sensory neurons (:data:`SENSORS`, computed by :func:`rover_sensors` from the observations
+:data:`wormjax.tasks.rover.env.OBS_NAMES`; each is a value f in [0, 1] forced to -70 + 50 f mV):
+
+* ``spot_found``: the flag.
+* Five *condition* sensors ``q_*``: f = clip(0.5 + q / scale, 0, 1) of a signed quantity q that is
+  positive while a trigger's condition is not yet met (:data:`CONDITIONS`); its synapse onto the
+  trigger lets it fire from f = 0.5 (-45 mV) on, so the set point is q = 0, the scripted
+  controller's (``SCRIPT``), and the trained weights move where the trigger turns over.
+* Six *servo* sensors: the positive parts of the heading (``hold_left``: -theta, ``hold_right``:
+  theta), of the rear-aim error (``aim_left``/``aim_right``: the bearing from the rear to the
+  spot's exit point minus the heading) and of x (``creep_forward``: -x, ``creep_back``: x), each
+  over its full scale.
+* ``sonar_left``/``sonar_right``: how far a rear range is inside :data:`SONAR_SENSE_M`, over
+  ``SONAR_SENSE_M - SONAR_STOP_M``.
+
+Actions: v = forward - backward (m/s), w = yaw_left - yaw_right (rad/s), each motor the authors'
+bounded affine map from -70 mV (0) to -20 mV (:data:`MOTOR_FULL_SCALE`). A command's synapse onto
+a motor has the weight whose steady state gives the scripted speed (:func:`drive_weight`).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import jax
+import jax.numpy as jnp
+
+from wormjax.circuit.circuit import Circuit, Role, SynapseType
+from wormjax.circuit.compiled import count_trainable, trainable_mask
+from wormjax.controllers.base import CircuitController, build_controller
+from wormjax.design import coupling, excitation, inhibition, self_conservation, sequencing
+from wormjax.dynamics.ltc import Solver
+from wormjax.tasks.rover.env import CTRL_DT_S, obs_index
+from wormjax.tasks.rover.scripted import SCRIPT
+
+__all__ = [
+    "PRIMITIVES",
+    "CONDITIONS",
+    "SERVOS",
+    "SENSORS",
+    "MOTORS",
+    "MOTOR_FULL_SCALE",
+    "SONAR_SENSE_M",
+    "SONAR_STOP_M",
+    "drive_weight",
+    "rover_sensors",
+    "rover_circuit",
+    "make_rover_controller",
+    "controller_sizes",
+]
+
+PRIMITIVES = ("pull_up", "arc_in", "back_in", "arc_out", "centre", "stop")
+"""The trajectory circuit's primitives in order (after the locator's ``search``)."""
+
+_S = SCRIPT
+CONDITIONS: dict[str, tuple[str, float, str]] = {
+    # trigger: (sensor, scale, what q > 0 means); q itself in _conditions()
+    "t_pulled": ("q_short", 0.4, "the rover is short of the arc's start (m)"),
+    "t_turned_in": ("q_turn_in", 0.4, "the heading is short of the diagonal (rad)"),
+    "t_deep": ("q_above", 0.4, "the rear is above the exit line (m)"),
+    "t_turned_out": ("q_turned", 0.2, "the heading is still turned (rad)"),
+    "t_centred": ("q_off_centre", 0.1, "the rover is off the spot's centre (m)"),
+}
+"""The triggers that wait for a condition: the sensor that inhibits each until it is met."""
+
+TRIGGERS = ("t_found", *CONDITIONS)
+"""One trigger a primitive, in :data:`PRIMITIVES` order (``t_found``: the spot flag)."""
+
+SERVOS: dict[str, tuple[str, str, float, tuple[str, ...]]] = {
+    # servo interneuron: (sensor, motor, sensor full scale, primitives it serves)
+    "g_hold_left": ("hold_left", "yaw_left", 0.1, ("pull_up", "centre")),
+    "g_hold_right": ("hold_right", "yaw_right", 0.1, ("pull_up", "centre")),
+    "g_aim_left": ("aim_left", "yaw_left", 0.3, ("back_in",)),
+    "g_aim_right": ("aim_right", "yaw_right", 0.3, ("back_in",)),
+    "g_creep_forward": ("creep_forward", "forward", 0.15, ("centre",)),
+    "g_creep_back": ("creep_back", "backward", 0.15, ("centre",)),
+}
+"""Servo interneurons: sensor -> interneuron -> motor while one of its primitives is active."""
+
+SONAR_STOP_M = _S.sonar_stop_m
+"""Rear range at which a sonar sensor saturates (reversing stopped), m (the scripted controller's)."""
+SONAR_SENSE_M = 0.5
+"""Rear range below which a sonar sensor depolarises, m; its inhibition of ``backward`` is half on
+at f = 0.74 (0.19 m); both sensors at 0.23 m slow ``back_in`` to half, at 0.08 m stop it (the
+scripted controller: half at 0.2 m, stopped at 0.08 m)."""
+
+SENSORS = (
+    "spot_found",
+    *(c[0] for c in CONDITIONS.values()),
+    *(s[0] for s in SERVOS.values()),
+    "sonar_left",
+    "sonar_right",
+)
+"""Sensory neurons, in :func:`rover_sensors` order."""
+
+MOTORS = ("forward", "backward", "yaw_left", "yaw_right")
+
+MOTOR_FULL_SCALE = {"forward": 0.5, "backward": 0.5, "yaw_left": 1.2, "yaw_right": 1.2}
+"""Each motor's output at -20 mV (m/s or rad/s); 0 at -70 mV."""
+
+_MOTOR_RANGES = {
+    "forward": (0, 1.0, -70.0, -20.0, MOTOR_FULL_SCALE["forward"]),
+    "backward": (0, -1.0, -70.0, -20.0, MOTOR_FULL_SCALE["backward"]),
+    "yaw_left": (1, 1.0, -70.0, -20.0, MOTOR_FULL_SCALE["yaw_left"]),
+    "yaw_right": (1, -1.0, -70.0, -20.0, MOTOR_FULL_SCALE["yaw_right"]),
+}
+
+_DRIVES: dict[str, dict[str, float]] = {
+    # primitive: motor -> the scripted output (m/s, rad/s)
+    "search": {"forward": _S.search_mps},
+    "pull_up": {"forward": _S.search_mps},
+    "arc_in": {"backward": _S.arc_in_v_mps, "yaw_left": _S.arc_in_w_radps},
+    "back_in": {"backward": _S.reverse_mps},
+    "arc_out": {"backward": _S.arc_out_v_mps, "yaw_right": _S.arc_out_w_radps},
+    "centre": {},
+    "stop": {},
+}
+
+_SERVO_OUT = {"g_hold_left": 0.4, "g_hold_right": 0.4, "g_aim_left": 0.6, "g_aim_right": 0.6}
+_SERVO_OUT |= {"g_creep_forward": _S.centre_max_mps, "g_creep_back": _S.centre_max_mps}
+"""Each servo's motor output at full scale (m/s or rad/s): the scripted gains times the scale."""
+
+_SET_POINT_MV = -45.0
+"""Potential of a condition sensor at its set point (f = 0.5)."""
+_CONDITION_MU_MV = -39.5
+"""Threshold of a condition sensor's inhibition of its trigger: at the set point it is 6 % on
+(0.12 of conductance against the parameter neuron's 2), where the trigger reaches -42 mV and
+starts its (latched) command; so the trigger turns over at q = 0."""
+_EXC, _INH = SynapseType.EXCITATORY, SynapseType.INHIBITORY
+
+
+def drive_weight(fraction: float) -> float:
+    """The weight of a fully active synapse (E = 0 mV) onto a motor neuron at rest (leak 1, -70 mV)
+    whose steady state is ``fraction`` of the motor's full scale: V = -70 / (1 + w), so w = 50 f /
+    (70 - 50 f)."""
+    if not 0.0 <= fraction < 1.4:
+        raise ValueError(f"fraction must be in [0, 1.4), got {fraction}")
+    return 50.0 * fraction / (70.0 - 50.0 * fraction)
+
+
+def _conditions(x, y, th):
+    """The signed conditions q (:data:`CONDITIONS` order): positive until the trigger may fire."""
+    return jnp.stack(
+        [
+            _S.arc_start_x_m + _S.arc_start_slope * y - x,
+            _S.diagonal_rad - th,
+            y - _S.arc_out_y_m,
+            th - _S.aligned_rad,
+            jnp.abs(x) - _S.centred_m,
+        ]
+    )
+
+
+_X, _Y, _TH = obs_index("x_m"), obs_index("y_m"), obs_index("theta_rad")
+_FOUND = obs_index("spot_found")
+_SONAR = obs_index(("sonar_left_m", "sonar_right_m"))
+_COND_SCALE = jnp.asarray([c[1] for c in CONDITIONS.values()])
+_SERVO_SCALE = jnp.asarray([s[2] for s in SERVOS.values()])
+
+
+def rover_sensors(obs: jax.Array) -> jax.Array:
+    """The sensory values f in [0, 1] (:data:`SENSORS` order) from the observations
+    (:data:`wormjax.tasks.rover.env.OBS_NAMES`; module docstring)."""
+    x, y, th = obs[_X], obs[_Y], obs[_TH]
+    cond = jnp.clip(0.5 + _conditions(x, y, th) / _COND_SCALE, 0.0, 1.0)
+    aim = jnp.clip(jnp.arctan2(y - _S.arc_out_y_m, x), _S.aim_min_rad, _S.aim_max_rad)
+    signed = jnp.stack([-th, th, aim - th, th - aim, -x, x])
+    servo = jnp.clip(signed / _SERVO_SCALE, 0.0, 1.0)
+    sonar = jnp.clip((SONAR_SENSE_M - obs[_SONAR]) / (SONAR_SENSE_M - SONAR_STOP_M), 0.0, 1.0)
+    return jnp.concatenate([obs[_FOUND][None], cond, servo, sonar]).astype(obs.dtype)
+
+
+def _shape(c: Circuit, pre: str, post: str, kind: SynapseType, mu_mv: float, sigma: float):
+    """Set the threshold (mV) and steepness (per mV) of one chemical synapse."""
+    return c.replace_synapse(c.find_synapse(pre, post, kind), mu_mv=mu_mv, sigma_per_mv=sigma)
+
+
+def _fixed(c: Circuit, start: int) -> Circuit:
+    """Synapses from position ``start`` on are fixed (not trainable)."""
+    return c.with_synapses(
+        dataclasses.replace(s, trainable=frozenset()) if i >= start else s
+        for i, s in enumerate(c.synapses)
+    )
+
+
+def _trajectory(c: Circuit) -> Circuit:
+    """The parking-trajectory circuit's synapses (rules 1-5; module docstring)."""
+    # Rule 1: the primitives in sequence, each a latch (self-excitation 2: stable at -70 and at
+    # -23 mV) that turns on only when its predecessor and its trigger are both active and is
+    # ended by its successor; a later primitive ends every earlier one too.
+    for first, second in zip(PRIMITIVES, PRIMITIVES[1:]):
+        c = sequencing(c, first, second, 0.3, 2.0, rule=1, reason=f"{first!r} runs before {second!r}")
+    for p in PRIMITIVES:
+        c = self_conservation(c, p, 2.0, rule=1, reason=f"{p!r} persists until its successor starts")
+    for i, early in enumerate(PRIMITIVES):
+        for late in PRIMITIVES[i + 2 :]:
+            c = inhibition(c, late, early, 2.0, rule=1, reason=f"{late!r} ends {early!r}")
+    # Rule 2: each trigger starts its primitive (the first alone, the others with their
+    # predecessor)
+    for t, p in zip(TRIGGERS, PRIMITIVES):
+        w = 0.6 if p == PRIMITIVES[0] else 0.3
+        c = excitation(c, t, p, w, rule=2, reason=f"trigger {t!r} starts {p!r}")
+    # Rule 3: each trigger conditioned on its parameter neuron (-20 mV): a waiting trigger sits at
+    # -37 mV (active) unless its sensor inhibits it; t_found is driven by the flag
+    for t in TRIGGERS:
+        w = 0.3 if t == "t_found" else 2.0
+        c = coupling(c, f"p_{t[2:]}", t, w, rule=3, reason=f"{t!r} is conditioned on its parameter")
+    # Rule 4: the sensory pathways into the triggers
+    c = excitation(c, "spot_found", "t_found", 2.0, rule=4, reason="the locator flagged a spot")
+    for t, (sensor, _, meaning) in CONDITIONS.items():
+        c = inhibition(c, sensor, t, 2.0, rule=4, reason=f"{t!r} waits while {meaning}")
+        c = _shape(c, sensor, t, _INH, _CONDITION_MU_MV, 0.5)
+    # Rule 5: the motor layer: each command's designed outputs, and the servos
+    for p in PRIMITIVES:
+        for m, out in _DRIVES[p].items():
+            w = drive_weight(out / MOTOR_FULL_SCALE[m])
+            c = excitation(c, p, m, w, rule=5, reason=f"{p!r} drives {m!r}")
+    for p in PRIMITIVES:
+        served = {SERVOS[g][1] for g in SERVOS if p in SERVOS[g][3]}
+        for m in MOTORS:
+            if m not in _DRIVES[p] and m not in served:
+                w = 2.0 if p == "stop" else 1.0
+                c = inhibition(c, p, m, w, rule=5, reason=f"{p!r} holds {m!r} at rest")
+    for g, (sensor, motor, _, serves) in SERVOS.items():
+        c = excitation(c, sensor, g, 1.0, rule=5, reason=f"{sensor!r} drives its servo")
+        c = _shape(c, sensor, g, _EXC, -45.0, 0.1)
+        w = drive_weight(_SERVO_OUT[g] / MOTOR_FULL_SCALE[motor])
+        c = excitation(c, g, motor, w, rule=5, reason=f"servo {g!r} acts through {motor!r}")
+        c = _shape(c, g, motor, _EXC, -40.0, 0.2)
+        for p in PRIMITIVES:
+            if p not in serves:
+                c = inhibition(c, p, g, 2.0, rule=5, reason=f"{p!r} does not use {g!r}")
+    return c
+
+
+def rover_circuit() -> Circuit:
+    """The whole controller (module docstring): trajectory synapses trainable, the locator's and
+    the avoidance circuit's fixed."""
+    c = Circuit(name="rover_parking_controller")
+    for s in SENSORS[: 1 + len(CONDITIONS) + len(SERVOS)]:
+        c = c.add_neuron(s, Role.PULSE if s == "spot_found" else Role.SENSORY, rule=4,
+                         origin=f"sensor {s}")
+    for side in ("left", "right"):
+        c = c.add_neuron(f"sonar_{side}", Role.SENSORY, rule=4, origin=f"rear {side} sonar")
+    c = c.add_neuron("p_search", Role.CONSTANT, clamp_mv=-20.0, rule=3, origin="parameter")
+    for t in TRIGGERS:
+        c = c.add_neuron(f"p_{t[2:]}", Role.CONSTANT, clamp_mv=-20.0, rule=3, origin="parameter")
+    for t in TRIGGERS:
+        c = c.add_neuron(t, Role.INTER, rule=2, origin=f"trigger of {PRIMITIVES[TRIGGERS.index(t)]!r}")
+    c = c.add_neuron("search", Role.COMMAND, rule=1, origin="command neuron of 'search'")
+    for p in PRIMITIVES:
+        c = c.add_neuron(p, Role.COMMAND, rule=1, origin=f"command neuron of primitive {p!r}")
+    for g in SERVOS:
+        c = c.add_neuron(g, Role.INTER, rule=5, origin="servo interneuron")
+    for m in MOTORS:
+        c = c.add_neuron(m, Role.MOTOR, rule=5, origin=f"motor {m}")
+    c = _trajectory(c)
+    fixed_from = c.n_synapses
+    # the spot locator (Fig. 3D)
+    c = excitation(c, "p_search", "search", 1.0, rule=2, reason="search until a spot is found")
+    c = inhibition(c, "spot_found", "search", 2.0, rule=2, reason="a found spot ends the search")
+    w = drive_weight(_S.search_mps / MOTOR_FULL_SCALE["forward"])
+    c = excitation(c, "search", "forward", w, rule=5, reason="searching drives forward")
+    for p in (*PRIMITIVES, *SERVOS):
+        c = inhibition(c, "search", p, 2.0, rule=1, reason=f"{p!r} waits until the search ends")
+    # rear collision avoidance (Fig. 3E): graded inhibition of reversing
+    for side in ("left", "right"):
+        c = inhibition(c, f"sonar_{side}", "backward", 1.0, rule=5,
+                       reason="an obstacle close behind slows and stops reversing")
+        c = _shape(c, f"sonar_{side}", "backward", _INH, -33.0, 0.15)
+    return _fixed(c, fixed_from)
+
+
+def make_rover_controller(
+    circuit: Circuit | None = None, solver: Solver | None = None
+) -> CircuitController:
+    """Compile ``circuit`` (default :func:`rover_circuit`) with the rover's interface."""
+    circuit = circuit if circuit is not None else rover_circuit()
+    encoding = {s: (i, 50.0, -70.0, 1.0) for i, s in enumerate(SENSORS)}
+    return build_controller(
+        circuit,
+        encoding,
+        _MOTOR_RANGES,
+        2,
+        dt_s=CTRL_DT_S,
+        solver=Solver() if solver is None else solver,
+        sensors=rover_sensors,
+    )
+
+
+def controller_sizes(controller: CircuitController) -> dict[str, int]:
+    """Neurons, synapses and trainable parameters (the paper's Fig. 3 network: 39 neurons, 49
+    trainable parameters)."""
+    return {
+        "neurons": controller.circuit.n_neurons,
+        "synapses": controller.circuit.n_synapses,
+        "trainable": count_trainable(trainable_mask(controller.circuit)),
+    }
