@@ -18,8 +18,8 @@ from wormjax.tasks.arm import spec as _arm
 from wormjax.tasks.base import Task, TaskConfig, TaskSpec
 from wormjax.tasks.cartpole import spec as _cartpole
 from wormjax.tasks.legacy_parking import spec as _legacy_parking
-from wormjax.tasks.parking import spec as _parking
 from wormjax.tasks.rnn_baselines import spec as _rnn_baselines
+from wormjax.tasks.rover import spec as _rover
 
 __all__ = ["TASKS", "names", "get", "load"]
 
@@ -28,7 +28,7 @@ TASKS: Mapping[str, TaskSpec] = MappingProxyType(
         s.name: s
         for s in (
             _legacy_parking.SPEC,
-            _parking.SPEC,
+            _rover.SPEC,
             _arm.SPEC,
             _rnn_baselines.SPEC,
             _cartpole.SPEC,

@@ -150,6 +150,7 @@ def _eval_options(args: argparse.Namespace):
         scene=getattr(args, "scene", None),
         simulator=args.simulator,
         every=getattr(args, "every", 10),
+        per_scene=getattr(args, "per_scene", None),
     )
 
 
@@ -219,7 +220,10 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
     )
     p.add_argument(
         "--simulator",
-        help="the task's simulator (default mjx; arm: mjx or surrogate; cartpole: mjx or mujoco)",
+        help="the task's simulator (default mjx; parking, cartpole: mjx or mujoco; arm: mjx or surrogate)",
+    )
+    p.add_argument(
+        "--per-scene", metavar="FILE", help="write one JSON line a scene (tasks that have scenes)"
     )
     p.add_argument("--json", action="store_true", help="print only the JSON line")
     p.set_defaults(run=_cmd_evaluate)
@@ -232,7 +236,7 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--every", type=int, default=10, help="ticks per animation frame")
     p.add_argument(
         "--simulator",
-        help="the task's simulator (default mjx; arm: mjx or surrogate; cartpole: mjx or mujoco)",
+        help="the task's simulator (default mjx; parking, cartpole: mjx or mujoco; arm: mjx or surrogate)",
     )
     p.set_defaults(run=_cmd_render)
 

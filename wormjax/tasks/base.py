@@ -112,6 +112,7 @@ class EvalOptions:
     scene: str | None = None
     simulator: str | None = None
     every: int = 10
+    per_scene: str | None = None
 
     def pick(self, name: str, valid: tuple[str, ...]) -> str:
         """The option ``name`` (``scene`` or ``simulator``), defaulting to ``valid[0]``.

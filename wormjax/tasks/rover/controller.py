@@ -208,9 +208,13 @@ def _trajectory(c: Circuit) -> Circuit:
     # -23 mV) that turns on only when its predecessor and its trigger are both active and is
     # ended by its successor; a later primitive ends every earlier one too.
     for first, second in zip(PRIMITIVES, PRIMITIVES[1:]):
-        c = sequencing(c, first, second, 0.3, 2.0, rule=1, reason=f"{first!r} runs before {second!r}")
+        c = sequencing(
+            c, first, second, 0.3, 2.0, rule=1, reason=f"{first!r} runs before {second!r}"
+        )
     for p in PRIMITIVES:
-        c = self_conservation(c, p, 2.0, rule=1, reason=f"{p!r} persists until its successor starts")
+        c = self_conservation(
+            c, p, 2.0, rule=1, reason=f"{p!r} persists until its successor starts"
+        )
     for i, early in enumerate(PRIMITIVES):
         for late in PRIMITIVES[i + 2 :]:
             c = inhibition(c, late, early, 2.0, rule=1, reason=f"{late!r} ends {early!r}")
@@ -257,15 +261,18 @@ def rover_circuit() -> Circuit:
     the avoidance circuit's fixed."""
     c = Circuit(name="rover_parking_controller")
     for s in SENSORS[: 1 + len(CONDITIONS) + len(SERVOS)]:
-        c = c.add_neuron(s, Role.PULSE if s == "spot_found" else Role.SENSORY, rule=4,
-                         origin=f"sensor {s}")
+        c = c.add_neuron(
+            s, Role.PULSE if s == "spot_found" else Role.SENSORY, rule=4, origin=f"sensor {s}"
+        )
     for side in ("left", "right"):
         c = c.add_neuron(f"sonar_{side}", Role.SENSORY, rule=4, origin=f"rear {side} sonar")
     c = c.add_neuron("p_search", Role.CONSTANT, clamp_mv=-20.0, rule=3, origin="parameter")
     for t in TRIGGERS:
         c = c.add_neuron(f"p_{t[2:]}", Role.CONSTANT, clamp_mv=-20.0, rule=3, origin="parameter")
     for t in TRIGGERS:
-        c = c.add_neuron(t, Role.INTER, rule=2, origin=f"trigger of {PRIMITIVES[TRIGGERS.index(t)]!r}")
+        c = c.add_neuron(
+            t, Role.INTER, rule=2, origin=f"trigger of {PRIMITIVES[TRIGGERS.index(t)]!r}"
+        )
     c = c.add_neuron("search", Role.COMMAND, rule=1, origin="command neuron of 'search'")
     for p in PRIMITIVES:
         c = c.add_neuron(p, Role.COMMAND, rule=1, origin=f"command neuron of primitive {p!r}")
@@ -284,8 +291,14 @@ def rover_circuit() -> Circuit:
         c = inhibition(c, "search", p, 2.0, rule=1, reason=f"{p!r} waits until the search ends")
     # rear collision avoidance (Fig. 3E): graded inhibition of reversing
     for side in ("left", "right"):
-        c = inhibition(c, f"sonar_{side}", "backward", 1.0, rule=5,
-                       reason="an obstacle close behind slows and stops reversing")
+        c = inhibition(
+            c,
+            f"sonar_{side}",
+            "backward",
+            1.0,
+            rule=5,
+            reason="an obstacle close behind slows and stops reversing",
+        )
         c = _shape(c, f"sonar_{side}", "backward", _INH, -33.0, 0.15)
     return _fixed(c, fixed_from)
 
