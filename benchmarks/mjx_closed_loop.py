@@ -6,7 +6,7 @@ the batch:
 
 * ``bare_mjx``: ``mjx.step`` with a constant control, nothing else;
 * ``closed_loop``: ``--robot rover``: the parking controller (LTC network, sensor and motor maps)
-  and the parking environment's step (physics, range sensors, spot filter, Eq. 2 cost, collision
+  and the street's step (latency queue, physics, range sensors, odometry, spot locator, contact
   test); ``--robot arm``: the pick-and-place controller and the arm's step (grip-point IK,
   physics, contacts, observations, trajectory cost).
 
@@ -28,6 +28,8 @@ import jax
 import jax.numpy as jnp
 from mujoco import mjx
 from timing import best_of
+
+from wormjax.tasks.rover.street import TRAIN_RANGES, draw_scenes, scene_key
 
 
 def _measure(robot: str, batch: int, ticks: int, repeats: int, substeps: int, inputs, fns):
@@ -93,28 +95,29 @@ def _bare(start, substeps: int, ticks: int, ctrl):
 
 
 def rover_loops(batch: int, ticks: int):
-    """``(substeps, inputs, [(impl, jitted fn)])`` of the rover: bare MJX and the closed loop."""
-    from wormjax.tasks.parking.controller import make_controller
-    from wormjax.tasks.parking.env import ParkingConfig, make_task, reset
-    from wormjax.tasks.parking.p3at import wheel_speeds
-    from wormjax.tasks.parking.task import closed_loop
+    """``(substeps, inputs, [(impl, jitted fn)])`` of the rover: bare MJX (each scene's model, a
+    constant forward command) and the closed loop (the parking controller's LTC network and the
+    street's step: latency queue, physics, range sensors, odometry, spot locator, contact test)."""
+    import functools
 
-    env = make_task(ParkingConfig())
-    controller = make_controller()
-    params = controller.params
-    keys = jax.random.split(jax.random.key(0), batch)
-    states = jax.jit(jax.vmap(lambda k: reset(env, k)))(keys)
+    from wormjax.rollout import Simulator, rollout
+    from wormjax.tasks.rover import env as rv
+    from wormjax.tasks.rover import robot
+    from wormjax.tasks.rover.task import RoverParkingTask
+
+    task = RoverParkingTask.build(scenes=1)
+    env, policy = task.env, task.policy(task.initial_vector())
+    scenes = draw_scenes(scene_key(0, "train"), batch, TRAIN_RANGES, rv.CTRL_DT_S)
+    states = jax.jit(jax.vmap(functools.partial(rv.reset, env)))(scenes)
+    sim = Simulator(reset=None, step=functools.partial(rv.step, env))
 
     @jax.jit
     def run_closed(states):
-        final, _ = jax.vmap(lambda s: closed_loop(env, controller, params, s, ticks))(states)
-        return final.cost
+        return jax.vmap(lambda s: rollout(sim, policy, s, ticks).state.pose)(states)
 
-    ctrl = jnp.asarray(wheel_speeds(0.3, 0.0), jnp.float32)
-    run_bare = _bare(
-        lambda s: (env.model.replace(body_pos=s.body_pos), s.data), env.substeps, ticks, ctrl
-    )
-    return env.substeps, states, [("bare_mjx", run_bare), ("closed_loop", run_closed)]
+    ctrl = jnp.asarray(robot.wheel_speeds(0.3, 0.0), jnp.float32)
+    run_bare = _bare(lambda s: (rv.scene_model(env, s.scene), s.data), 1, ticks, ctrl)
+    return 1, states, [("bare_mjx", run_bare), ("closed_loop", run_closed)]
 
 
 def _rover(batch: int, ticks: int, repeats: int) -> list[dict]:

@@ -114,7 +114,7 @@ def _within(module: str, prefixes: tuple[str, ...]) -> bool:
 
 
 def test_the_checker_sees_imports_inside_functions():
-    assert "wormjax.tasks.parking.task" in GRAPH["wormjax.tasks.parking.spec"]  # inside build()
+    assert "wormjax.tasks.rover.task" in GRAPH["wormjax.tasks.rover.spec"]  # inside build()
     assert "wormjax.registry" in GRAPH["wormjax.experiments.config"]
 
 

@@ -39,8 +39,11 @@ def test_load_builds_a_task_that_implements_the_protocol():
 
 
 def test_each_task_has_its_own_keys():
-    config = config_from_dict({"task": {"kind": "mjx_parking", "stage": "mjx", "scenes": 2}})
-    assert config.task.stage == "mjx" and not hasattr(config.task, "network")
+    config = config_from_dict({"task": {"kind": "mjx_parking", "scenes": 2, "ticks": 300}})
+    assert config.task.scenes == 2 and config.task.ticks == 300
+    assert not hasattr(config.task, "network") and not hasattr(config.task, "stage")
+    with pytest.raises(ConfigError, match="'task.scenes' must be >= 1"):
+        config_from_dict({"task": {"kind": "mjx_parking", "scenes": 0}})
     with pytest.raises(ConfigError, match="unknown config key 'task.network'"):
         config_from_dict({"task": {"kind": "mjx_parking", "network": "npark"}})
     with pytest.raises(ConfigError, match="'task.stage' is 'sideways'; choose one of triggers"):

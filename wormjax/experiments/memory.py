@@ -63,23 +63,21 @@ def rollout_memory(
 def mjx_rollout_memory(
     ticks: int, batch: int = 1, record: bool = False, run: bool = False
 ) -> dict[str, int]:
-    """Compiled memory of the MJX rover's closed loop (the parking controller and environment of
-    :mod:`wormjax.tasks.parking.task`, default configs) for ``ticks`` control ticks of
-    ``batch`` scenes (vmapped), bytes; ``record`` also returns the per-tick observations, actions
-    and potentials; ``run`` as in :func:`compiled_memory`."""
-    from wormjax.tasks.parking.controller import make_controller
-    from wormjax.tasks.parking.env import ParkingConfig, make_task, reset
-    from wormjax.tasks.parking.task import closed_loop
+    """Compiled memory of the MJX rover's closed loop (the parking controller on the street of
+    :mod:`wormjax.tasks.rover`, design weights, training scenes of seed 0) for ``ticks`` control
+    ticks of ``batch`` scenes (vmapped), bytes; ``record`` also returns the per-tick poses,
+    observations, actions and potentials; ``run`` as in :func:`compiled_memory`."""
+    from wormjax.tasks.rover.task import RoverParkingTask
 
-    env = make_task(ParkingConfig())
-    controller = make_controller()
-    states = jax.vmap(lambda k: reset(env, k))(jax.random.split(jax.random.key(0), batch))
+    task = RoverParkingTask.build(scenes=batch, ticks=ticks)
+    x = task.initial_vector()
 
-    def rollout(states):
-        def one(s):
-            out = closed_loop(env, controller, controller.params, s, ticks, record)
-            return (out[0].cost, out[2]) if record else out[0].cost
+    def closed_loop(scenes):
+        def one(scene):
+            rec = (lambda s, v, o, a: (s.pose, o, a, v)) if record else None
+            out = task._episode(task.env, x, scene, ticks, record=rec)
+            return (out.state.pose, out.record) if record else out.state.pose
 
-        return jax.vmap(one)(states)
+        return jax.vmap(one)(scenes)
 
-    return compiled_memory(rollout, states, run=run)
+    return compiled_memory(closed_loop, task.scenes, run=run)

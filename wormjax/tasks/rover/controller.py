@@ -91,8 +91,8 @@ SERVOS: dict[str, tuple[str, str, float, tuple[str, ...]]] = {
     "g_hold_right": ("hold_right", "yaw_right", 0.1, ("pull_up", "centre")),
     "g_aim_left": ("aim_left", "yaw_left", 0.3, ("back_in",)),
     "g_aim_right": ("aim_right", "yaw_right", 0.3, ("back_in",)),
-    "g_creep_forward": ("creep_forward", "forward", 0.15, ("centre",)),
-    "g_creep_back": ("creep_back", "backward", 0.15, ("centre",)),
+    "g_creep_forward": ("creep_forward", "forward", 0.05, ("centre",)),
+    "g_creep_back": ("creep_back", "backward", 0.05, ("centre",)),
 }
 """Servo interneurons: sensor -> interneuron -> motor while one of its primitives is active."""
 
