@@ -99,9 +99,10 @@ SERVOS: dict[str, tuple[str, str, float, tuple[str, ...]]] = {
 SONAR_STOP_M = _S.sonar_stop_m
 """Rear range at which a sonar sensor saturates (reversing stopped), m (the scripted controller's)."""
 SONAR_SENSE_M = 0.5
-"""Rear range below which a sonar sensor depolarises, m; its inhibition of ``backward`` is half on
-at f = 0.74 (0.19 m); both sensors at 0.23 m slow ``back_in`` to half, at 0.08 m stop it (the
-scripted controller: half at 0.2 m, stopped at 0.08 m)."""
+"""Rear range below which a sonar sensor depolarises, m. Its inhibition of ``backward`` (weight 2,
+half on at f = 0.8, 0.16 m) lets ``back_in`` reverse at 0.17 m/s with both sensors at 0.25 m,
+0.08 m/s at 0.2 m, and stops it (under 1 cm/s) when either reads :data:`SONAR_STOP_M` (the scripted
+controller: 0.17 m/s at 0.25 m, 0.12 m/s at 0.2 m, stopped at 0.08 m)."""
 
 SENSORS = (
     "spot_found",
@@ -138,6 +139,11 @@ _DRIVES: dict[str, dict[str, float]] = {
 _SERVO_OUT = {"g_hold_left": 0.4, "g_hold_right": 0.4, "g_aim_left": 0.6, "g_aim_right": 0.6}
 _SERVO_OUT |= {"g_creep_forward": _S.centre_max_mps, "g_creep_back": _S.centre_max_mps}
 """Each servo's motor output at full scale (m/s or rad/s): the scripted gains times the scale."""
+
+_BLOCKED_TURNS = ("yaw_left", "g_aim_left", "g_aim_right", "g_hold_left", "g_hold_right")
+"""What a blocked rear sonar inhibits besides ``backward``: every turn but ``arc_out``'s."""
+_BLOCKED_MV = -28.0
+"""Sonar potential at which the blocked-turn inhibition is half on (f = 0.84: 0.15 m)."""
 
 _SET_POINT_MV = -45.0
 """Potential of a condition sensor at its set point (f = 0.5)."""
@@ -295,11 +301,17 @@ def rover_circuit() -> Circuit:
             c,
             f"sonar_{side}",
             "backward",
-            1.0,
+            2.0,
             rule=5,
             reason="an obstacle close behind slows and stops reversing",
         )
-        c = _shape(c, f"sonar_{side}", "backward", _INH, -33.0, 0.15)
+        c = _shape(c, f"sonar_{side}", "backward", _INH, -30.0, 0.25)
+        # blocked behind, the turn stops too (but not arc_out's: it ends as a pivot by the curb)
+        for post in _BLOCKED_TURNS:
+            c = inhibition(
+                c, f"sonar_{side}", post, 2.0, rule=5, reason="blocked behind, the turn stops"
+            )
+            c = _shape(c, f"sonar_{side}", post, _INH, _BLOCKED_MV, 0.3)
     return _fixed(c, fixed_from)
 
 
