@@ -33,7 +33,7 @@ Sensory neurons (:data:`SENSORS`, computed by :func:`rover_sensors` from the obs
   ``SONAR_SENSE_M - SONAR_STOP_M``.
 
 Actions: v = forward - backward (m/s), w = yaw_left - yaw_right (rad/s), each motor the authors'
-bounded affine map from -70 mV (0) to -20 mV (:data:`MOTOR_FULL_SCALE`). A command's synapse onto
+bounded affine map from :data:`MOTOR_LOW_MV` (0) to :data:`MOTOR_HIGH_MV` (:data:`MOTOR_FULL_SCALE`). A command's synapse onto
 a motor has the weight whose steady state gives the scripted speed (:func:`drive_weight`).
 """
 
@@ -59,6 +59,8 @@ __all__ = [
     "SENSORS",
     "MOTORS",
     "MOTOR_FULL_SCALE",
+    "MOTOR_LOW_MV",
+    "MOTOR_HIGH_MV",
     "SONAR_SENSE_M",
     "SONAR_STOP_M",
     "drive_weight",
@@ -78,7 +80,7 @@ CONDITIONS: dict[str, tuple[str, float, str]] = {
     "t_turned_in": ("q_turn_in", 0.4, "the heading is short of the diagonal (rad)"),
     "t_deep": ("q_above", 0.4, "the rear is above the exit line (m)"),
     "t_turned_out": ("q_turned", 0.2, "the heading is still turned (rad)"),
-    "t_centred": ("q_off_centre", 0.1, "the rover is off the spot's centre (m)"),
+    "t_centred": ("q_off_centre", 0.1, "the rover is off centre (m) or not level (rad)"),
 }
 """The triggers that wait for a condition: the sensor that inhibits each until it is met."""
 
@@ -116,13 +118,18 @@ SENSORS = (
 MOTORS = ("forward", "backward", "yaw_left", "yaw_right")
 
 MOTOR_FULL_SCALE = {"forward": 0.5, "backward": 0.5, "yaw_left": 1.2, "yaw_right": 1.2}
-"""Each motor's output at -20 mV (m/s or rad/s); 0 at -70 mV."""
+"""Each motor's output at :data:`MOTOR_HIGH_MV` (m/s or rad/s); 0 at and below :data:`MOTOR_LOW_MV`."""
+
+MOTOR_LOW_MV = -67.0
+"""A motor neuron's potential at which its output starts, mV: 3 mV above rest, a dead band (as a
+real drive's static friction) so that the sigmoids' tails (a synapse is never quite off) and a
+nearly complete inhibition give no motion at all."""
+MOTOR_HIGH_MV = -20.0
+"""A motor neuron's potential at full scale, mV."""
 
 _MOTOR_RANGES = {
-    "forward": (0, 1.0, -70.0, -20.0, MOTOR_FULL_SCALE["forward"]),
-    "backward": (0, -1.0, -70.0, -20.0, MOTOR_FULL_SCALE["backward"]),
-    "yaw_left": (1, 1.0, -70.0, -20.0, MOTOR_FULL_SCALE["yaw_left"]),
-    "yaw_right": (1, -1.0, -70.0, -20.0, MOTOR_FULL_SCALE["yaw_right"]),
+    m: (0 if m in ("forward", "backward") else 1, sign, MOTOR_LOW_MV, MOTOR_HIGH_MV, scale)
+    for (m, scale), sign in zip(MOTOR_FULL_SCALE.items(), (1.0, -1.0, 1.0, -1.0))
 }
 
 _DRIVES: dict[str, dict[str, float]] = {
@@ -140,10 +147,11 @@ _SERVO_OUT = {"g_hold_left": 0.4, "g_hold_right": 0.4, "g_aim_left": 0.6, "g_aim
 _SERVO_OUT |= {"g_creep_forward": _S.centre_max_mps, "g_creep_back": _S.centre_max_mps}
 """Each servo's motor output at full scale (m/s or rad/s): the scripted gains times the scale."""
 
-_BLOCKED_TURNS = ("yaw_left", "g_aim_left", "g_aim_right", "g_hold_left", "g_hold_right")
-"""What a blocked rear sonar inhibits besides ``backward``: every turn but ``arc_out``'s."""
-_BLOCKED_MV = -28.0
-"""Sonar potential at which the blocked-turn inhibition is half on (f = 0.84: 0.15 m)."""
+_BLOCKED_TURNS = ("g_aim_left", "g_aim_right")
+"""What a blocked rear sonar inhibits besides ``backward``: the turns of ``arc_in`` and ``back_in`` (not
+``arc_out``, which ends as a pivot by the curb, nor the small heading corrections of ``centre``)."""
+_BLOCKED_MV = -40.0
+"""Sonar potential at which the blocked-turn inhibition is half on (f = 0.6: 0.25 m)."""
 
 _SET_POINT_MV = -45.0
 """Potential of a condition sensor at its set point (f = 0.5)."""
@@ -156,11 +164,11 @@ _EXC, _INH = SynapseType.EXCITATORY, SynapseType.INHIBITORY
 
 def drive_weight(fraction: float) -> float:
     """The weight of a fully active synapse (E = 0 mV) onto a motor neuron at rest (leak 1, -70 mV)
-    whose steady state is ``fraction`` of the motor's full scale: V = -70 / (1 + w), so w = 50 f /
-    (70 - 50 f)."""
-    if not 0.0 <= fraction < 1.4:
-        raise ValueError(f"fraction must be in [0, 1.4), got {fraction}")
-    return 50.0 * fraction / (70.0 - 50.0 * fraction)
+    whose steady state is ``fraction`` of the motor's full scale: V = -70 / (1 + w) = LOW + f (HIGH
+    - LOW), so w = -70 / V - 1."""
+    if not 0.0 < fraction <= 1.0:
+        raise ValueError(f"fraction must be in (0, 1], got {fraction}")
+    return -70.0 / (MOTOR_LOW_MV + fraction * (MOTOR_HIGH_MV - MOTOR_LOW_MV)) - 1.0
 
 
 def _conditions(x, y, th):
@@ -171,7 +179,7 @@ def _conditions(x, y, th):
             _S.diagonal_rad - th,
             y - _S.arc_out_y_m,
             th - _S.aligned_rad,
-            jnp.abs(x) - _S.centred_m,
+            jnp.maximum(jnp.abs(x) - _S.centred_m, jnp.abs(th) - _S.aligned_rad),
         ]
     )
 
