@@ -132,10 +132,16 @@ _MOTOR_RANGES = {
     for (m, scale), sign in zip(MOTOR_FULL_SCALE.items(), (1.0, -1.0, 1.0, -1.0))
 }
 
+PULL_UP_MPS = 0.1
+"""``pull_up``'s speed, m/s: slow (the scripted controller pulls up at its search speed), because
+on this street the spot is flagged with the rover already past the arc's start, so ``pull_up``
+only hands over to ``arc_in``, and every centimetre it still drives forward in the network's
+hand-over brings the rear closer to the next car's corner."""
+
 _DRIVES: dict[str, dict[str, float]] = {
     # primitive: motor -> the scripted output (m/s, rad/s)
     "search": {"forward": _S.search_mps},
-    "pull_up": {"forward": _S.search_mps},
+    "pull_up": {"forward": PULL_UP_MPS},
     "arc_in": {"backward": _S.arc_in_v_mps, "yaw_left": _S.arc_in_w_radps},
     "back_in": {"backward": _S.reverse_mps},
     "arc_out": {"backward": _S.arc_out_v_mps, "yaw_right": _S.arc_out_w_radps},
