@@ -1,0 +1,28 @@
+#!/usr/bin/env bash
+# The rover task's GPU work in 10-minute device calls (docs/rover.md). Usage, in one device call:
+#   source benchmarks/device_setup.sh && bash benchmarks/rover_gpu.sh train   # train, pack, evaluate
+#   source benchmarks/device_setup.sh && bash benchmarks/rover_gpu.sh more    # noise, speed, scripted
+# Everything it returns lies under $OUT (at most 8 files).
+set -uo pipefail
+SEED=${SEED:-20261219}   # the test seed (never used for tuning)
+case "${1:-}" in
+  train)
+    timeout 420 python3 -u -m wormjax run experiments/mjx_parking.toml --out runs/mjx_parking \
+      --set experiment.max_seconds=${TRAIN_S:-300} --set output.progress=false 2>&1 | grep -v warp | tail -20
+    cp runs/mjx_parking/best.npy runs/mjx_parking/summary.json runs/mjx_parking/metrics.jsonl "$OUT"/
+    tar czf "$OUT/run.tgz" runs/mjx_parking
+    timeout 150 python3 -u benchmarks/rover_controller.py --params runs/mjx_parking --scenes 200 \
+      --seed "$SEED" --simulator mjx --per-scene "$OUT/per_scene_mjx_gpu.jsonl" --out "$OUT/eval.jsonl" \
+      2>&1 | grep -v warp | tail -1 | cut -c1-400
+    ;;
+  more)
+    P=${PARAMS:-experiments/results/mjx_parking}
+    timeout 150 python3 -u benchmarks/rover_controller.py --params "$P" --scenes 200 --seed "$SEED" \
+      --simulator mjx --noise-std 0.02 --noise-draws 10 --out "$OUT/eval.jsonl" 2>&1 | grep -v warp | tail -1 | cut -c1-400
+    timeout 200 python3 -u benchmarks/mjx_closed_loop.py --robot rover --batch 4096 16384 --ticks 200 \
+      --repeats 2 --out "$OUT/speed.jsonl" 2>&1 | grep -v warp | tail -4
+    timeout 150 python3 -u benchmarks/rover_scripted.py --scenes 200 --seed 20261218 --split test \
+      --simulator mjx --out "$OUT/scripted_mjx_gpu.jsonl" 2>&1 | grep -v warp | tail -1 | cut -c1-300
+    ;;
+  *) echo "usage: rover_gpu.sh train|more" >&2; exit 2 ;;
+esac
