@@ -160,7 +160,13 @@ def test_pathways_of_the_parking_design():
     from wormjax.design import build_circuit, load_task
 
     c = build_circuit(
-        load_task(Path(__file__).parent.parent / "experiments" / "parking_trajectory.toml")
+        load_task(
+            Path(__file__).parent.parent
+            / "wormjax"
+            / "data"
+            / "designs"
+            / "parking_trajectory.toml"
+        )
     )
     paths = sensory_motor_pathways(c)
     assert len(paths) == 18

@@ -123,7 +123,9 @@ def test_errors_are_one_line_and_nonzero(tmp_path, make, args, match):
     assert match.replace("{f}", str(f)) in lines[0]
 
 
-PARKING = os.path.join(os.path.dirname(__file__), "..", "experiments", "parking_trajectory.toml")
+PARKING = os.path.join(
+    os.path.dirname(__file__), "..", "wormjax", "data", "designs", "parking_trajectory.toml"
+)
 
 
 def test_design_build_and_plots(tmp_path):

@@ -21,7 +21,7 @@ from wormjax.design import (
 )
 from wormjax.io import read_circuit_json, write_circuit_json
 
-PARKING = Path(__file__).parent.parent / "experiments" / "parking_trajectory.toml"
+PARKING = Path(__file__).parent.parent / "wormjax" / "data" / "designs" / "parking_trajectory.toml"
 
 
 def pair() -> Circuit:

@@ -36,7 +36,13 @@ def test_ncps_ncp_round_trip():
 
 def test_export_design_with_gap_junctions():
     c = build_circuit(
-        load_task(Path(__file__).parent.parent / "experiments" / "parking_trajectory.toml")
+        load_task(
+            Path(__file__).parent.parent
+            / "wormjax"
+            / "data"
+            / "designs"
+            / "parking_trajectory.toml"
+        )
     )
     with pytest.raises(ValueError, match="13 gap junction"):
         to_ncps_wiring(c)

@@ -11,7 +11,7 @@ from wormjax.io import read_bnn
 from wormjax.tasks.legacy_parking import bind_park
 from wormjax.viz import draw_circuit, plot_bifurcation, plot_traces
 
-PARKING = Path(__file__).parent.parent / "experiments" / "parking_trajectory.toml"
+PARKING = Path(__file__).parent.parent / "wormjax" / "data" / "designs" / "parking_trajectory.toml"
 PNG = b"\x89PNG\r\n\x1a\n"
 
 

@@ -13,7 +13,7 @@ A :class:`TaskDescription` names
 * the control **actions** (one motor neuron each, Rule 5): excited by the commands of positively
   correlated primitives and inhibited by those of negatively correlated ones.
 
-The same structure reads from TOML (:func:`load_task`); see ``experiments/parking_trajectory.toml``.
+The same structure reads from TOML (:func:`load_task`); see ``wormjax/data/designs/parking_trajectory.toml``.
 :func:`validate_task` checks it and raises :class:`TaskError` naming the offending entry.
 """
 
