@@ -159,11 +159,17 @@ def _cmd_evaluate(args: argparse.Namespace) -> None:
 
     if args.scenes < 1:
         raise _CliError(f"--scenes must be >= 1, got {args.scenes}")
-    _, task, x = _task_and_vector(args.config, args.params)
+    from pathlib import Path
+
+    config, task, x = _task_and_vector(args.config, args.params)
+    per_scene = Path(args.per_scene) if args.per_scene else None
+    before = per_scene.stat().st_mtime_ns if per_scene and per_scene.exists() else None
     try:
         result = task.evaluate(x, args.scenes, args.seed, _eval_options(args))
     except ValueError as exc:
         raise _CliError(str(exc)) from None
+    if per_scene and (not per_scene.exists() or per_scene.stat().st_mtime_ns == before):
+        raise _CliError(f"--per-scene: task {config.task.kind!r} writes no per-scene figures")
     if not args.json:
         for k, v in result.items():
             print(f"{k}: {v}")

@@ -109,7 +109,7 @@ class EvalOptions:
     """What ``wormjax evaluate`` / ``render`` asked for beyond scenes and seed; ``None``: the task's
     default. A task rejects (``ValueError``, listing the valid values) what it does not have.
     ``every``: ticks per animation frame (``render``); ``per_scene``: a file for one JSON line a
-    scene (``evaluate``; tasks without per-scene figures ignore it)."""
+    scene (``evaluate``; the command reports an error if the task wrote none)."""
 
     scene: str | None = None
     simulator: str | None = None
