@@ -197,7 +197,8 @@ def test_evaluate_rejects_an_unknown_simulator_in_one_line(design_npy):
 def test_run_renders_and_evaluates_the_cpu_profile(tmp_path):
     out = tmp_path / "run"
     args = ["run", str(CONFIG), "--out", str(out), "--set", "memetic.pop_size=4",
-            "--set", "memetic.local_steps=1", "--set", "task.scenes=1", "--set", "task.ticks=50",
+            "--set", "task.avoidance_scenes=0", "--set", "memetic.local_steps=1",
+            "--set", "task.scenes=1", "--set", "task.ticks=50",
             "--set", "memetic.max_rounds=1", "--set", "output.progress=false"]  # fmt: skip
     done = _cli(*args)
     assert done.returncode == 0, done.stderr[-2000:]
@@ -207,3 +208,28 @@ def test_run_renders_and_evaluates_the_cpu_profile(tmp_path):
     assert done.returncode == 0, done.stderr[-2000:]
     for name in ("episode.png", "commands.png", "episode.gif"):
         assert (out / name).stat().st_size > 0
+
+
+@pytest.mark.slow
+def test_avoidance_scenes_join_the_training_cost():
+    from wormjax.tasks.rover.task import avoidance_cost
+
+    task = RoverParkingTask.build(scenes=1, seed=0, ticks=1000, avoidance_scenes=2)
+    x = task.initial_vector()
+
+    @jax.jit
+    def parts(x):
+        park = task._episode(task.env, x, jax.tree.map(lambda a: a[0], task.scenes), 1000).state
+        ends = [
+            task._episode(env, x, jax.tree.map(lambda a: a[0], scenes), 1500).state
+            for env, scenes in zip(task._avoidance_envs, task.avoidance)
+        ]
+        return task.cost(x), episode_cost(park), ends
+
+    total, park, (removed, stays) = parts(x)
+    assert bool(stays.obstacle[0] < 100.0)  # the obstacle appeared and stayed
+    assert bool(removed.obstacle[0] > 100.0)  # ... or was taken away
+    by_hand = (park + avoidance_cost(removed, True) + avoidance_cost(stays, False)) / 3
+    assert float(total) == pytest.approx(float(by_hand), rel=1e-5)
+    with pytest.raises(ValueError, match="even"):
+        RoverParkingTask.build(scenes=1, avoidance_scenes=3)

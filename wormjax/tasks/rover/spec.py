@@ -12,7 +12,12 @@ def build(config: RoverParkingConfig, seed: int):
     """The :class:`~wormjax.tasks.rover.task.RoverParkingTask` of ``config``."""
     from wormjax.tasks.rover.task import RoverParkingTask
 
-    return RoverParkingTask.build(scenes=config.scenes, seed=seed, ticks=config.ticks)
+    return RoverParkingTask.build(
+        scenes=config.scenes,
+        seed=seed,
+        ticks=config.ticks,
+        avoidance_scenes=config.avoidance_scenes,
+    )
 
 
 SPEC = TaskSpec(

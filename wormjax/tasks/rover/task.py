@@ -35,6 +35,8 @@ from wormjax.tasks.base import EvalOptions, WholeVector, finite_cost
 from wormjax.tasks.rover import env as rv
 from wormjax.tasks.rover.controller import controller_sizes, make_rover_controller
 from wormjax.tasks.rover.episodes import (
+    AVOIDANCE_APPEAR_TICKS,
+    AVOIDANCE_REMOVE_TICKS,
     EPISODE_TICKS,
     SCENE_KINDS,
     SIMULATORS,
@@ -73,6 +75,21 @@ def episode_cost(state: rv.EnvState) -> jax.Array:
     )
 
 
+NOT_STOPPED_COST = 0.5
+"""Cost of an avoidance episode in which the rover never came to rest while the obstacle was there."""
+
+
+def avoidance_cost(state: rv.EnvState, removed: bool) -> jax.Array:
+    """The cost of one avoidance episode's final state: CONTACT_COST on contact, NOT_STOPPED_COST
+    if the rover never stopped for the obstacle, and, if the obstacle was taken away, the parking
+    :func:`episode_cost` of where it ended (without a second contact charge)."""
+    contact = state.contact.astype(jnp.float32)
+    cost = CONTACT_COST * contact + NOT_STOPPED_COST * (~state.stopped).astype(jnp.float32)
+    if removed:
+        cost = cost + episode_cost(state) - CONTACT_COST * contact
+    return cost
+
+
 def _record_tick(state, v_mv, obs, action):
     return {"pose": state.pose, "obs": obs, "action": action, "v_mv": v_mv}
 
@@ -86,20 +103,46 @@ class RoverParkingTask(WholeVector):
         env: The MJX street of the training scenes.
         scenes: The training scenes (batched :class:`~wormjax.tasks.rover.street.Scene`).
         ticks: Control ticks an episode runs.
+        avoidance: The avoidance training scenes, ``(removed, stays)``: two batched scene sets
+            (the obstacle taken away after ``AVOIDANCE_REMOVE_TICKS``, or left), or None.
     """
 
     controller: CircuitController
     env: rv.RoverEnv
     scenes: Scene
     ticks: int
+    avoidance: tuple[Scene, Scene] | None = None
 
     @classmethod
-    def build(cls, scenes: int = 8, seed: int = 0, ticks: int = EPISODE_TICKS) -> RoverParkingTask:
-        """``scenes`` training scenes from the train stream of ``seed``."""
+    def build(
+        cls, scenes: int = 8, seed: int = 0, ticks: int = EPISODE_TICKS, avoidance_scenes: int = 0
+    ) -> RoverParkingTask:
+        """``scenes`` parking and ``avoidance_scenes`` avoidance training scenes (at least 2, an
+        even number: half with the obstacle taken away) from the train stream of ``seed``."""
         if scenes < 1 or ticks < 1:
             raise ValueError(f"scenes and ticks must be >= 1, got {scenes} and {ticks}")
-        drawn = draw_scenes(scene_key(seed, "train"), scenes, TRAIN_RANGES, rv.CTRL_DT_S)
-        return cls(make_rover_controller(), rv.make_env(TRAIN_RANGES), drawn, int(ticks))
+        if avoidance_scenes < 0 or avoidance_scenes % 2:
+            raise ValueError(f"avoidance_scenes must be even and >= 0, got {avoidance_scenes}")
+        key = scene_key(seed, "train")
+        drawn = draw_scenes(key, scenes, TRAIN_RANGES, rv.CTRL_DT_S)
+        avoidance = None
+        if avoidance_scenes:
+            both = draw_scenes(
+                jax.random.fold_in(key, 1), avoidance_scenes, TRAIN_RANGES, rv.CTRL_DT_S
+            )
+            half = avoidance_scenes // 2
+            avoidance = tuple(jax.tree.map(lambda a, s=s: a[s], both)
+                              for s in (slice(0, half), slice(half, None)))  # fmt: skip
+        env = rv.make_env(TRAIN_RANGES)
+        return cls(make_rover_controller(), env, drawn, int(ticks), avoidance)
+
+    @functools.cached_property
+    def _avoidance_envs(self) -> tuple[rv.RoverEnv, rv.RoverEnv]:
+        """The MJX streets of the avoidance scenes: (obstacle taken away, obstacle stays)."""
+        return (
+            rv.make_env(TRAIN_RANGES, AVOIDANCE_APPEAR_TICKS, AVOIDANCE_REMOVE_TICKS),
+            rv.make_env(TRAIN_RANGES, AVOIDANCE_APPEAR_TICKS, -1),
+        )
 
     # ---- the optimiser's view ------------------------------------------------------------------
     @property
@@ -128,9 +171,16 @@ class RoverParkingTask(WholeVector):
         return rollout(sim, self.policy(x), rv.reset(env, scene), ticks, record=record)
 
     def cost(self, x: jax.Array) -> jax.Array:
-        """Mean :func:`episode_cost` of ``x`` over the training scenes (MJX)."""
+        """Mean cost of ``x`` over the training scenes (MJX): :func:`episode_cost` of each parking
+        scene and :func:`avoidance_cost` of each avoidance scene, every scene weighing the same."""
         final = jax.vmap(lambda s: self._episode(self.env, x, s, self.ticks).state)(self.scenes)
-        return jnp.mean(jax.vmap(episode_cost)(final))
+        costs = [jax.vmap(episode_cost)(final)]
+        if self.avoidance is not None:
+            for env, scenes, removed in zip(self._avoidance_envs, self.avoidance, (True, False)):
+                ticks = self.ticks + AVOIDANCE_REMOVE_TICKS
+                end = jax.vmap(lambda s, env=env: self._episode(env, x, s, ticks).state)(scenes)
+                costs.append(jax.vmap(lambda st, r=removed: avoidance_cost(st, r))(end))
+        return jnp.mean(jnp.concatenate(costs))
 
     def population_cost(self, population: jax.Array) -> jax.Array:
         """Costs of a population, (pop, dim) -> (pop,) (vmapped over particles and scenes)."""
