@@ -204,7 +204,7 @@ def test_run_renders_and_evaluates_the_cpu_profile(tmp_path):
     assert done.returncode == 0, done.stderr[-2000:]
     best = np.load(out / "best.npy")
     assert best.shape == (100,) and (best >= 0).all() and (best <= 2).all()
-    done = _cli("render", str(out), "--seed", "3", "--every", "100")
+    done = _cli("render", str(out), "--seed", "3", "--every", "100", "--simulator", "mujoco")
     assert done.returncode == 0, done.stderr[-2000:]
     for name in ("episode.png", "commands.png", "episode.gif"):
         assert (out / name).stat().st_size > 0

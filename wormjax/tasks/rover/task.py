@@ -266,17 +266,24 @@ class RoverParkingTask(WholeVector):
 
     def render(self, x: Any, seed: int, out_dir: Path, options: EvalOptions) -> list[Path]:
         """``episode.png``, ``commands.png`` and ``episode.gif`` of the first test scene of
-        ``seed`` in MJX."""
+        ``seed``, on MJX or the C engine (``options.simulator``)."""
         from wormjax.tasks.rover.viz import animate_episode, plot_episode
         from wormjax.viz.controller import plot_command_neurons
 
-        options.pick("simulator", self.SIMULATORS[:1])
+        simulator = options.pick("simulator", self.SIMULATORS)
         options.pick("scene", self.SCENES[:1])
         scenes = draw_scenes(scene_key(seed, "test"), 1, TEST_RANGES, rv.CTRL_DT_S)
         scene = jax.tree.map(lambda a: a[0], scenes)
-        metrics, rec = self.episode(x, scene)
+        if simulator == "mjx":
+            metrics, rec = self.episode(x, scene)
+        else:
+            x = jnp.asarray(np.asarray(x), self.dtype)
+            m, r = run_episodes(self.test_env, self.policy(x), scenes, simulator, EPISODE_TICKS,
+                                record=True)  # fmt: skip
+            metrics = {k: float(v[0]) for k, v in m.items()}
+            rec = {k: v[0] for k, v in r.items()} | {"v_mv": r["policy"][0]}
         title = (
-            f"test scene of seed {seed}: {metrics['position_error_m']:.3f} m, "
+            f"test scene of seed {seed} ({simulator}): {metrics['position_error_m']:.3f} m, "
             f"{metrics['heading_error_deg']:.1f} deg, parked {bool(metrics['parked'])}"
         )
         out_dir = Path(out_dir)
