@@ -202,3 +202,25 @@ def test_bad_toml_names_the_key(tmp_path):
     with pytest.raises(TaskError, match="no such task file"):
         load_task(tmp_path / "missing.toml")
     assert task_from_dict({"name": "y", "primitives": ["a"]}).primitives == ("a",)
+
+
+def test_latched_sequence_builds_latches_ended_by_successors():
+    from wormjax.design import latched_sequence
+
+    c = Circuit(name="seq")
+    for n in ("t_a", "t_b", "t_c"):
+        c = c.add_neuron(n, Role.INTER)
+    for n in ("a", "b", "c"):
+        c = c.add_neuron(n, Role.COMMAND)
+    c = latched_sequence(c, ("a", "b", "c"), ("t_a", "t_b", "t_c"), w_back=3.0)
+    exc, inh = SynapseType.EXCITATORY, SynapseType.INHIBITORY
+    # 2 x 2 sequencing + 3 self + 1 late-ends-early + 3 triggers
+    assert c.n_synapses == 11
+    assert c.synapses[c.find_synapse("b", "a", inh)].w == 3.0
+    assert c.synapses[c.find_synapse("c", "a", inh)].w == 2.0  # a later one ends an early one
+    assert c.find_synapse("c", "b", inh) is not None and c.find_synapse("a", "a", exc) is not None
+    assert c.synapses[c.find_synapse("t_a", "a", exc)].w == 0.6
+    assert c.synapses[c.find_synapse("t_c", "c", exc)].w == 0.3
+    assert all(s.rule in (1, 2) and s.origin for s in c.synapses)
+    with pytest.raises(ValueError, match="3 primitives but 2 triggers"):
+        latched_sequence(c, ("a", "b", "c"), ("t_a", "t_b"))

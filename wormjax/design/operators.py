@@ -35,6 +35,7 @@ __all__ = [
     "conservation",
     "selection",
     "self_conservation",
+    "latched_sequence",
     "apply_operator",
 ]
 
@@ -100,6 +101,53 @@ def self_conservation(
 ) -> Circuit:
     """X excites itself: with a strong weight the neuron has two stable states (memory)."""
     return _add(circuit, x, x, SynapseType.EXCITATORY, w, "self_conservation", rule, reason)
+
+
+def latched_sequence(
+    circuit: Circuit,
+    primitives,
+    triggers,
+    *,
+    w_next: float = 0.3,
+    w_back: float = 2.0,
+    w_self: float = 2.0,
+    w_end: float = 2.0,
+    w_first_trigger: float = 0.6,
+    w_trigger: float = 0.3,
+) -> Circuit:
+    """Command neurons ``primitives`` in sequence, each a latch started by its trigger (rules 1
+    and 2), from the operators above:
+
+    * each primitive excites its successor (``w_next``), which inhibits it (``w_back``):
+      :func:`sequencing`;
+    * each persists (:func:`self_conservation`, ``w_self``: with the default leak, stable at -70
+      mV and near -23 mV) until its successor starts;
+    * every later primitive inhibits those two or more steps before it (``w_end``), so a trigger
+      that stays on cannot restart an early one;
+    * trigger ``triggers[i]`` excites ``primitives[i]``: the first alone starts it
+      (``w_first_trigger``), a later one only with its predecessor active (``w_trigger``).
+
+    The synapses come in that order (what a trainable vector's layout follows).
+    """
+    primitives, triggers = tuple(primitives), tuple(triggers)
+    if len(primitives) != len(triggers):
+        raise ValueError(f"{len(primitives)} primitives but {len(triggers)} triggers")
+    c = circuit
+    for first, second in zip(primitives, primitives[1:]):
+        c = sequencing(
+            c, first, second, w_next, w_back, rule=1, reason=f"{first!r} runs before {second!r}"
+        )
+    for p in primitives:
+        c = self_conservation(
+            c, p, w_self, rule=1, reason=f"{p!r} persists until its successor starts"
+        )
+    for i, early in enumerate(primitives):
+        for late in primitives[i + 2 :]:
+            c = inhibition(c, late, early, w_end, rule=1, reason=f"{late!r} ends {early!r}")
+    for t, p in zip(triggers, primitives):
+        w = w_first_trigger if p == primitives[0] else w_trigger
+        c = excitation(c, t, p, w, rule=2, reason=f"trigger {t!r} starts {p!r}")
+    return c
 
 
 OPERATORS: dict[str, Callable[..., Circuit]] = {

@@ -40,7 +40,7 @@ import numpy as np
 
 from wormjax.circuit.circuit import Circuit, Role, SynapseType
 from wormjax.controllers.base import CircuitController, build_controller
-from wormjax.design import coupling, excitation, inhibition, self_conservation, sequencing
+from wormjax.design import coupling, excitation, inhibition, latched_sequence
 from wormjax.dynamics.ltc import Solver
 from wormjax.tasks.arm.observations import (
     AT_GRASPED,
@@ -168,23 +168,10 @@ def arm_circuit(coupling_seed: int = 0, dense_weight: float = 0.05) -> Circuit:
     for m in MOTORS:
         c = c.add_neuron(m, Role.MOTOR, rule=5, origin=f"motor {m}")
 
-    # Rule 1: the primitives in sequence, each a latch ended by its successor; a later primitive
-    # also ends every earlier one (the start trigger stays on)
-    for first, second in zip(PRIMITIVES, PRIMITIVES[1:]):
-        c = sequencing(
-            c, first, second, 0.3, 3.0, rule=1, reason=f"{first!r} runs before {second!r}"
-        )
-    for p in PRIMITIVES:
-        c = self_conservation(
-            c, p, 2.0, rule=1, reason=f"{p!r} persists until its successor starts"
-        )
-    for i, early in enumerate(PRIMITIVES):
-        for late in PRIMITIVES[i + 2 :]:
-            c = inhibition(c, late, early, 3.0, rule=1, reason=f"{late!r} ends {early!r}")
-    # Rule 2: each trigger starts its primitive (with its predecessor); fully connected triggers
-    for t, p in zip(TRIGGERS, PRIMITIVES):
-        w = 0.6 if p == PRIMITIVES[0] else 0.3
-        c = excitation(c, t, p, w, rule=2, reason=f"trigger {t!r} starts {p!r}")
+    # Rules 1 and 2: the primitives in sequence, each a latch ended by its successor (a later one
+    # also ends every earlier one: the start trigger stays on), each started by its trigger
+    c = latched_sequence(c, PRIMITIVES, TRIGGERS, w_back=3.0, w_end=3.0)
+    # Rule 2: fully connected triggers
     for t in TRIGGERS:
         for u in TRIGGERS:
             if t != u:

@@ -47,7 +47,7 @@ import jax.numpy as jnp
 from wormjax.circuit.circuit import Circuit, Role, SynapseType
 from wormjax.circuit.compiled import count_trainable, trainable_mask
 from wormjax.controllers.base import CircuitController, build_controller
-from wormjax.design import coupling, excitation, inhibition, self_conservation, sequencing
+from wormjax.design import coupling, excitation, inhibition, latched_sequence
 from wormjax.dynamics.ltc import Solver
 from wormjax.tasks.rover.env import CTRL_DT_S, obs_index
 from wormjax.tasks.rover.scripted import SCRIPT
@@ -224,25 +224,10 @@ def _fixed(c: Circuit, start: int) -> Circuit:
 
 def _trajectory(c: Circuit) -> Circuit:
     """The parking-trajectory circuit's synapses (rules 1-5; module docstring)."""
-    # Rule 1: the primitives in sequence, each a latch (self-excitation 2: stable at -70 and at
-    # -23 mV) that turns on only when its predecessor and its trigger are both active and is
-    # ended by its successor; a later primitive ends every earlier one too.
-    for first, second in zip(PRIMITIVES, PRIMITIVES[1:]):
-        c = sequencing(
-            c, first, second, 0.3, 2.0, rule=1, reason=f"{first!r} runs before {second!r}"
-        )
-    for p in PRIMITIVES:
-        c = self_conservation(
-            c, p, 2.0, rule=1, reason=f"{p!r} persists until its successor starts"
-        )
-    for i, early in enumerate(PRIMITIVES):
-        for late in PRIMITIVES[i + 2 :]:
-            c = inhibition(c, late, early, 2.0, rule=1, reason=f"{late!r} ends {early!r}")
-    # Rule 2: each trigger starts its primitive (the first alone, the others with their
-    # predecessor)
-    for t, p in zip(TRIGGERS, PRIMITIVES):
-        w = 0.6 if p == PRIMITIVES[0] else 0.3
-        c = excitation(c, t, p, w, rule=2, reason=f"trigger {t!r} starts {p!r}")
+    # Rules 1 and 2: the primitives in sequence, each a latch (self-excitation 2: stable at -70 and
+    # at -23 mV) that turns on only when its predecessor and its trigger are both active and is
+    # ended by its successor; a later primitive ends every earlier one too
+    c = latched_sequence(c, PRIMITIVES, TRIGGERS)
     # Rule 3: each trigger conditioned on its parameter neuron (-20 mV): a waiting trigger sits at
     # -37 mV (active) unless its sensor inhibits it; t_found is driven by the flag
     for t in TRIGGERS:
