@@ -11,13 +11,13 @@ on its own scenes' slice: scene i gets draw i mod draws). Appends one JSON line 
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 import time
 from pathlib import Path
 
 import jax
 import numpy as np
+from records import append_record, non_negative_float, positive_int
 
 from wormjax.tasks.base import load_params_vector
 from wormjax.tasks.evaluation import run_record
@@ -35,20 +35,6 @@ from wormjax.tasks.rover.task import RoverParkingTask, write_per_scene
 OUT = Path(__file__).resolve().parents[1] / "experiments" / "results" / "mjx_parking" / "eval.jsonl"
 
 
-def _positive(text: str) -> int:
-    value = int(text)
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"must be an integer >= 1, got {text}")
-    return value
-
-
-def _non_negative_float(text: str) -> float:
-    value = float(text)
-    if not value >= 0.0:
-        raise argparse.ArgumentTypeError(f"must be a number >= 0, got {text}")
-    return value
-
-
 def main(argv=None) -> dict:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument(
@@ -56,13 +42,13 @@ def main(argv=None) -> dict:
         required=True,
         help="a results folder with best.npy, a .npy, or 'design' (the design's own weights)",
     )
-    p.add_argument("--scenes", type=_positive, default=200)
+    p.add_argument("--scenes", type=positive_int, default=200)
     p.add_argument("--seed", type=int, required=True, help="scene seed (test: never a dev seed)")
     p.add_argument("--split", choices=("train", "test"), default="test")
     p.add_argument("--simulator", choices=SIMULATORS, default="mjx")
     p.add_argument("--scene", choices=SCENE_KINDS, default="parking")
-    p.add_argument("--noise-std", type=_non_negative_float, default=0.0)
-    p.add_argument("--noise-draws", type=_positive, default=10)
+    p.add_argument("--noise-std", type=non_negative_float, default=0.0)
+    p.add_argument("--noise-draws", type=positive_int, default=10)
     p.add_argument("--noise-seed", type=int, default=0)
     p.add_argument("--per-scene", help="write one JSON line a scene")
     p.add_argument("--out", default=str(OUT))
@@ -113,12 +99,7 @@ def main(argv=None) -> dict:
         command="python benchmarks/rover_controller.py " + " ".join(argv or sys.argv[1:]),
         **run_record(),
     )
-    line = json.dumps(result, separators=(",", ":"))
-    print(line)
-    out = Path(args.out)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    with out.open("a") as f:
-        f.write(line + "\n")
+    print(append_record(args.out, result))
     return result
 
 

@@ -14,6 +14,7 @@ from pathlib import Path
 
 import jax
 import numpy as np
+from records import non_negative_int, positive_int
 
 from wormjax.tasks.evaluation import run_record
 from wormjax.tasks.rover import env as rv
@@ -33,31 +34,19 @@ from wormjax.tasks.rover.street import TEST_RANGES, TRAIN_RANGES, draw_scenes, s
 OUT = Path(__file__).resolve().parents[1] / "experiments" / "results" / "rover_scripted"
 
 
-def _positive(text: str) -> int:
-    value = int(text)
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"must be an integer >= 1, got {text}")
-    return value
-
-
-def _non_negative(text: str) -> int:
-    value = int(text)
-    if value < 0:
-        raise argparse.ArgumentTypeError(f"must be an integer >= 0, got {text}")
-    return value
-
-
 def main(argv=None) -> dict:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    p.add_argument("--scenes", type=_positive, default=200)
+    p.add_argument("--scenes", type=positive_int, default=200)
     p.add_argument("--seed", type=int, default=20261217)
     p.add_argument("--split", choices=("train", "test"), default="test")
     p.add_argument("--simulator", choices=SIMULATORS, default="mujoco")
     p.add_argument("--scene", choices=SCENE_KINDS, default="parking")
     p.add_argument(
-        "--ticks", type=_positive, default=None, help="default: the scene kind's episode length"
+        "--ticks", type=positive_int, default=None, help="default: the scene kind's episode length"
     )
-    p.add_argument("--chunk", type=_non_negative, default=0, help="scenes a batch (0: all at once)")
+    p.add_argument(
+        "--chunk", type=non_negative_int, default=0, help="scenes a batch (0: all at once)"
+    )
     p.add_argument(
         "--out", default=str(OUT / "results.jsonl"), help='JSONL to append to ("": none)'
     )

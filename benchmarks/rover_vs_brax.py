@@ -14,7 +14,6 @@ each run is one call. The memetic figure at the same budget is the training run'
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 import time
 from pathlib import Path
@@ -22,6 +21,7 @@ from pathlib import Path
 import jax
 import jax.numpy as jnp
 import numpy as np
+from records import append_record, positive_int
 
 from wormjax.controllers.brax_policy import (
     ars_circuit_factory,
@@ -37,13 +37,6 @@ from wormjax.tasks.rover.street import TEST_RANGES, draw_scenes, scene_key
 from wormjax.tasks.rover.task import RoverParkingTask
 
 OUT = Path(__file__).resolve().parents[1] / "experiments" / "results" / "rover_vs_brax"
-
-
-def _positive(text: str) -> int:
-    value = int(text)
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"must be an integer >= 1, got {text}")
-    return value
 
 
 def train(args, task: RoverParkingTask):
@@ -95,11 +88,11 @@ def main(argv=None) -> dict:
     p.add_argument("--agent", choices=("es", "ars"), required=True)
     p.add_argument("--policy", choices=("mlp", "circuit"), default="circuit")
     p.add_argument("--init", choices=("design", "random"), default="design")
-    p.add_argument("--env-steps", type=_positive, required=True)
-    p.add_argument("--population", type=_positive, default=128, help="ES population / ARS dirs")
-    p.add_argument("--ticks", type=_positive, default=EPISODE_TICKS, help="episode length")
+    p.add_argument("--env-steps", type=positive_int, required=True)
+    p.add_argument("--population", type=positive_int, default=128, help="ES population / ARS dirs")
+    p.add_argument("--ticks", type=positive_int, default=EPISODE_TICKS, help="episode length")
     p.add_argument("--seed", type=int, default=0)
-    p.add_argument("--eval-scenes", type=_positive, default=50)
+    p.add_argument("--eval-scenes", type=positive_int, default=50)
     p.add_argument("--eval-seed", type=int, required=True)
     p.add_argument("--out", default=str(OUT / "results.jsonl"))
     args = p.parse_args(argv)
@@ -125,12 +118,7 @@ def main(argv=None) -> dict:
         "command": "python benchmarks/rover_vs_brax.py " + " ".join(argv or sys.argv[1:]),
         **run_record(),
     }
-    line = json.dumps(result, separators=(",", ":"))
-    print(line[:2000])
-    out = Path(args.out)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    with out.open("a") as f:
-        f.write(line + "\n")
+    print(append_record(args.out, result)[:2000])
     return result
 
 
