@@ -17,6 +17,10 @@ import numpy as np  # noqa: E402
 import pytest  # noqa: E402
 
 ORACLE = Path(__file__).parent / "data" / "oracle"
+PARKING_DESIGN = (
+    Path(__file__).parent.parent / "wormjax" / "data" / "designs" / "parking_trajectory.toml"
+)
+"""The paper's parking-trajectory circuit as a task description (the five rules' worked example)."""
 
 
 def load_oracle(name: str) -> tuple[list[str], np.ndarray]:

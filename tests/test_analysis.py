@@ -8,6 +8,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 import pytest
+from conftest import PARKING_DESIGN
 
 from wormjax.analysis.fixed_points import (
     NeuronConstants,
@@ -155,19 +156,9 @@ def test_cli_bifurcation_json_prints_only_json():
 
 
 def test_pathways_of_the_parking_design():
-    from pathlib import Path
-
     from wormjax.design import build_circuit, load_task
 
-    c = build_circuit(
-        load_task(
-            Path(__file__).parent.parent
-            / "wormjax"
-            / "data"
-            / "designs"
-            / "parking_trajectory.toml"
-        )
-    )
+    c = build_circuit(load_task(PARKING_DESIGN))
     paths = sensory_motor_pathways(c)
     assert len(paths) == 18
     assert {str(p) for p in paths} >= {

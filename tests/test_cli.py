@@ -7,7 +7,7 @@ import tempfile
 
 import numpy as np
 import pytest
-from conftest import load_oracle
+from conftest import PARKING_DESIGN, load_oracle
 
 
 def wormjax(*args, cwd=None):
@@ -123,9 +123,7 @@ def test_errors_are_one_line_and_nonzero(tmp_path, make, args, match):
     assert match.replace("{f}", str(f)) in lines[0]
 
 
-PARKING = os.path.join(
-    os.path.dirname(__file__), "..", "wormjax", "data", "designs", "parking_trajectory.toml"
-)
+PARKING = str(PARKING_DESIGN)
 
 
 def test_design_build_and_plots(tmp_path):

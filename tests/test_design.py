@@ -1,8 +1,8 @@
 import dataclasses
 import textwrap
-from pathlib import Path
 
 import pytest
+from conftest import PARKING_DESIGN
 
 from wormjax.circuit import Circuit, Role, SynapseType, compile_circuit
 from wormjax.design import (
@@ -21,7 +21,7 @@ from wormjax.design import (
 )
 from wormjax.io import read_circuit_json, write_circuit_json
 
-PARKING = Path(__file__).parent.parent / "wormjax" / "data" / "designs" / "parking_trajectory.toml"
+PARKING = PARKING_DESIGN
 
 
 def pair() -> Circuit:

@@ -1,7 +1,6 @@
-from pathlib import Path
-
 import numpy as np
 import pytest
+from conftest import PARKING_DESIGN
 
 from wormjax.circuit import Role
 from wormjax.design import build_circuit, load_task
@@ -35,15 +34,7 @@ def test_ncps_ncp_round_trip():
 
 
 def test_export_design_with_gap_junctions():
-    c = build_circuit(
-        load_task(
-            Path(__file__).parent.parent
-            / "wormjax"
-            / "data"
-            / "designs"
-            / "parking_trajectory.toml"
-        )
-    )
+    c = build_circuit(load_task(PARKING_DESIGN))
     with pytest.raises(ValueError, match="13 gap junction"):
         to_ncps_wiring(c)
     e = to_ncps_wiring(c, gap_junctions="excitatory")

@@ -1,7 +1,6 @@
-from pathlib import Path
-
 import numpy as np
 import pytest
+from conftest import PARKING_DESIGN
 
 from wormjax.circuit import compile_circuit
 from wormjax.data import authors_file
@@ -11,7 +10,7 @@ from wormjax.io import read_bnn
 from wormjax.tasks.legacy_parking import bind_park
 from wormjax.viz import draw_circuit, plot_bifurcation, plot_traces
 
-PARKING = Path(__file__).parent.parent / "wormjax" / "data" / "designs" / "parking_trajectory.toml"
+PARKING = PARKING_DESIGN
 PNG = b"\x89PNG\r\n\x1a\n"
 
 
