@@ -118,3 +118,14 @@ def test_params_to_circuit_writes_back():
     _, p3 = compile_circuit(c2)
     for a, b in zip(jax.tree_util.tree_leaves(p2), jax.tree_util.tree_leaves(p3)):
         np.testing.assert_allclose(a, b)
+
+
+def test_shape_synapse_sets_one_sigmoid_and_names_a_missing_synapse():
+    c = Circuit(name="two").add_neuron("a").add_neuron("b")
+    c = c.add_synapse("a", "b", SynapseType.EXCITATORY, 1.0)
+    c = c.add_synapse("b", "a", SynapseType.INHIBITORY, 1.0)
+    shaped = c.shape_synapse("a", "b", SynapseType.EXCITATORY, -30.0, 0.2)
+    assert (shaped.synapses[0].mu_mv, shaped.synapses[0].sigma_per_mv) == (-30.0, 0.2)
+    assert shaped.synapses[1] == c.synapses[1]
+    with pytest.raises(KeyError, match="No inhibitory synapse a->b in 'two'"):
+        c.shape_synapse("a", "b", SynapseType.INHIBITORY, -30.0, 0.2)

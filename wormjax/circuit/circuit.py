@@ -356,6 +356,21 @@ class Circuit:
         synapses[position] = dataclasses.replace(synapses[position], **changes)
         return dataclasses.replace(self, synapses=tuple(synapses))
 
+    def shape_synapse(
+        self, pre: str | int, post: str | int, kind: SynapseType | str, mu_mv: float,
+        sigma_per_mv: float,
+    ) -> Circuit:  # fmt: skip
+        """A copy where the chemical synapse (pre, post, kind) has threshold ``mu_mv`` (mV) and
+        steepness ``sigma_per_mv`` (per mV).
+
+        Raises:
+            KeyError: There is no such synapse (naming it and the circuit).
+        """
+        k = self.find_synapse(pre, post, kind)
+        if k is None:
+            raise KeyError(f"No {SynapseType(kind).value} synapse {pre}->{post} in {self.name!r}.")
+        return self.replace_synapse(k, mu_mv=mu_mv, sigma_per_mv=sigma_per_mv)
+
     def with_synapses(self, synapses: Iterable[Synapse]) -> Circuit:
         return dataclasses.replace(self, synapses=tuple(synapses))
 

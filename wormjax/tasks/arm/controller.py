@@ -120,11 +120,6 @@ def arm_sensors(obs: jnp.ndarray) -> jnp.ndarray:
     )
 
 
-def _shape(c: Circuit, pre: str, post: str, kind: SynapseType, mu_mv: float, sigma: float):
-    """Set the activation threshold (mV) and steepness (per mV) of one chemical synapse."""
-    return c.replace_synapse(c.find_synapse(pre, post, kind), mu_mv=mu_mv, sigma_per_mv=sigma)
-
-
 AT_TOLERANCE_M = 0.012
 """Position error below which a grip counts as at A (B): the trigger's inhibitory threshold, m."""
 DESCEND_TOLERANCE_M = 0.015
@@ -189,10 +184,10 @@ def arm_circuit(coupling_seed: int = 0, dense_weight: float = 0.05) -> Circuit:
             c = inhibition(
                 c, name, trigger, 3.0, rule=4, reason=f"an error to {target.upper()} keeps it off"
             )
-            c = _shape(c, name, trigger, inh, at_mv, 1.0)
+            c = c.shape_synapse(name, trigger, inh, at_mv, 1.0)
     c = coupling(c, "grasped", "t_grasped", 3.0, rule=4, reason="the fingers hold the cube")
     c = excitation(c, "b_z-", "t_lifted", 3.0, rule=4, reason="the grip is high above the table")
-    c = _shape(c, "b_z-", "t_lifted", exc, _error_mv(0.056), 1.0)
+    c = c.shape_synapse("b_z-", "t_lifted", exc, _error_mv(0.056), 1.0)
     c = coupling(c, "grasped", "t_lifted", 0.1, rule=4, reason="lifted means lifted with the cube")
     rng = np.random.default_rng(coupling_seed)
     for name in _ERRORS:
@@ -216,11 +211,11 @@ def arm_circuit(coupling_seed: int = 0, dense_weight: float = 0.05) -> Circuit:
             for sign in ("+", "-"):
                 gate, sensor = f"g_{target}_{k}{sign}", f"{target}_{k}{sign}"
                 c = excitation(c, sensor, gate, 2.0, rule=5, reason=f"{sensor!r} drives its gate")
-                c = _shape(c, sensor, gate, exc, _error_mv(0.02), 0.2)
+                c = c.shape_synapse(sensor, gate, exc, _error_mv(0.02), 0.2)
                 c = excitation(
                     c, gate, f"{k}{sign}", 3.0, rule=5, reason=f"servo toward {target.upper()}"
                 )
-                c = _shape(c, gate, f"{k}{sign}", exc, -40.0, 0.25)
+                c = c.shape_synapse(gate, f"{k}{sign}", exc, -40.0, 0.25)
                 for p in PRIMITIVES:
                     if p not in active:
                         c = inhibition(
@@ -236,7 +231,7 @@ def arm_circuit(coupling_seed: int = 0, dense_weight: float = 0.05) -> Circuit:
             c = inhibition(
                 c, name, gate, 3.0, rule=5, reason=f"no descent while not above {target.upper()}"
             )
-            c = _shape(c, name, gate, inh, descend_mv, 1.0)
+            c = c.shape_synapse(name, gate, inh, descend_mv, 1.0)
     for p in PRIMITIVES:
         for m in MOTORS:
             w = 1.0 if m in _DESIGNED_MOTORS[p] else dense_weight

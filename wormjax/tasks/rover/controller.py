@@ -209,11 +209,6 @@ def rover_sensors(obs: jax.Array) -> jax.Array:
     return jnp.concatenate([obs[_FOUND][None], cond, servo, sonar]).astype(obs.dtype)
 
 
-def _shape(c: Circuit, pre: str, post: str, kind: SynapseType, mu_mv: float, sigma: float):
-    """Set the threshold (mV) and steepness (per mV) of one chemical synapse."""
-    return c.replace_synapse(c.find_synapse(pre, post, kind), mu_mv=mu_mv, sigma_per_mv=sigma)
-
-
 def _fixed(c: Circuit, start: int) -> Circuit:
     """Synapses from position ``start`` on are fixed (not trainable)."""
     return c.with_synapses(
@@ -237,7 +232,7 @@ def _trajectory(c: Circuit) -> Circuit:
     c = excitation(c, "spot_found", "t_found", 2.0, rule=4, reason="the locator flagged a spot")
     for t, (sensor, _, meaning) in CONDITIONS.items():
         c = inhibition(c, sensor, t, 2.0, rule=4, reason=f"{t!r} waits while {meaning}")
-        c = _shape(c, sensor, t, _INH, _CONDITION_MU_MV, 0.5)
+        c = c.shape_synapse(sensor, t, _INH, _CONDITION_MU_MV, 0.5)
     # Rule 5: the motor layer: each command's designed outputs, and the servos
     for p in PRIMITIVES:
         for m, out in _DRIVES[p].items():
@@ -251,10 +246,10 @@ def _trajectory(c: Circuit) -> Circuit:
                 c = inhibition(c, p, m, w, rule=5, reason=f"{p!r} holds {m!r} at rest")
     for g, (sensor, motor, _, serves) in SERVOS.items():
         c = excitation(c, sensor, g, 1.0, rule=5, reason=f"{sensor!r} drives its servo")
-        c = _shape(c, sensor, g, _EXC, -45.0, 0.1)
+        c = c.shape_synapse(sensor, g, _EXC, -45.0, 0.1)
         w = drive_weight(_SERVO_OUT[g] / MOTOR_FULL_SCALE[motor])
         c = excitation(c, g, motor, w, rule=5, reason=f"servo {g!r} acts through {motor!r}")
-        c = _shape(c, g, motor, _EXC, -40.0, 0.2)
+        c = c.shape_synapse(g, motor, _EXC, -40.0, 0.2)
         for p in PRIMITIVES:
             if p not in serves:
                 c = inhibition(c, p, g, 2.0, rule=5, reason=f"{p!r} does not use {g!r}")
@@ -304,13 +299,13 @@ def rover_circuit() -> Circuit:
             rule=5,
             reason="an obstacle close behind slows and stops reversing",
         )
-        c = _shape(c, f"sonar_{side}", "backward", _INH, -30.0, 0.25)
+        c = c.shape_synapse(f"sonar_{side}", "backward", _INH, -30.0, 0.25)
         # blocked behind, the turn stops too (but not arc_out's: it ends as a pivot by the curb)
         for post in _BLOCKED_TURNS:
             c = inhibition(
                 c, f"sonar_{side}", post, 2.0, rule=5, reason="blocked behind, the turn stops"
             )
-            c = _shape(c, f"sonar_{side}", post, _INH, _BLOCKED_MV, 0.3)
+            c = c.shape_synapse(f"sonar_{side}", post, _INH, _BLOCKED_MV, 0.3)
     return _fixed(c, fixed_from)
 
 
