@@ -8,7 +8,7 @@ import mujoco
 import numpy as np
 import pytest
 
-from wormjax.tasks.arm import env as arm
+from wormjax.tasks.arm import grip_env as arm
 from wormjax.tasks.arm import kinematics
 
 

@@ -1,11 +1,11 @@
 """The MJX pick-and-place arm behind Brax's environment interface (``brax.envs.base.Env``), so Brax's
 wrappers and training agents (ES, ARS, PPO) run on it unchanged.
 
-``State.pipeline_state`` is the whole :class:`wormjax.tasks.arm.env.ArmState`. Actions are in [-1, 1]
+``State.pipeline_state`` is the whole :class:`wormjax.tasks.arm.grip_env.ArmState`. Actions are in [-1, 1]
 (what Brax's policies emit), scaled to the speed limits of the config's action mode. The reward
 of a step is minus the increase of the cost, so an episode's return is minus the cost
-:mod:`wormjax.tasks.arm.env` scores (:class:`wormjax.envs.brax_env.FunctionalBraxEnv`); episodes end by
-Brax's ``EpisodeWrapper`` (``episode_length``, e.g. :func:`wormjax.tasks.arm.env.episode_ticks`).
+:mod:`wormjax.tasks.arm.grip_env` scores (:class:`wormjax.envs.brax_env.FunctionalBraxEnv`); episodes end by
+Brax's ``EpisodeWrapper`` (``episode_length``, e.g. :func:`wormjax.tasks.arm.grip_env.episode_ticks`).
 """
 
 from __future__ import annotations
@@ -16,7 +16,7 @@ import jax.numpy as jnp
 
 from wormjax.envs.brax_env import FunctionalBraxEnv
 from wormjax.rollout import Simulator
-from wormjax.tasks.arm.env import (
+from wormjax.tasks.arm.grip_env import (
     ACTION_SIZES,
     OBS_SIZE,
     ArmConfig,

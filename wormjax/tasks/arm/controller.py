@@ -110,7 +110,7 @@ _SERVO_TARGET = {"a": ("reach_a", "grasp"), "b": ("carry", "release")}
 
 def arm_sensors(obs: jnp.ndarray) -> jnp.ndarray:
     """The 14 sensor values (:data:`SENSORS` order) from the arm's observations
-    (:data:`wormjax.tasks.arm.env.OBS_NAMES`): positive and negative parts of A - grip and B - grip (m),
+    (:data:`wormjax.tasks.arm.grip_env.OBS_NAMES`): positive and negative parts of A - grip and B - grip (m),
     the grasp flag, the gripper opening (m)."""
     grip = obs[AT_GRIP]
     errors = jnp.concatenate([obs[AT_PLACE_A] - grip, obs[AT_PLACE_B] - grip])

@@ -1,116 +1,150 @@
-"""Pick-and-place with the 7-joint arm in MJX (issue 6, paper Sec. VIII): pure ``reset``/``step``.
+"""Pick-and-place with the 7-joint arm (issue 19, paper Sec. VIII): the joint-space environment, on
+MJX or MuJoCo's C engine, as pure functions over an explicit state.
 
-The model is ``robots/cyton_arm/arm.xml`` (a Cyton Epsilon 300-like arm, a two-finger gripper, a 3 cm
-cube on the table plane). A scene draws the cube's start A and the place B uniformly from
-``ArmConfig.a_box`` / ``b_box`` (x, y ranges, m). One control tick is ``ctrl_dt_s``.
+The model is ``robots/cyton_arm/arm.xml`` (a Cyton Epsilon 300-like arm, a two-finger gripper with
+pad spheres, a 3 cm cube on the table plane; its header has the contact and solver settings). A
+scene (:class:`~wormjax.tasks.arm.scenes.ArmScene`) places the cube at A with its yaw, names the
+place B, and sets the cube's mass, the contacts' friction and the sensors' biases.
 
-Actions (``ArmConfig.action_mode``), integrated into the position actuators' targets (kept within
-the actuators' ranges), as a servo arm is driven:
+Actions (8,): velocity commands of the 7 joints (rad/s) and of the gripper (m/s of each finger's
+travel), clipped to ``max_joint_speed_radps`` / ``max_gripper_speed_mps`` and integrated into the
+position actuators' targets (kept within their ranges), as a servo arm is driven. There is no
+inverse kinematics here: the controller commands the joints.
 
-* ``"joint"``: 8 velocity commands, the 7 joints (rad/s) and the gripper (m/s of each finger's
-  opening), clipped to ``max_joint_speed_radps`` / ``max_gripper_speed_mps``;
-* ``"grip"``: 4 commands, the grip point's velocity (x, y, z m/s, clipped to
-  ``max_grip_speed_mps``) and the gripper's; the environment integrates the grip point's target
-  (kept in ``workspace_box``) and sets the joint targets from the closed-form inverse kinematics
-  :func:`~wormjax.tasks.arm.kinematics.grip_ik` (the hand pointing down): resolved-rate control,
-  the interface of the circuit.
+Observations (:data:`OBS_NAMES`, by name through :func:`obs_index`): the 7 joint angles (rad) and
+the finger travel (m) from the joint sensors; the cube's centre (m) and yaw (rad, folded into
+[-45, 45) degrees: a cube looks the same turned by 90 degrees) as a camera over the table gives
+them, and the place B (x, y, m) as a table marker gives it, each with the scene's bias and Gaussian
+noise a tick; ``grasped`` (1 when both fingers touch the cube: a pad of each, the contact sensors); the time since
+reset (s). The true grip point and cube are kept in the state for the cost and the verdict only.
 
-Observations (``OBS_SIZE`` = 22, :data:`OBS_NAMES`): the 7 joint angles (rad), the gripper opening
-(m per finger), the grip point (between the finger tips, m), the cube's centre (m), A and B (m), the
-grasp flag (1 when both fingers touch the cube) and the time since reset (s).
+The same task code runs on both simulators (:mod:`wormjax.envs.mujoco_engine`): :func:`start_state`,
+:func:`control` and :func:`advance` see the physics as a :class:`~wormjax.envs.mujoco_engine.Physics`
+(qpos, qvel, sensordata, time); MJX steps it in :func:`step`, the C engine in
+:func:`host_simulator`'s rollout.
 
-Reference and cost (:mod:`wormjax.tasks.arm.kinematics`, pure JAX): the scripted manoeuvre is a
-timeline of grip-point waypoints (above A, at A, close, lift, above B, at B, open, lift:
-:data:`~wormjax.tasks.arm.kinematics.TIMELINE`), its joint targets from the closed-form inverse
-kinematics. The cost adds, every ``reference_stride`` ticks, the squared distance (m^2) of the grip
-point to the reference path and of the cube to where the reference carries it
-(:func:`~wormjax.tasks.arm.kinematics.trajectory_cost_term`). Success (:func:`episode_metrics`): at
-the end the cube rests within ``success_radius_m`` of B on the table and the gripper has let go.
-
-:func:`scripted_action` drives the timeline in the config's action mode: an open-loop controller of
-the scene (it knows A and B), used as the reference and in the tests.
+Reference and cost (:mod:`wormjax.tasks.arm.kinematics`): the scripted manoeuvre is a timeline of
+grip-point waypoints (above A, at A, close, lift, above B, at B, open, lift); the cost adds, every
+``reference_stride`` ticks, the squared distance (m^2) of the true grip point to the reference path
+and of the cube to where the reference carries it. Success (:func:`episode_metrics`): at the end
+the cube rests within ``success_radius_m`` of B on the table and the gripper has let go.
+:func:`scripted_action` drives the timeline through offline inverse kinematics (it knows the true
+scene): the reference, and the check that the physics can do the task.
 """
 
 from __future__ import annotations
 
 import dataclasses
+import functools
 from dataclasses import dataclass
 
 import jax
 import jax.numpy as jnp
 import mujoco
+import numpy as np
 from mujoco import mjx
 
 from wormjax.envs.mjcf import robots_dir
+from wormjax.envs.mujoco_engine import HostSimulator, Physics, physics_of
+from wormjax.envs.observations import name_index
 from wormjax.tasks.arm.kinematics import (
-    ACTION_MODES,
     OPEN_M,
+    TIMELINE,
     ArmConfig,
-    action_limits,
-    draw_places,
     grip_ik,
-    integrate_grip_command,
     place_metrics,
     reference_grip,
-    scripted_command,
     trajectory_cost_term,
 )
-from wormjax.tasks.arm.observations import (
-    AT_GRASPED,
-    AT_GRIP,
-    AT_OBJECT,
-    JOINTS,
-    OBS_NAMES,
-    OBS_SIZE,
-)
+from wormjax.tasks.arm.scenes import TRAIN_RANGES, ArmScene, ArmSceneRanges
 
 __all__ = [
-    "ArmConfig",
-    "ArmTask",
-    "ArmState",
+    "JOINTS",
     "OBS_NAMES",
     "OBS_SIZE",
-    "ACTION_MODES",
-    "ACTION_SIZES",
-    "JOINTS",
+    "ACTION_SIZE",
+    "ArmEnv",
+    "EnvState",
+    "obs_index",
     "arm_model_path",
-    "load_arm_model",
-    "make_task",
+    "load_model",
+    "make_env",
+    "scene_model",
+    "scene_models",
+    "start_qpos",
+    "start_state",
+    "control",
+    "advance",
     "reset",
-    "reset_scene",
     "step",
-    "scripted_action",
+    "host_simulator",
     "episode_metrics",
     "episode_ticks",
-    "episode_ticks_for",
-    "observation",
+    "scripted_action",
+    "fold_yaw",
 ]
 
+JOINTS = (
+    "shoulder_roll",
+    "shoulder_pitch",
+    "shoulder_yaw",
+    "elbow_pitch",
+    "wrist_yaw",
+    "wrist_pitch",
+    "wrist_roll",
+)
+OBS_NAMES = (
+    *(f"q_{j}" for j in JOINTS),
+    "gripper_opening",
+    "object_x",
+    "object_y",
+    "object_z",
+    "object_yaw",
+    "b_x",
+    "b_y",
+    "grasped",
+    "time",
+)
+OBS_SIZE = len(OBS_NAMES)
+ACTION_SIZE = 8
+"""7 joint velocities (rad/s) and the gripper's (m/s)."""
+_FRICTION_GEOMS = (
+    "table",
+    "object",
+    *(f"finger_{s}_pad_{h}" for s in ("left", "right") for h in ("low", "high")),
+    *(f"object_corner_{i}" for i in range(8)),
+)
+"""Geoms whose sliding friction a scene scales (every geom that collides)."""
 
-ACTION_SIZES = {"joint": 8, "grip": 4}
+
+def obs_index(wanted):
+    """Where the observations ``wanted`` are (:func:`wormjax.envs.observations.name_index`)."""
+    return name_index(OBS_NAMES, wanted)
 
 
 def arm_model_path():
     return robots_dir() / "cyton_arm" / "arm.xml"
 
 
-def load_arm_model() -> mujoco.MjModel:
+def load_model() -> mujoco.MjModel:
     """The arm, the table and the cube (plain MuJoCo)."""
     return mujoco.MjModel.from_xml_path(str(arm_model_path()))
 
 
 @jax.tree_util.register_dataclass
-@dataclass(frozen=True)
-class ArmTask:
-    """The MJX model and static indices.
+@dataclass(frozen=True, eq=False)
+class ArmEnv:
+    """The MJX model and the static facts the task functions need.
 
     Attributes:
         model: The MJX model.
-        config: Settings.
         ctrl_low, ctrl_high: Actuator target ranges, shape (8,).
-        object_qpos_adr: First qpos entry of the cube's free joint.
-        finger_geoms: Geom ids of the two fingers; object_geom: the cube's.
-        grip_site: Site id of the grip point.
+        config: Settings (control period, speed limits, reference timing, success radius).
+        ranges: The scene ranges (for the sensor noise levels).
+        sensors: Sensor name -> (address, size) in ``sensordata``.
+        object_qpos: First qpos entry of the cube's free joint.
+        object_body: The cube's body.
+        friction_geoms: Geoms whose friction a scene scales.
         substeps: Physics steps a control tick.
     """
 
@@ -118,195 +152,286 @@ class ArmTask:
     ctrl_low: jax.Array
     ctrl_high: jax.Array
     config: ArmConfig = dataclasses.field(metadata=dict(static=True))
-    object_qpos_adr: int = dataclasses.field(metadata=dict(static=True))
-    finger_geoms: tuple[int, int] = dataclasses.field(metadata=dict(static=True))
-    object_geom: int = dataclasses.field(metadata=dict(static=True))
-    grip_site: int = dataclasses.field(metadata=dict(static=True))
+    ranges: ArmSceneRanges = dataclasses.field(metadata=dict(static=True))
+    sensors: tuple[tuple[str, int, int], ...] = dataclasses.field(metadata=dict(static=True))
+    object_qpos: int = dataclasses.field(metadata=dict(static=True))
+    object_body: int = dataclasses.field(metadata=dict(static=True))
+    friction_geoms: tuple[int, ...] = dataclasses.field(metadata=dict(static=True))
     substeps: int = dataclasses.field(metadata=dict(static=True))
+
+    def sensor(self, sensordata: jax.Array, name: str) -> jax.Array:
+        """The reading of sensor ``name`` (shape (size,))."""
+        for n, adr, size in self.sensors:
+            if n == name:
+                return sensordata[adr : adr + size]
+        raise KeyError(f"the arm's model has no sensor {name!r}")
 
 
 @jax.tree_util.register_dataclass
 @dataclass(frozen=True)
-class ArmState:
-    """One scene's state (a pytree; vmap for batches).
+class EnvState:
+    """One episode's state (a pytree; vmap for batches).
 
     Attributes:
-        data: MJX data.
-        target: Actuator targets (7 joints rad, gripper m), shape (8,).
-        grip_target: The grip point's target (``"grip"`` mode), shape (3,), m.
-        place_a, place_b: Cube start and place (cube centre), shape (3,), m.
-        obs: Observations, shape (OBS_SIZE,).
-        cost: Cost so far (m^2).
+        data: The MJX state (None under the C engine, which holds the physics itself).
+        scene: The scene.
         t: Control ticks so far.
+        target: Actuator targets (7 joints rad, gripper m), shape (8,).
+        obs: Observations (:data:`OBS_NAMES`).
+        grip: The true grip point (3,), m (cost and verdict only).
+        obj: The cube's true centre (3,), m (cost and verdict only).
+        held: Whether both fingers touch the cube.
+        cost: Trajectory cost so far, m^2.
     """
 
-    data: mjx.Data
-    target: jax.Array
-    grip_target: jax.Array
-    place_a: jax.Array
-    place_b: jax.Array
-    obs: jax.Array
-    cost: jax.Array
+    data: mjx.Data | None
+    scene: ArmScene
     t: jax.Array
+    target: jax.Array
+    obs: jax.Array
+    grip: jax.Array
+    obj: jax.Array
+    held: jax.Array
+    cost: jax.Array
 
 
-def make_task(config: ArmConfig | None = None) -> ArmTask:
-    """The arm task, put on the device.
+def make_env(
+    config: ArmConfig | None = None,
+    ranges: ArmSceneRanges = TRAIN_RANGES,
+    model: mujoco.MjModel | None = None,
+) -> ArmEnv:
+    """The environment of ``robots/cyton_arm/arm.xml`` (or ``model``), put on the device.
 
-    Args:
-        config: Settings (default ``ArmConfig()``).
+    Raises:
+        ValueError: ``config.ctrl_dt_s`` is not a whole number of the model's timesteps, or
+            ``config.action_mode`` is not ``"joint"``.
     """
     config = ArmConfig() if config is None else config
-    m = load_arm_model()
+    if config.action_mode != "joint":
+        raise ValueError(f"the arm's environment takes joint commands, got {config.action_mode!r}")
+    m = load_model() if model is None else model
     substeps = int(round(config.ctrl_dt_s / m.opt.timestep))
     if substeps < 1 or abs(substeps * m.opt.timestep - config.ctrl_dt_s) > 1e-9:
         raise ValueError(
             f"ctrl_dt_s {config.ctrl_dt_s} is not a multiple of the {m.opt.timestep} s timestep"
         )
-    return ArmTask(
+    sensors = tuple(
+        (m.sensor(i).name, int(m.sensor_adr[i]), int(m.sensor_dim[i])) for i in range(m.nsensor)
+    )
+    return ArmEnv(
         model=mjx.put_model(m),
         ctrl_low=jnp.asarray(m.actuator_ctrlrange[:, 0], jnp.float32),
         ctrl_high=jnp.asarray(m.actuator_ctrlrange[:, 1], jnp.float32),
         config=config,
-        object_qpos_adr=int(m.jnt_qposadr[m.joint("object").id]),
-        finger_geoms=(m.geom("finger_left").id, m.geom("finger_right").id),
-        object_geom=m.geom("object").id,
-        grip_site=m.site("grip").id,
+        ranges=ranges,
+        sensors=sensors,
+        object_qpos=int(m.jnt_qposadr[m.joint("object").id]),
+        object_body=int(m.body("object").id),
+        friction_geoms=tuple(int(m.geom(n).id) for n in _FRICTION_GEOMS),
         substeps=substeps,
     )
 
 
-def episode_ticks_for(config: ArmConfig) -> int:
-    """Control ticks of an episode of ``config``."""
-    return int(round(config.episode_s / config.ctrl_dt_s))
-
-
-def episode_ticks(task: ArmTask) -> int:
+def episode_ticks(env: ArmEnv) -> int:
     """Control ticks of an episode."""
-    return episode_ticks_for(task.config)
+    return int(round(env.config.episode_s / env.config.ctrl_dt_s))
 
 
-# ---- environment --------------------------------------------------------------------------------
-def _touching(task: ArmTask, data: mjx.Data, geom: int) -> jax.Array:
-    # mjx.Data has no contact field: the contacts are the implementation's (``Data._impl``), where
-    # MJX's own deprecation of ``data.contact`` points.
-    c = data._impl.contact
-    pair = (c.geom[:, 0] == geom) & (c.geom[:, 1] == task.object_geom) | (c.geom[:, 1] == geom) & (
-        c.geom[:, 0] == task.object_geom
-    )
-    return jnp.any(pair & (c.dist < 1e-4))
-
-
-def observation(config: ArmConfig, q, gripper, grip, obj, place_a, place_b, grasped, t):
-    """The observation vector (:data:`OBS_NAMES`) from the 7 joint angles ``q`` (rad), the finger
-    travel ``gripper`` (m), the grip point and the cube's centre (3,) m, the scene, the grasp flag
-    and the tick ``t``."""
-    return jnp.concatenate(
-        [
-            q,
-            gripper[None],
-            grip,
-            obj,
-            place_a,
-            place_b,
-            grasped.astype(jnp.float32)[None],
-            (t * config.ctrl_dt_s)[None].astype(jnp.float32),
-        ]
+# ---- the scene's physics ----------------------------------------------------------------------
+def scene_model(env: ArmEnv, scene: ArmScene) -> mjx.Model:
+    """The MJX model of ``scene``: the cube's mass and inertia times ``scene.mass``, the sliding
+    friction of every colliding geom times ``scene.friction`` (derived constants such as
+    ``dof_invweight0`` keep their nominal values, in both simulators alike)."""
+    m = env.model
+    g = jnp.asarray(env.friction_geoms)
+    b = env.object_body
+    return m.replace(
+        geom_friction=m.geom_friction.at[g, 0].multiply(scene.friction),
+        body_mass=m.body_mass.at[b].multiply(scene.mass),
+        body_inertia=m.body_inertia.at[b].multiply(scene.mass),
     )
 
 
-def _observe(task: ArmTask, data: mjx.Data, place_a, place_b, t) -> jax.Array:
-    grasped = _touching(task, data, task.finger_geoms[0]) & _touching(
-        task, data, task.finger_geoms[1]
-    )
-    a = task.object_qpos_adr
-    obj = data.qpos[a : a + 3]
-    grip = data.site_xpos[task.grip_site]
-    return observation(
-        task.config, data.qpos[:7], data.qpos[7], grip, obj, place_a, place_b, grasped, t
-    )
+def scene_models(env: ArmEnv, scenes: ArmScene, base: mujoco.MjModel | None = None) -> list:
+    """One plain ``mujoco.MjModel`` a scene of the batched ``scenes`` (as :func:`scene_model`),
+    for the C engine."""
+    base = load_model() if base is None else base
+    out = []
+    for f, k in zip(np.asarray(scenes.friction), np.asarray(scenes.mass), strict=True):
+        m = base.__copy__()
+        m.geom_friction[list(env.friction_geoms), 0] *= float(f)
+        m.body_mass[env.object_body] *= float(k)
+        m.body_inertia[env.object_body] *= float(k)
+        out.append(m)
+    return out
 
 
-def reset_scene(task: ArmTask, place_a: jax.Array, place_b: jax.Array) -> ArmState:
-    """The scene with the cube at ``place_a`` and the place ``place_b`` (cube centres (3,), m);
-    the arm at rest with the grip point at ``home_m``, the gripper open."""
-    home_m = jnp.asarray(task.config.home_m, jnp.float32)
-    home = jnp.concatenate([grip_ik(home_m), jnp.array([OPEN_M])])
-    data = mjx.make_data(task.model)
-    a = task.object_qpos_adr
-    qpos = data.qpos.at[:8].set(home).at[8].set(OPEN_M).at[a : a + 3].set(place_a)
-    qpos = qpos.at[a + 3 : a + 7].set(jnp.array([1.0, 0.0, 0.0, 0.0]))
-    data = mjx.forward(task.model, data.replace(qpos=qpos, ctrl=home))
-    zero = jnp.zeros((), jnp.float32)
+def home_target(config: ArmConfig) -> jax.Array:
+    """The actuator targets at rest: the grip point at ``home_m`` pointing down, the gripper
+    open, shape (8,)."""
+    return jnp.concatenate([grip_ik(jnp.asarray(config.home_m, jnp.float32)), jnp.array([OPEN_M])])
+
+
+def start_qpos(env: ArmEnv, scene: ArmScene) -> jax.Array:
+    """The start qpos of ``scene``: the arm at rest (:func:`home_target`, both fingers open), the
+    cube at A turned by its yaw."""
+    q = jnp.zeros((env.model.nq,), jnp.float32)
+    home = home_target(env.config)
+    q = q.at[:8].set(home).at[8].set(OPEN_M)
+    a = env.object_qpos
+    half = scene.yaw / 2
+    quat = jnp.stack([jnp.cos(half), 0.0 * half, 0.0 * half, jnp.sin(half)])
+    return q.at[a : a + 3].set(scene.place_a).at[a + 3 : a + 7].set(quat)
+
+
+# ---- sensing ----------------------------------------------------------------------------------
+def fold_yaw(yaw: jax.Array) -> jax.Array:
+    """A yaw folded into [-pi/4, pi/4) (a cube turned by 90 degrees looks the same), rad."""
+    quarter = jnp.pi / 2
+    return jnp.mod(yaw + quarter / 2, quarter) - quarter / 2
+
+
+def _quat_yaw(q: jax.Array) -> jax.Array:
+    w, x, y, z = q[0], q[1], q[2], q[3]
+    return jnp.arctan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z))
+
+
+def _sense(env: ArmEnv, scene: ArmScene, physics: Physics, t: jax.Array):
+    """(observations, true grip point, true cube centre, held) of ``physics`` at tick ``t``."""
+    s = physics.sensordata
+    q = jnp.concatenate([env.sensor(s, f"q_{j}") for j in JOINTS])
+    opening = env.sensor(s, "q_gripper")
+    grip = env.sensor(s, "grip_pos")
+    obj = env.sensor(s, "object_pos")
+    yaw = _quat_yaw(env.sensor(s, "object_quat"))
+    touch = {
+        side: (env.sensor(s, f"touch_{side}_low")[0] > 0)
+        | (env.sensor(s, f"touch_{side}_high")[0] > 0)
+        for side in ("left", "right")
+    }
+    held = touch["left"] & touch["right"]
+    r = env.ranges
+    k_a, k_b, k_y = jax.random.split(jax.random.fold_in(scene.noise_key, t), 3)
+    seen_a = obj + scene.bias_a + r.position_noise_m * jax.random.normal(k_a, (3,))
+    seen_b = scene.place_b[:2] + scene.bias_b + r.position_noise_m * jax.random.normal(k_b, (2,))
+    seen_yaw = fold_yaw(fold_yaw(yaw) + scene.bias_yaw + r.yaw_noise_rad * jax.random.normal(k_y))
+    time_s = (t * env.config.ctrl_dt_s).astype(jnp.float32)
+    obs = jnp.concatenate(
+        [q, opening, seen_a, seen_yaw[None], seen_b, held.astype(jnp.float32)[None], time_s[None]]
+    ).astype(jnp.float32)
+    return obs, grip.astype(jnp.float32), obj.astype(jnp.float32), held
+
+
+def start_state(
+    env: ArmEnv, scene: ArmScene, physics: Physics, data: mjx.Data | None = None
+) -> EnvState:
+    """The task state at the start of ``scene`` whose physics is ``physics``."""
     t = jnp.zeros((), jnp.int32)
-    return ArmState(
+    obs, grip, obj, held = _sense(env, scene, physics, t)
+    return EnvState(
         data=data,
-        target=home,
-        grip_target=home_m,
-        place_a=place_a,
-        place_b=place_b,
-        obs=_observe(task, data, place_a, place_b, t),
-        cost=zero,
+        scene=scene,
         t=t,
-    )
-
-
-def reset(task: ArmTask, key: jax.Array) -> ArmState:
-    """A new scene: A and B uniform in ``a_box`` / ``b_box`` (on the table)."""
-    return reset_scene(task, *draw_places(task.config, key))
-
-
-def _targets(task: ArmTask, state: ArmState, action: jax.Array):
-    """(actuator targets (8,), grip-point target (3,)) after one tick of ``action``."""
-    cfg = task.config
-    if cfg.action_mode == "joint":
-        limit = action_limits(cfg)
-        target = state.target + cfg.ctrl_dt_s * jnp.clip(action, -limit, limit)
-        return jnp.clip(target, task.ctrl_low, task.ctrl_high), state.grip_target
-    grip, gripper = integrate_grip_command(cfg, state.grip_target, state.target[7], action)
-    target = jnp.concatenate([grip_ik(grip), gripper[None]])
-    return jnp.clip(target, task.ctrl_low, task.ctrl_high), grip
-
-
-def step(task: ArmTask, state: ArmState, action: jax.Array) -> ArmState:
-    """One control tick: commands (``ACTION_SIZES[action_mode]``,) -> actuator targets -> physics
-    substeps -> observations and the cost."""
-    cfg = task.config
-    target, grip_target = _targets(task, state, action)
-    data = state.data.replace(ctrl=target.astype(state.data.ctrl.dtype))
-    data = jax.lax.fori_loop(0, task.substeps, lambda _, d: mjx.step(task.model, d), data)
-    t = state.t + 1
-    obs = _observe(task, data, state.place_a, state.place_b, t)
-    term = trajectory_cost_term(cfg, state.place_a, state.place_b, t, obs[AT_GRIP], obs[AT_OBJECT])
-    return ArmState(
-        data=data,
-        target=target,
-        grip_target=grip_target,
-        place_a=state.place_a,
-        place_b=state.place_b,
+        target=home_target(env.config),
         obs=obs,
-        cost=(state.cost + term).astype(state.cost.dtype),
+        grip=grip,
+        obj=obj,
+        held=held,
+        cost=jnp.zeros((), jnp.float32),
+    )
+
+
+def _limits(config: ArmConfig) -> jax.Array:
+    return jnp.array([config.max_joint_speed_radps] * 7 + [config.max_gripper_speed_mps])
+
+
+def control(env: ArmEnv, state: EnvState, action: jax.Array) -> tuple[EnvState, jax.Array]:
+    """Integrate ``action`` (:data:`ACTION_SIZE` velocities, clipped to the limits) into the
+    actuator targets (kept within the actuators' ranges): the new state and the ``ctrl`` (8,)."""
+    cfg = env.config
+    limit = _limits(cfg)
+    target = state.target + cfg.ctrl_dt_s * jnp.clip(action.astype(jnp.float32), -limit, limit)
+    target = jnp.clip(target, env.ctrl_low, env.ctrl_high)
+    return dataclasses.replace(state, target=target), target
+
+
+def advance(
+    env: ArmEnv, state: EnvState, physics: Physics, data: mjx.Data | None = None
+) -> EnvState:
+    """The task's bookkeeping of one tick whose physics ended at ``physics``: observations, the
+    truth and the trajectory cost."""
+    t = state.t + 1
+    obs, grip, obj, held = _sense(env, state.scene, physics, t)
+    sc = state.scene
+    term = trajectory_cost_term(env.config, sc.place_a, sc.place_b, t, grip, obj)
+    return dataclasses.replace(
+        state,
+        data=data,
         t=t,
+        obs=obs,
+        grip=grip,
+        obj=obj,
+        held=held,
+        cost=(state.cost + term).astype(jnp.float32),
     )
 
 
-def scripted_action(task: ArmTask, state: ArmState, gain_per_s: float = 4.0) -> jax.Array:
-    """The scripted manoeuvre (module docstring) as commands of the config's action mode: toward
-    the reference grip point a moment ahead (its joint angles in ``"joint"`` mode) and the phase's
-    gripper target."""
-    cfg = task.config
-    grip_mode = scripted_command(
-        cfg, state.t, state.place_a, state.place_b, state.grip_target, state.target[7], gain_per_s
+# ---- MJX ---------------------------------------------------------------------------------------
+def reset(env: ArmEnv, scene: ArmScene) -> EnvState:
+    """A new episode of ``scene`` in MJX."""
+    model = scene_model(env, scene)
+    data = mjx.make_data(model)
+    qpos = start_qpos(env, scene).astype(data.qpos.dtype)
+    data = data.replace(qpos=qpos, ctrl=home_target(env.config).astype(data.ctrl.dtype))
+    data = mjx.forward(model, data)
+    return start_state(env, scene, physics_of(data), data)
+
+
+def step(env: ArmEnv, state: EnvState, action: jax.Array) -> EnvState:
+    """One control tick in MJX: :func:`control`, ``substeps`` physics steps, :func:`advance`."""
+    state, ctrl = control(env, state, action)
+    model = scene_model(env, state.scene)
+    data = state.data.replace(ctrl=ctrl.astype(state.data.ctrl.dtype))
+    data = jax.lax.fori_loop(0, env.substeps, lambda _, d: mjx.step(model, d), data)
+    return advance(env, state, physics_of(data), data)
+
+
+# ---- MuJoCo's C engine -------------------------------------------------------------------------
+def host_simulator(env: ArmEnv) -> HostSimulator:
+    """The task on MuJoCo's C engine (:mod:`wormjax.envs.mujoco_engine`): the same MJCF, the same
+    substeps a tick and the shared :func:`start_state`, :func:`control` and :func:`advance`. Its
+    ``init`` takes each scene's :class:`ArmScene` as ``host_rollout``'s ``init_args``; run it with
+    :func:`scene_models` as ``models``."""
+    return HostSimulator(
+        model=load_model(),
+        nstep=env.substeps,
+        init=lambda physics, scene: start_state(env, scene, physics),
+        control=functools.partial(control, env),
+        update=lambda state, physics: advance(env, state, physics),
+        metrics=functools.partial(episode_metrics, env),
     )
-    if cfg.action_mode == "grip":
-        return grip_mode
+
+
+# ---- judging and the reference ----------------------------------------------------------------
+def episode_metrics(env: ArmEnv, state: EnvState) -> dict[str, jax.Array]:
+    """Final-state figures (:func:`~wormjax.tasks.arm.kinematics.place_metrics`): the true cube
+    against B, whether the fingers still hold it, the cost."""
+    return place_metrics(env.config, state.obj, state.scene.place_b, state.held, state.cost)
+
+
+_GRIPPER_BY_PHASE = tuple(p[3] for p in TIMELINE)
+
+
+def scripted_action(env: ArmEnv, state: EnvState, gain_per_s: float = 4.0) -> jax.Array:
+    """The scripted manoeuvre as joint commands (8,): toward the joint angles of the reference grip
+    point a moment ahead (offline closed-form inverse kinematics of the true scene), the wrist
+    roll turned to the cube's yaw, and the phase's gripper target."""
+    cfg, sc = env.config, state.scene
     time_s = state.t * cfg.ctrl_dt_s
-    q_goal = grip_ik(reference_grip(cfg, state.place_a, state.place_b, time_s + 0.1))
-    return jnp.concatenate([gain_per_s * (q_goal - state.target[:7]), grip_mode[3:]])
-
-
-def episode_metrics(task: ArmTask, state: ArmState) -> dict[str, jax.Array]:
-    """Final-state figures of an episode (:func:`place_metrics`)."""
-    return place_metrics(
-        task.config, state.obs[AT_OBJECT], state.place_b, state.obs[AT_GRASPED] > 0.5, state.cost
-    )
+    q_goal = grip_ik(reference_grip(cfg, sc.place_a, sc.place_b, time_s + 0.1))
+    q_goal = q_goal.at[6].set(q_goal[0] - fold_yaw(sc.yaw))
+    ends = jnp.array([p[1] for p in TIMELINE])
+    phase = jnp.minimum(jnp.sum(time_s >= ends), len(TIMELINE) - 1)
+    gripper = jnp.asarray(_GRIPPER_BY_PHASE)[phase]
+    goal = jnp.concatenate([q_goal, gripper[None]])
+    return gain_per_s * (goal - state.target)

@@ -1,5 +1,5 @@
 """The arm's kinematics and the scripted reference manoeuvre of the pick-and-place task: pure JAX,
-no MJX, shared by the MJX environment (:mod:`wormjax.tasks.arm.env`) and the kinematic surrogate
+no MJX, shared by the MJX environment (:mod:`wormjax.tasks.arm.grip_env`) and the kinematic surrogate
 (:mod:`wormjax.tasks.arm.surrogate`).
 
 Kinematics: the model's geometry (``robots/cyton_arm/arm.xml``) and the closed-form inverse

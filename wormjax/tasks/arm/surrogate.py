@@ -4,7 +4,7 @@ The grip point is its integrated target (perfect tracking), the gripper its inte
 cube stays where it is until the gripper closes on it (opening below :data:`GRASP_OPENING_M` within
 :data:`GRASP_RADIUS_M` of the cube's centre), then moves with the grip point, and drops onto the table
 below the grip point when the gripper opens again. Same observations (joint angles from the
-closed-form IK), the same cost and the same success test as :mod:`wormjax.tasks.arm.env`. Pure JAX on
+closed-form IK), the same cost and the same success test as :mod:`wormjax.tasks.arm.grip_env`. Pure JAX on
 small arrays: the stage-1 and stage-2 training of the arm controller run on it on a CPU in minutes.
 """
 
@@ -15,7 +15,7 @@ from dataclasses import dataclass
 import jax
 import jax.numpy as jnp
 
-from wormjax.tasks.arm.env import ArmConfig, observation
+from wormjax.tasks.arm.grip_env import ArmConfig, observation
 from wormjax.tasks.arm.kinematics import (
     CUBE_HALF_M,
     OPEN_M,
@@ -69,7 +69,7 @@ def _observe(config, grip, gripper, obj, held, place_a, place_b, t):
 
 
 def surrogate_reset(config: ArmConfig, key: jax.Array) -> SurrogateState:
-    """The scene of ``key`` (the same A and B as :func:`wormjax.tasks.arm.env.reset` draws)."""
+    """The scene of ``key`` (the same A and B as :func:`wormjax.tasks.arm.grip_env.reset` draws)."""
     place_a, place_b = draw_places(config, key)
     grip = jnp.asarray(config.home_m, jnp.float32)
     gripper = jnp.asarray(OPEN_M, jnp.float32)
@@ -96,5 +96,5 @@ def surrogate_step(config: ArmConfig, s: SurrogateState, action: jax.Array) -> S
 
 
 def surrogate_metrics(config: ArmConfig, s: SurrogateState) -> dict[str, jax.Array]:
-    """As :func:`wormjax.tasks.arm.env.episode_metrics`."""
+    """As :func:`wormjax.tasks.arm.grip_env.episode_metrics`."""
     return place_metrics(config, s.obj, s.place_b, s.held, s.cost)

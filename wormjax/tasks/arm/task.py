@@ -15,7 +15,7 @@ stage's result, ``task.init_params``, or the design's weights):
   before the whole circuit is fine-tuned.
 * ``"motor"``: the synapses into the servo interneurons and the motor neurons. The command neurons
   are forced by the scripted manoeuvre's phase (active -20 mV, else -70 mV) and the circuit drives
-  the surrogate: the trajectory cost of :mod:`wormjax.tasks.arm.env`, plus the grip's squared distance to
+  the surrogate: the trajectory cost of :mod:`wormjax.tasks.arm.grip_env`, plus the grip's squared distance to
   A and B at the ends of the scripted descents (weighted :data:`ARRIVAL_WEIGHT`: the triggers
   downstream need the grip at the target, within about a centimetre). "Move to the target while its
   command neuron is active."
@@ -52,7 +52,7 @@ from wormjax.circuit.compiled import (
 )
 from wormjax.controllers.base import CircuitController, build_controller, circuit_policy
 from wormjax.rollout import Policy, Simulator, replay, rollout
-from wormjax.tasks.arm import env as arm
+from wormjax.tasks.arm import grip_env as arm
 from wormjax.tasks.arm import kinematics
 from wormjax.tasks.arm.config import ArmTaskConfig
 from wormjax.tasks.arm.controller import (

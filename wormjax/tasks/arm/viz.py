@@ -18,11 +18,11 @@ _CHAIN = ("base", "shoulder", "upper_arm", "forearm", "wrist", "hand")
 
 def arm_link_points(obs: np.ndarray) -> np.ndarray:
     """Joint positions of the arm's chain (base .. hand) and the two finger tips for each recorded
-    observation (:data:`wormjax.tasks.arm.env.OBS_NAMES`: joint angles rad, gripper opening m), shape
+    observation (:data:`wormjax.tasks.arm.grip_env.OBS_NAMES`: joint angles rad, gripper opening m), shape
     (ticks, 8, 3), m."""
     import mujoco
 
-    from wormjax.tasks.arm.env import load_arm_model
+    from wormjax.tasks.arm.grip_env import load_arm_model
 
     m = load_arm_model()
     d = mujoco.MjData(m)

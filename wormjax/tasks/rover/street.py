@@ -26,7 +26,6 @@ axis), drawn on different key streams of the same seed (:func:`scene_key`).
 
 from __future__ import annotations
 
-import dataclasses
 from dataclasses import dataclass
 
 import jax
@@ -34,6 +33,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from wormjax.tasks.rover.robot import BODY_SIZE_M
+from wormjax.tasks.scenes import Ranges, scene_key
 
 __all__ = [
     "ROBOT_LENGTH_M",
@@ -71,7 +71,7 @@ _FAR_M = 1.0e3
 
 
 @dataclass(frozen=True)
-class SceneRanges:
+class SceneRanges(Ranges):
     """Uniform ranges (low, high) a scene is drawn from (checked when made: ValueError naming the
     field for a reversed or non-finite range, negative noise or a dropout of 1 or more).
 
@@ -107,56 +107,20 @@ class SceneRanges:
     dropout: float = 0.01
     gyro_noise_degps: float = 0.5
 
+    POSITIVE = ("spot_factor", "friction", "mass")
+
     def __post_init__(self) -> None:
-        for f in dataclasses.fields(self):
-            v = getattr(self, f.name)
-            if isinstance(v, tuple):
-                if len(v) != 2 or not all(np.isfinite(v)) or v[0] > v[1]:
-                    raise ValueError(
-                        f"SceneRanges.{f.name} must be (low, high), low <= high, finite; got {v!r}"
-                    )
-            elif not np.isfinite(v) or v < 0:
-                raise ValueError(f"SceneRanges.{f.name} must be finite and >= 0, got {v!r}")
+        super().__post_init__()
         if self.dropout >= 1:
             raise ValueError(f"SceneRanges.dropout must be below 1, got {self.dropout!r}")
-        for name in ("spot_factor", "friction", "mass"):
-            if getattr(self, name)[0] <= 0:
-                raise ValueError(f"SceneRanges.{name} must be > 0, got {getattr(self, name)!r}")
         if self.latency_s[0] < 0:
             raise ValueError(f"SceneRanges.latency_s must be >= 0, got {self.latency_s!r}")
-
-    def as_dict(self) -> dict:
-        """The ranges as JSON-ready lists (``evaluate --json``'s ``scene_ranges``)."""
-        return {
-            k: (list(v) if isinstance(v, tuple) else v) for k, v in dataclasses.asdict(self).items()
-        }
-
-    def covers(self, other: SceneRanges) -> bool:
-        """Whether every range of ``self`` contains ``other``'s (and the noise is no lower)."""
-        for f in dataclasses.fields(self):
-            a, b = getattr(self, f.name), getattr(other, f.name)
-            if isinstance(a, tuple):
-                if a[0] > b[0] or a[1] < b[1]:
-                    return False
-            elif a < b:
-                return False
-        return True
 
 
 TRAIN_RANGES = SceneRanges()
 """The training distribution."""
 TEST_RANGES = SceneRanges()
 """The test distribution (as wide as the training one on every axis, drawn on another stream)."""
-
-_STREAMS = {"train": 0, "test": 1}
-
-
-def scene_key(seed: int, split: str) -> jax.Array:
-    """The key of the ``split`` ("train" or "test") scenes of ``seed``: the two splits of one seed
-    never share scenes."""
-    if split not in _STREAMS:
-        raise ValueError(f"split must be one of {sorted(_STREAMS)}, got {split!r}")
-    return jax.random.fold_in(jax.random.key(int(seed)), _STREAMS[split])
 
 
 @jax.tree_util.register_dataclass

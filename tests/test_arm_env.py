@@ -1,0 +1,191 @@
+"""The joint-space arm environment of issue 19 (wormjax.tasks.arm.env, .scenes): scenes, sensing,
+the physics of a pick-and-place on MuJoCo's C engine and its agreement with MJX."""
+
+from __future__ import annotations
+
+import dataclasses
+import functools
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+import pytest
+
+from wormjax.envs.mujoco_engine import full_state, host_rollout
+from wormjax.rollout import Policy, Simulator, rollout
+from wormjax.tasks.arm import env as E
+from wormjax.tasks.arm.kinematics import TIMELINE
+from wormjax.tasks.arm.scenes import (
+    A_CENTRE_M,
+    B_CENTRE_M,
+    MAX_REACH_M,
+    MIN_REACH_M,
+    TEST_RANGES,
+    ArmSceneRanges,
+    draw_scenes,
+    scene_key,
+)
+
+
+@functools.lru_cache(maxsize=1)
+def _env():
+    return E.make_env(ranges=TEST_RANGES)
+
+
+def _scripted():
+    env = _env()
+    return Policy(init=lambda: jnp.zeros(()), step=lambda c, s: (c, E.scripted_action(env, s)))
+
+
+def _record(state, c, obs, action):
+    return {"obs": state.obs, "obj": state.obj, "held": state.held, "t": state.t}
+
+
+@functools.lru_cache(maxsize=2)
+def _scripted_on_c(n: int, seed: int):
+    """The scripted manoeuvre in ``n`` test scenes of ``seed`` on the C engine."""
+    env = _env()
+    scenes = draw_scenes(scene_key(seed, "test"), n, TEST_RANGES)
+    sim = dataclasses.replace(E.host_simulator(env), observe=lambda s: s)  # the script reads it
+    qpos = np.asarray(jax.vmap(functools.partial(E.start_qpos, env))(scenes))
+    out = host_rollout(
+        sim,
+        _scripted(),
+        full_state(sim.model, qpos),
+        E.episode_ticks(env),
+        models=E.scene_models(env, scenes, sim.model),
+        init_args=scenes,
+        record=_record,
+    )
+    metrics = jax.vmap(functools.partial(E.episode_metrics, env))(out.state)
+    return scenes, {k: np.asarray(v) for k, v in metrics.items()}, out.record
+
+
+def test_scenes_lie_in_their_squares_in_reach_and_apart():
+    for side in (0.1, 0.2, 0.3):
+        ranges = ArmSceneRanges(workspace_m=side)
+        s = draw_scenes(scene_key(0, "train"), 256, ranges)
+        for place, centre in ((s.place_a, A_CENTRE_M), (s.place_b, B_CENTRE_M)):
+            xy = np.asarray(place[:, :2])
+            assert np.all(np.abs(xy - np.asarray(centre)) <= side / 2 + 1e-6)
+            r = np.linalg.norm(xy, axis=1)
+            assert np.all((r >= MIN_REACH_M - 1e-6) & (r <= MAX_REACH_M + 1e-6))
+            assert np.allclose(np.asarray(place[:, 2]), 0.015)
+        sep = np.linalg.norm(np.asarray(s.place_a[:, :2] - s.place_b[:, :2]), axis=1)
+        assert sep.min() >= ranges.min_separation_m - 1e-6
+        # the squares are covered, not a corner of them
+        spread = np.ptp(np.asarray(s.place_a[:, 0]))
+        assert spread > 0.8 * side or side == 0.3  # the 30 cm square is cut by the reach
+        for name in ("mass", "friction", "yaw"):
+            lo, hi = getattr(ranges, name if name != "yaw" else "yaw_rad")
+            v = np.asarray(getattr(s, name))
+            assert v.min() >= lo and v.max() <= hi and np.ptp(v) > 0.5 * (hi - lo)
+        assert np.abs(np.asarray(s.bias_a)).max() <= ranges.position_bias_m + 1e-7
+
+
+def test_train_and_test_scenes_differ_and_repeat():
+    a = draw_scenes(scene_key(3, "train"), 4, TEST_RANGES)
+    b = draw_scenes(scene_key(3, "test"), 4, TEST_RANGES)
+    c = draw_scenes(scene_key(3, "test"), 4, TEST_RANGES)
+    assert not np.allclose(np.asarray(a.place_a), np.asarray(b.place_a))
+    np.testing.assert_array_equal(np.asarray(b.place_a), np.asarray(c.place_a))
+
+
+@pytest.mark.parametrize(
+    "changes, field",
+    [
+        ({"workspace_m": 0.0}, "workspace_m"),
+        ({"workspace_m": 0.5}, "workspace_m"),
+        ({"mass": (1.2, 0.8)}, "mass"),
+        ({"friction": (0.0, 1.0)}, "friction"),
+        ({"position_noise_m": -0.001}, "position_noise_m"),
+    ],
+)
+def test_bad_scene_ranges_name_the_field(changes, field):
+    with pytest.raises(ValueError, match=f"ArmSceneRanges.{field}"):
+        ArmSceneRanges(**changes)
+
+
+def test_fold_yaw():
+    y = jnp.linspace(-4.0, 4.0, 101)
+    f = np.asarray(E.fold_yaw(y))
+    assert np.all((f >= -np.pi / 4 - 1e-6) & (f < np.pi / 4 + 1e-6))
+    # folding keeps the angle modulo 90 degrees
+    k = (np.asarray(y) - f) / (np.pi / 2)
+    np.testing.assert_allclose(k, np.round(k), atol=1e-4)
+
+
+def test_environment_refuses_grip_commands():
+    from wormjax.tasks.arm.kinematics import ArmConfig
+
+    with pytest.raises(ValueError, match="joint commands"):
+        E.make_env(ArmConfig(action_mode="grip"))
+
+
+def test_scripted_pick_and_place_holds_the_cube_through_the_carry_on_the_c_engine():
+    """The physics can do the task: the offline-IK script places the cube in every scene (with
+    yaw, mass and friction varied), and the pads hold it, lifted, through the whole carry."""
+    scenes, metrics, rec = _scripted_on_c(6, 11)
+    assert metrics["success"].all(), metrics["place_error_m"]
+    assert not metrics["grasped"].any()
+    ends = {name: t for name, t, _, _ in TIMELINE}
+    dt = _env().config.ctrl_dt_s
+    carry = slice(round(ends["lift_a"] / dt) + 20, round(ends["carry"] / dt))
+    assert rec["held"][:, carry].all()
+    assert (rec["obj"][:, carry, 2] > 0.06).all()
+    # at the start the cube rests at A, turned by the scene's yaw
+    np.testing.assert_allclose(rec["obj"][:, 0], np.asarray(scenes.place_a), atol=2e-3)
+
+
+def test_sensed_positions_carry_the_scene_bias_and_the_tick_noise():
+    """While the cube rests at A (before the grasp), the camera's reading minus the truth has the
+    scene's bias as its mean and the configured noise as its spread."""
+    scenes, _, rec = _scripted_on_c(6, 11)
+    at = E.obs_index(("object_x", "object_y", "object_z"))
+    rest = slice(0, 150)
+    err = rec["obs"][:, rest, at] - rec["obj"][:, rest]
+    np.testing.assert_allclose(err.mean(axis=1), np.asarray(scenes.bias_a), atol=6e-4)
+    np.testing.assert_allclose(err.std(axis=1), TEST_RANGES.position_noise_m, rtol=0.25)
+    b = rec["obs"][:, :, E.obs_index(("b_x", "b_y"))] - np.asarray(scenes.place_b)[:, None, :2]
+    np.testing.assert_allclose(b.mean(axis=1), np.asarray(scenes.bias_b), atol=6e-4)
+
+
+def test_mjx_starts_where_the_c_engine_starts():
+    """Both simulators see the same observations at the start of a scene: MJX's forward pass and
+    the C engine's mj_forward of the same start qpos through the one shared sensing function."""
+    import mujoco
+
+    from wormjax.envs.mujoco_engine import Physics
+
+    env = _env()
+    scenes = draw_scenes(scene_key(11, "test"), 1, TEST_RANGES)
+    scene = jax.tree.map(lambda a: a[0], scenes)
+    s = jax.jit(functools.partial(E.reset, env))(scene)
+    model = E.scene_models(env, scenes)[0]
+    data = mujoco.MjData(model)
+    data.qpos[:] = np.asarray(E.start_qpos(env, scene))
+    mujoco.mj_forward(model, data)
+    f32 = functools.partial(jnp.asarray, dtype=jnp.float32)
+    physics = Physics(f32(data.qpos), f32(data.qvel), f32(data.sensordata), f32(data.time))
+    c_start = E.start_state(env, scene, physics)
+    np.testing.assert_allclose(np.asarray(s.obs), np.asarray(c_start.obs), atol=1e-5)
+    np.testing.assert_allclose(np.asarray(s.obj), np.asarray(scene.place_a), atol=1e-5)
+
+
+@pytest.mark.slow
+def test_mjx_and_the_c_engine_agree_on_the_scripted_manoeuvre():
+    """The scripted manoeuvre in MJX (CPU) gives the C engine's verdict in the same scenes, the
+    cube within 1.5 cm."""
+    env = _env()
+    scenes, metrics, _ = _scripted_on_c(6, 11)
+    sim = Simulator(reset=None, step=functools.partial(E.step, env), observe=lambda s: s)
+
+    def one(scene):
+        out = rollout(sim, _scripted(), E.reset(env, scene), E.episode_ticks(env))
+        return E.episode_metrics(env, out.state), out.state.obj
+
+    part = jax.tree.map(lambda a: a[:3], scenes)
+    m, obj = jax.jit(lambda sc: jax.lax.map(one, sc))(part)
+    np.testing.assert_array_equal(np.asarray(m["success"]), metrics["success"][:3])
+    err = np.abs(np.asarray(m["place_error_m"]) - metrics["place_error_m"][:3])
+    assert err.max() < 0.015, err
