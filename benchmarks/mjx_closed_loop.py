@@ -133,7 +133,7 @@ def arm_loops(batch: int, ticks: int, split: bool = False):
     an untimed call), so the physics does the same work (the same motion, the same grasp contacts)
     with no controller and no environment code. With ``split`` also ``env_only``: the arm's step at
     a constant (zero) command, no controller."""
-    from wormjax.tasks.arm.env import ACTION_SIZES
+    from wormjax.tasks.arm.grip_env import ACTION_SIZES
     from wormjax.tasks.arm.task import (
         MjxArmTask,
         arm_closed_loop,
