@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # The rover task's GPU work in 10-minute device calls (docs/rover.md). Usage, in one device call:
 #   source benchmarks/device_setup.sh && bash benchmarks/rover_gpu.sh train   # train, pack, evaluate
-#   source benchmarks/device_setup.sh && bash benchmarks/rover_gpu.sh more    # noise, speed, scripted
+#   source benchmarks/device_setup.sh && bash benchmarks/rover_gpu.sh more    # arm physics, noise, speed, scripted
 # Everything it returns lies under $OUT (at most 8 files).
 set -uo pipefail
 SEED=${SEED:-20261219}   # the test seed (never used for tuning)
@@ -17,11 +17,14 @@ case "${1:-}" in
     ;;
   more)
     P=${PARAMS:-experiments/results/mjx_parking}
-    timeout 150 python3 -u benchmarks/rover_controller.py --params "$P" --scenes 200 --seed "$SEED" \
+    # the arm's bare physics, box contacts against pads (issue 19), side by side on this card
+    timeout 150 python3 -u benchmarks/arm_physics.py --batch 4096 --ticks 50 --repeats 2 \
+      --out "$OUT/arm_physics.jsonl" 2>&1 | grep -v warp | tail -3
+    timeout 120 python3 -u benchmarks/rover_controller.py --params "$P" --scenes 200 --seed "$SEED" \
       --simulator mjx --noise-std 0.02 --noise-draws 10 --out "$OUT/eval.jsonl" 2>&1 | grep -v warp | tail -1 | cut -c1-400
-    timeout 200 python3 -u benchmarks/mjx_closed_loop.py --robot rover --batch 4096 16384 --ticks 200 \
+    timeout 150 python3 -u benchmarks/mjx_closed_loop.py --robot rover --batch 4096 16384 --ticks 200 \
       --repeats 2 --out "$OUT/speed.jsonl" 2>&1 | grep -v warp | tail -4
-    timeout 150 python3 -u benchmarks/rover_scripted.py --scenes 200 --seed 20261218 --split test \
+    timeout 100 python3 -u benchmarks/rover_scripted.py --scenes 200 --seed 20261218 --split test \
       --simulator mjx --out "$OUT/scripted_mjx_gpu.jsonl" 2>&1 | grep -v warp | tail -1 | cut -c1-300
     ;;
   *) echo "usage: rover_gpu.sh train|more" >&2; exit 2 ;;
