@@ -3,7 +3,6 @@ the physics of a pick-and-place on MuJoCo's C engine and its agreement with MJX.
 
 from __future__ import annotations
 
-import dataclasses
 import functools
 
 import jax
@@ -11,9 +10,8 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 
-from wormjax.envs.mujoco_engine import full_state, host_rollout
-from wormjax.rollout import Policy, Simulator, rollout
 from wormjax.tasks.arm import env as E
+from wormjax.tasks.arm.episodes import run_episodes
 from wormjax.tasks.arm.kinematics import TIMELINE
 from wormjax.tasks.arm.scenes import (
     A_CENTRE_M,
@@ -25,6 +23,7 @@ from wormjax.tasks.arm.scenes import (
     draw_scenes,
     scene_key,
 )
+from wormjax.tasks.arm.scripted import scripted_policy
 
 
 @functools.lru_cache(maxsize=1)
@@ -32,33 +31,12 @@ def _env():
     return E.make_env(ranges=TEST_RANGES)
 
 
-def _scripted():
-    env = _env()
-    return Policy(init=lambda: jnp.zeros(()), step=lambda c, s: (c, E.scripted_action(env, s)))
-
-
-def _record(state, c, obs, action):
-    return {"obs": state.obs, "obj": state.obj, "held": state.held, "t": state.t}
-
-
 @functools.lru_cache(maxsize=2)
 def _scripted_on_c(n: int, seed: int):
     """The scripted manoeuvre in ``n`` test scenes of ``seed`` on the C engine."""
-    env = _env()
     scenes = draw_scenes(scene_key(seed, "test"), n, TEST_RANGES)
-    sim = dataclasses.replace(E.host_simulator(env), observe=lambda s: s)  # the script reads it
-    qpos = np.asarray(jax.vmap(functools.partial(E.start_qpos, env))(scenes))
-    out = host_rollout(
-        sim,
-        _scripted(),
-        full_state(sim.model, qpos),
-        E.episode_ticks(env),
-        models=E.scene_models(env, scenes, sim.model),
-        init_args=scenes,
-        record=_record,
-    )
-    metrics = jax.vmap(functools.partial(E.episode_metrics, env))(out.state)
-    return scenes, {k: np.asarray(v) for k, v in metrics.items()}, out.record
+    metrics, rec = run_episodes(_env(), scripted_policy(), scenes, "mujoco", record=True)
+    return scenes, metrics, rec
 
 
 def test_scenes_lie_in_their_squares_in_reach_and_apart():
@@ -143,7 +121,7 @@ def test_sensed_positions_carry_the_scene_bias_and_the_tick_noise():
     scenes, _, rec = _scripted_on_c(6, 11)
     at = E.obs_index(("object_x", "object_y", "object_z"))
     rest = slice(0, 150)
-    err = rec["obs"][:, rest, at] - rec["obj"][:, rest]
+    err = rec["obs"][:, rest, at] - rec["obj"][:, rest]  # the cube rests: before = after the tick
     np.testing.assert_allclose(err.mean(axis=1), np.asarray(scenes.bias_a), atol=6e-4)
     np.testing.assert_allclose(err.std(axis=1), TEST_RANGES.position_noise_m, rtol=0.25)
     b = rec["obs"][:, :, E.obs_index(("b_x", "b_y"))] - np.asarray(scenes.place_b)[:, None, :2]
@@ -176,16 +154,9 @@ def test_mjx_starts_where_the_c_engine_starts():
 def test_mjx_and_the_c_engine_agree_on_the_scripted_manoeuvre():
     """The scripted manoeuvre in MJX (CPU) gives the C engine's verdict in the same scenes, the
     cube within 1.5 cm."""
-    env = _env()
     scenes, metrics, _ = _scripted_on_c(6, 11)
-    sim = Simulator(reset=None, step=functools.partial(E.step, env), observe=lambda s: s)
-
-    def one(scene):
-        out = rollout(sim, _scripted(), E.reset(env, scene), E.episode_ticks(env))
-        return E.episode_metrics(env, out.state), out.state.obj
-
     part = jax.tree.map(lambda a: a[:3], scenes)
-    m, obj = jax.jit(lambda sc: jax.lax.map(one, sc))(part)
+    m, _ = run_episodes(_env(), scripted_policy(), part, "mjx")
     np.testing.assert_array_equal(np.asarray(m["success"]), metrics["success"][:3])
     err = np.abs(np.asarray(m["place_error_m"]) - metrics["place_error_m"][:3])
     assert err.max() < 0.015, err

@@ -22,7 +22,9 @@
   Collision bits (contype / conaffinity): pads 1 / 2|4, table 2 / 0, cube box 4 / 0, cube corners 8 / 2,
   so the pairs are pad-cube (4), pad-table (4) and corner-table (8): 16 candidate contacts, condim 3.
   Solver: Newton, 4 iterations, 8 line-search iterations (the same in MJX and the C engine); a 5 ms
-  timestep, two a 10 ms control tick. Contact solref 10 ms (at least two timesteps).
+  timestep, two a 10 ms control tick. Contact solref 10 ms (at least two timesteps); the pads'
+  solimp 0.99-0.999 (stiffer than the default 0.9-0.95: with the default a held cube creeps 1-1.4 cm down the
+  pads in a 2 s carry and one test scene in six slipped out; with it 0.7-1 cm, none).
   Sensors: the joint angles, the finger travel, the grip point, the cube's pose (position and
   quaternion) and whether each pad touches the cube (contact sensors, "found").
   The table top is the plane z = 0; the arm's base stands on it at the origin.
@@ -41,7 +43,7 @@
     </default>
     <default class="pad">
       <geom type="sphere" size="0.004" contype="1" conaffinity="6" friction="1.5 0.02 0.001"
-            solref="0.01 1" condim="3" mass="0" material="finger"/>
+            solref="0.01 1" solimp="0.99 0.999 0.001" condim="3" mass="0" material="finger"/>
     </default>
   </default>
   <asset>

@@ -28,8 +28,8 @@ grip-point waypoints (above A, at A, close, lift, above B, at B, open, lift); th
 ``reference_stride`` ticks, the squared distance (m^2) of the true grip point to the reference path
 and of the cube to where the reference carries it. Success (:func:`episode_metrics`): at the end
 the cube rests within ``success_radius_m`` of B on the table and the gripper has let go.
-:func:`scripted_action` drives the timeline through offline inverse kinematics (it knows the true
-scene): the reference, and the check that the physics can do the task.
+:func:`wormjax.tasks.arm.scripted.scripted_policy` drives the timeline through offline inverse
+kinematics from the observations: the reference, and the check that the physics can do the task.
 """
 
 from __future__ import annotations
@@ -49,11 +49,9 @@ from wormjax.envs.mujoco_engine import HostSimulator, Physics, physics_of
 from wormjax.envs.observations import name_index
 from wormjax.tasks.arm.kinematics import (
     OPEN_M,
-    TIMELINE,
     ArmConfig,
     grip_ik,
     place_metrics,
-    reference_grip,
     trajectory_cost_term,
 )
 from wormjax.tasks.arm.scenes import TRAIN_RANGES, ArmScene, ArmSceneRanges
@@ -80,7 +78,6 @@ __all__ = [
     "host_simulator",
     "episode_metrics",
     "episode_ticks",
-    "scripted_action",
     "fold_yaw",
 ]
 
@@ -417,21 +414,3 @@ def episode_metrics(env: ArmEnv, state: EnvState) -> dict[str, jax.Array]:
     """Final-state figures (:func:`~wormjax.tasks.arm.kinematics.place_metrics`): the true cube
     against B, whether the fingers still hold it, the cost."""
     return place_metrics(env.config, state.obj, state.scene.place_b, state.held, state.cost)
-
-
-_GRIPPER_BY_PHASE = tuple(p[3] for p in TIMELINE)
-
-
-def scripted_action(env: ArmEnv, state: EnvState, gain_per_s: float = 4.0) -> jax.Array:
-    """The scripted manoeuvre as joint commands (8,): toward the joint angles of the reference grip
-    point a moment ahead (offline closed-form inverse kinematics of the true scene), the wrist
-    roll turned to the cube's yaw, and the phase's gripper target."""
-    cfg, sc = env.config, state.scene
-    time_s = state.t * cfg.ctrl_dt_s
-    q_goal = grip_ik(reference_grip(cfg, sc.place_a, sc.place_b, time_s + 0.1))
-    q_goal = q_goal.at[6].set(q_goal[0] - fold_yaw(sc.yaw))
-    ends = jnp.array([p[1] for p in TIMELINE])
-    phase = jnp.minimum(jnp.sum(time_s >= ends), len(TIMELINE) - 1)
-    gripper = jnp.asarray(_GRIPPER_BY_PHASE)[phase]
-    goal = jnp.concatenate([q_goal, gripper[None]])
-    return gain_per_s * (goal - state.target)
