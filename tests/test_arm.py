@@ -214,7 +214,7 @@ def test_schedule_runs_stages_in_sequence_and_resumes(tmp_path):
 
 def test_controller_names_a_neuron_without_encoding():
     from wormjax.circuit.circuit import Role
-    from wormjax.tasks.arm.controller import arm_circuit, make_arm_controller
+    from wormjax.tasks.arm.grip_controller import arm_circuit, make_arm_controller
 
     bad = arm_circuit().add_neuron("thermometer", Role.SENSORY)
     with pytest.raises(ValueError, match="no encoding for input neuron 'thermometer'"):

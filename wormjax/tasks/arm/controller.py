@@ -1,151 +1,164 @@
-"""The arm's pick-and-place controller (paper Sec. VIII, Fig. 4B), built with the design operators.
+"""The arm's joint-space pick-and-place controller (issue 19; paper Sec. VIII, Fig. 4B), built with
+the design operators at their default weights: the structure comes from the five rules, the
+weights from training (:mod:`wormjax.tasks.arm.task`).
 
 Layers, input to output, and the rule that adds each part:
 
-* **14 sensory neurons** (rule 4): the grip point's position error to A (the cube's start) and to B
-  (the place), each axis split into a positive and a negative part (``a_x+`` = max(A_x - grip_x, 0),
-  ...: 12 neurons), the grasp flag and the gripper's opening (:data:`SENSORS`, :func:`arm_sensors`).
-  They play the part of the paper's joint-angle sensors: each couples (gap junction) to two randomly
-  chosen upper interneurons (the paper's attention sparsity; seeded by ``coupling_seed``).
-* **5 upper interneurons** (rule 2), one trigger per primitive, fully connected among themselves
-  (excitation both ways, as the paper's arm network): ``t_start`` (a parameter neuron: the task has
-  begun), ``t_at_a`` (the A errors inhibit it: active when the grip is at A), ``t_grasped`` (the grasp
-  flag), ``t_lifted`` (the grip is high above B, ``b_z-``, with the cube: ``grasped``), ``t_at_b``
-  (the B errors inhibit it). Each is conditioned on a parameter neuron at -20 mV (rule 3).
-* **5 command neurons** (rule 1) in sequence (sequencing DO: each excites the next, which inhibits
-  it): ``reach_a`` -> ``grasp`` -> ``lift`` -> ``carry`` -> ``release``; every command persists
-  (self-conservation) until its successor starts, and every later primitive inhibits the ones two
-  or more steps before it (the start trigger stays on: ``reach_a`` must not restart).
-* **12 servo interneurons** (rule 5's positive / negative correlations, made explicit): ``g_a_x+``
-  ... pass the A error to the motor of its axis while the grip should go to A (``carry`` and
-  ``release``, and ``lift``, inhibit them), ``g_b_...`` the B error while it should go to B
-  (``reach_a``, ``grasp`` and ``lift`` inhibit them). This is the feedback that reaches randomised
-  positions; the commands decide which target the arm servos to.
-* **8 motor neurons** (rule 5): ``x+``, ``x-``, ``y+``, ``y-``, ``z+``, ``z-`` (antagonistic pairs
-  of the grip point's velocity, :data:`MOTOR_RANGES`) and ``open`` / ``close`` (the gripper); every
-  command synapses onto every motor neuron by excitation (dense, as the paper's), its designed ones
-  at weight 1 and the others at ``dense_weight``.
+* **15 sensory neurons** (rule 4, :data:`SENSORS`, encodings :data:`INPUT_ENCODING`): the 7 joint
+  angles, the finger travel and the grasp flag (the gripper's state), the cube's position and yaw
+  as the camera gives them, and the place B as the table marker gives it (the observations by name,
+  :data:`wormjax.tasks.arm.env.OBS_NAMES`). One more than the paper's 14: the contact flag, which a
+  real gripper's servo load gives, is what tells "holding" from "closed on nothing".
+* **5 upper interneurons** (rule 2), one trigger per primitive, fully connected among themselves,
+  each conditioned on a parameter neuron (rule 3): ``t_start``; ``t_at_a`` (arrived at A: every
+  servo neuron of A quiet while the descent gate is on); ``t_grasped`` (the grasp flag);
+  ``t_lifted`` (the cube seen high, held); ``t_at_b`` (arrived at B, descending). Each joint-angle
+  sensor couples (gap junction) to two randomly chosen upper interneurons (the paper's attention
+  sparsity, seeded by ``coupling_seed``).
+* **5 command neurons** (rule 1) in sequence, each a latch started by its trigger and ended by its
+  successor (:func:`wormjax.design.latched_sequence`): ``reach_a`` -> ``grasp`` -> ``lift`` ->
+  ``carry`` -> ``release``.
+* **Servo interneurons** (rule 5's positive and negative correlations): for the target A and the
+  target B, for each of the 5 joints the task moves (shoulder roll, shoulder pitch, elbow, wrist
+  pitch, wrist roll), a pair ``a_<joint>+`` / ``a_<joint>-``: the target's sensors (x, y; the yaw
+  for the wrist roll) reach both through an excitatory and an inhibitory synapse (the sign of each
+  dependence is for training to find), the joint's own angle inhibits the + and excites the -
+  neuron. Commands that do not servo to a target inhibit its neurons. Two hold pairs keep the
+  shoulder and wrist yaw at 0. Two descent gates, ``d_a`` and ``d_b``, lower the hand onto the
+  target: on while their commands run (``reach_a`` and ``grasp``; ``carry`` and ``release``) and
+  the target's roll neurons are quiet (aligned above it), they reach the target's pitch-joint
+  neurons through an excitatory and an inhibitory synapse.
+* **16 motor neurons** (rule 5): an antagonistic pair for each joint (``<joint>+`` / ``<joint>-``,
+  joint velocity, :data:`MOTOR_RANGES`) and ``open`` / ``close`` (the gripper). Every servo neuron
+  excites the motor of its joint and sign; every command excites both gripper motors (its designed
+  one at weight 1, the other at ``dense_weight``).
 
-The paper's network has 14 motor neurons (7 joints' antagonistic pairs). Here the motor layer drives
-the grip point (the environment's ``"grip"`` action mode: the arm's closed-form inverse kinematics
-turns the grip point's target into the 7 joint targets, with the hand kept pointing down), so 3
-Cartesian pairs and the gripper pair: 8 motor neurons. The servo interneurons stand where the paper
-has sensory pathways into the motor layer.
+Every chemical synapse's ``w`` and ``mu`` (threshold) are trainable, gap junctions' ``w`` too.
 """
 
 from __future__ import annotations
 
-import jax.numpy as jnp
+import dataclasses
+
 import numpy as np
 
 from wormjax.circuit.circuit import Circuit, Role, SynapseType
 from wormjax.controllers.base import CircuitController, build_controller
 from wormjax.design import coupling, excitation, inhibition, latched_sequence
 from wormjax.dynamics.ltc import Solver
-from wormjax.tasks.arm.observations import (
-    AT_GRASPED,
-    AT_GRIP,
-    AT_OPENING,
-    AT_PLACE_A,
-    AT_PLACE_B,
-)
+from wormjax.tasks.arm.env import ACTION_SIZE, JOINTS, OBS_NAMES
 
 __all__ = [
     "PRIMITIVES",
+    "TRIGGERS",
     "SENSORS",
+    "SERVO_JOINTS",
+    "HOLD_JOINTS",
     "MOTORS",
     "INPUT_ENCODING",
     "MOTOR_RANGES",
-    "arm_sensors",
+    "MAX_JOINT_SPEED_RADPS",
+    "MAX_GRIPPER_SPEED_MPS",
     "arm_circuit",
     "make_arm_controller",
 ]
 
-
 PRIMITIVES = ("reach_a", "grasp", "lift", "carry", "release")
-AXES = ("x", "y", "z")
-_ERRORS = tuple(f"{t}_{k}{s}" for t in ("a", "b") for k in AXES for s in ("+", "-"))
-SENSORS = (*_ERRORS, "grasped", "opening")
-MOTORS = ("x+", "x-", "y+", "y-", "z+", "z-", "open", "close")
 TRIGGERS = ("t_start", "t_at_a", "t_grasped", "t_lifted", "t_at_b")
+SERVO_JOINTS = ("shoulder_roll", "shoulder_pitch", "elbow_pitch", "wrist_pitch", "wrist_roll")
+"""The joints the servo moves to a target."""
+HOLD_JOINTS = ("shoulder_yaw", "wrist_yaw")
+"""The joints held at 0 (the hand points down)."""
+_PITCH = ("shoulder_pitch", "elbow_pitch", "wrist_pitch")
+SENSORS = (
+    *(f"q_{j}" for j in JOINTS),
+    "gripper_opening",
+    "grasped",
+    "object_x",
+    "object_y",
+    "object_z",
+    "object_yaw",
+    "b_x",
+    "b_y",
+)
+MOTORS = (*(f"{j}{s}" for j in JOINTS for s in "+-"), "open", "close")
 
-ERROR_FULL_SCALE_M = 0.1
-"""Position error at which an error sensor saturates (-20 mV), m."""
-
-INPUT_ENCODING = {
-    **{
-        name: (i, 50.0 / ERROR_FULL_SCALE_M, -70.0, ERROR_FULL_SCALE_M)
-        for i, name in enumerate(_ERRORS)
-    },
-    "grasped": (12, 50.0, -70.0, np.inf),
-    "opening": (13, 50.0 / 0.03, -70.0, 0.03),
+# Sensor ranges mapped linearly onto [-70, -20] mV (clipped): the joints' working ranges (rad), the
+# finger travel (m), the flag, the table region the camera and the marker report (m), the yaw (rad).
+_SENSOR_RANGE = {
+    "q_shoulder_roll": (-1.6, 1.6),
+    "q_shoulder_pitch": (-0.5, 1.8),
+    "q_shoulder_yaw": (-0.5, 0.5),
+    "q_elbow_pitch": (0.0, 2.2),
+    "q_wrist_yaw": (-0.5, 0.5),
+    "q_wrist_pitch": (-0.5, 1.9),
+    "q_wrist_roll": (-2.4, 2.4),
+    "gripper_opening": (0.0, 0.03),
+    "grasped": (0.0, 1.0),
+    "object_x": (0.05, 0.45),
+    "object_y": (-0.35, 0.35),
+    "object_z": (0.0, 0.15),
+    "object_yaw": (-0.8, 0.8),
+    "b_x": (0.05, 0.45),
+    "b_y": (-0.35, 0.35),
 }
-"""Sensor vector index (:func:`arm_sensors`), gain mV per unit, offset mV, clip: -70 mV at 0, -20 mV
-at full scale (0.1 m of error; the grasp flag 1; the gripper open 0.03 m)."""
 
-MAX_GRIP_SPEED_MPS = 0.15
+
+def _encoding() -> dict:
+    """Sensor name -> (observation index, gain mV per unit, offset mV, clip) for
+    :func:`~wormjax.controllers.base.build_controller`: -70 mV at the range's low end, -20 mV at
+    its high end."""
+    out = {}
+    for name in SENSORS:
+        lo, hi = _SENSOR_RANGE[name]
+        gain = 50.0 / (hi - lo)
+        out[name] = (OBS_NAMES.index(name), gain, -70.0 - gain * lo, np.inf)
+    return out
+
+
+INPUT_ENCODING = _encoding()
+MAX_JOINT_SPEED_RADPS = 1.5
 MAX_GRIPPER_SPEED_MPS = 0.06
 MOTOR_RANGES = {
-    # motor: (action, sign, V low mV, V high mV, output at V high)
-    "x+": (0, 1.0, -70.0, -20.0, MAX_GRIP_SPEED_MPS),
-    "x-": (0, -1.0, -70.0, -20.0, MAX_GRIP_SPEED_MPS),
-    "y+": (1, 1.0, -70.0, -20.0, MAX_GRIP_SPEED_MPS),
-    "y-": (1, -1.0, -70.0, -20.0, MAX_GRIP_SPEED_MPS),
-    "z+": (2, 1.0, -70.0, -20.0, MAX_GRIP_SPEED_MPS),
-    "z-": (2, -1.0, -70.0, -20.0, MAX_GRIP_SPEED_MPS),
-    "open": (3, 1.0, -70.0, -20.0, MAX_GRIPPER_SPEED_MPS),
-    "close": (3, -1.0, -70.0, -20.0, MAX_GRIPPER_SPEED_MPS),
+    **{
+        f"{j}{s}": (i, 1.0 if s == "+" else -1.0, -70.0, -20.0, MAX_JOINT_SPEED_RADPS)
+        for i, j in enumerate(JOINTS)
+        for s in "+-"
+    },
+    "open": (7, 1.0, -70.0, -20.0, MAX_GRIPPER_SPEED_MPS),
+    "close": (7, -1.0, -70.0, -20.0, MAX_GRIPPER_SPEED_MPS),
 }
-"""Motor neuron -> the ``"grip"`` action (grip-point velocity x, y, z m/s; gripper m/s)."""
+"""Motor neuron -> (action index, sign, V low mV, V high mV, output at V high): joint velocity
+rad/s, finger velocity m/s; 0 at rest (-70 mV)."""
 
-_DESIGNED_MOTORS = {
-    "reach_a": ("open",),
-    "grasp": ("close",),
-    "lift": ("z+", "close"),
-    "carry": ("close",),
-    "release": ("open",),
+_SERVES = {"a": ("reach_a", "grasp", "lift"), "b": ("carry", "release")}
+"""The commands that servo to each target (the others inhibit its neurons)."""
+_DESCENDS = {"a": ("reach_a", "grasp"), "b": ("carry", "release")}
+_TARGET_SENSORS = {"a": ("object_x", "object_y"), "b": ("b_x", "b_y")}
+_GRIPPER = {
+    "reach_a": "open",
+    "grasp": "close",
+    "lift": "close",
+    "carry": "close",
+    "release": "open",
 }
-_SERVO_TARGET = {"a": ("reach_a", "grasp"), "b": ("carry", "release")}
+_TRAIN = frozenset({"w", "mu"})
 
 
-def arm_sensors(obs: jnp.ndarray) -> jnp.ndarray:
-    """The 14 sensor values (:data:`SENSORS` order) from the arm's observations
-    (:data:`wormjax.tasks.arm.grip_env.OBS_NAMES`): positive and negative parts of A - grip and B - grip (m),
-    the grasp flag, the gripper opening (m)."""
-    grip = obs[AT_GRIP]
-    errors = jnp.concatenate([obs[AT_PLACE_A] - grip, obs[AT_PLACE_B] - grip])
-    parts = jnp.stack([jnp.maximum(errors, 0.0), jnp.maximum(-errors, 0.0)], axis=1).reshape(-1)
-    return jnp.concatenate(
-        [parts, obs[AT_GRASPED : AT_GRASPED + 1], obs[AT_OPENING : AT_OPENING + 1]]
+def _trainable(c: Circuit) -> Circuit:
+    """Every chemical synapse's ``w`` and ``mu`` trainable, every gap junction's ``w``."""
+    gap = SynapseType.GAP_JUNCTION
+    return c.with_synapses(
+        dataclasses.replace(s, trainable=frozenset({"w"}) if s.kind == gap else _TRAIN)
+        for s in c.synapses
     )
 
 
-AT_TOLERANCE_M = 0.012
-"""Position error below which a grip counts as at A (B): the trigger's inhibitory threshold, m."""
-DESCEND_TOLERANCE_M = 0.015
-"""Horizontal error above which the servo does not descend toward its target, m."""
-
-
-def _error_mv(error_m: float) -> float:
-    """An error sensor's potential at ``error_m`` (:data:`INPUT_ENCODING`), mV."""
-    return -70.0 + 50.0 * error_m / ERROR_FULL_SCALE_M
-
-
-def arm_circuit(coupling_seed: int = 0, dense_weight: float = 0.05) -> Circuit:
-    """The controller circuit (module docstring). Every synapse is trainable.
-
-    The design weights make it work before any training (the sequence and the servo follow from
-    the LTC steady states, with the default leak 1 and synapse thresholds at -40 mV): a command is
-    a latch (self-excitation 2: stable at -70 mV and at -23 mV) that switches on only when both its
-    predecessor and its trigger are active (0.3 each; 0.44 is needed) and is switched off by its
-    successor (inhibition 3). Triggers sit at -32 mV (their parameter neuron, coupling 3) unless their
-    sensors inhibit them (the at-A / at-B triggers: any error above :data:`AT_TOLERANCE_M`), or are
-    driven by their sensor (grasped; lifted: the grip 5.6 cm above the table). The servo gates pass
-    their error through a graded synapse (threshold at 2 cm of error), the vertical gates only once
-    the horizontal error is below :data:`DESCEND_TOLERANCE_M` (the arm moves level, then descends).
-    """
-    exc, inh, gap = SynapseType.EXCITATORY, SynapseType.INHIBITORY, SynapseType.GAP_JUNCTION
-    c = Circuit(name="mjx_arm_controller")
+def arm_circuit(coupling_seed: int = 0, dense_weight: float = 0.1) -> Circuit:
+    """The controller circuit (module docstring), at the operators' default weights (1, threshold
+    -40 mV) except the latches' (the sequence's own operator defaults) and the dense gripper
+    synapses (``dense_weight``)."""
+    c = Circuit(name="mjx_arm_joint_controller")
     for s in SENSORS:
         c = c.add_neuron(s, Role.SENSORY, rule=4, origin=f"sensor {s}")
     for t in TRIGGERS:
@@ -155,97 +168,105 @@ def arm_circuit(coupling_seed: int = 0, dense_weight: float = 0.05) -> Circuit:
     for p in PRIMITIVES:
         c = c.add_neuron(p, Role.COMMAND, rule=1, origin=f"command neuron of primitive {p!r}")
     for target in ("a", "b"):
-        for k in AXES:
-            for sign in ("+", "-"):
-                c = c.add_neuron(
-                    f"g_{target}_{k}{sign}", Role.INTER, rule=5, origin="servo interneuron"
-                )
+        for j in SERVO_JOINTS:
+            for sign in "+-":
+                c = c.add_neuron(f"{target}_{j}{sign}", Role.INTER, rule=5, origin="servo")
+        c = c.add_neuron(f"d_{target}", Role.INTER, rule=5, origin="descent gate")
+    for j in HOLD_JOINTS:
+        for sign in "+-":
+            c = c.add_neuron(f"h_{j}{sign}", Role.INTER, rule=5, origin="hold servo")
     for m in MOTORS:
         c = c.add_neuron(m, Role.MOTOR, rule=5, origin=f"motor {m}")
 
-    # Rules 1 and 2: the primitives in sequence, each a latch ended by its successor (a later one
-    # also ends every earlier one: the start trigger stays on), each started by its trigger
-    c = latched_sequence(c, PRIMITIVES, TRIGGERS, w_back=3.0, w_end=3.0)
-    # Rule 2: fully connected triggers
+    # Rules 1 and 2: the primitives in sequence, each a latch started by its trigger
+    c = latched_sequence(c, PRIMITIVES, TRIGGERS)
+    # Rule 2: fully connected upper interneurons
     for t in TRIGGERS:
         for u in TRIGGERS:
             if t != u:
-                c = excitation(
-                    c, t, u, 0.02, rule=2, reason="upper interneurons are fully connected"
-                )
-    # Rule 3: triggers conditioned on their parameter neurons
+                c = excitation(c, t, u, rule=2, reason="upper interneurons are fully connected")
+    # Rule 3: each trigger conditioned on its parameter neuron
     for t in TRIGGERS:
-        w = 3.0 if t in ("t_start", "t_at_a", "t_at_b") else 0.3
-        c = coupling(c, f"p_{t[2:]}", t, w, rule=3, reason=f"{t!r} is conditioned on its parameter")
+        c = coupling(c, f"p_{t[2:]}", t, rule=3, reason=f"{t!r} is conditioned on its parameter")
     # Rule 4: sensory pathways into the triggers
-    at_mv = _error_mv(AT_TOLERANCE_M)
     for target, trigger in (("a", "t_at_a"), ("b", "t_at_b")):
-        for name in (n for n in _ERRORS if n.startswith(target)):
-            c = inhibition(
-                c, name, trigger, 3.0, rule=4, reason=f"an error to {target.upper()} keeps it off"
-            )
-            c = c.shape_synapse(name, trigger, inh, at_mv, 1.0)
-    c = coupling(c, "grasped", "t_grasped", 3.0, rule=4, reason="the fingers hold the cube")
-    c = excitation(c, "b_z-", "t_lifted", 3.0, rule=4, reason="the grip is high above the table")
-    c = c.shape_synapse("b_z-", "t_lifted", exc, _error_mv(0.056), 1.0)
-    c = coupling(c, "grasped", "t_lifted", 0.1, rule=4, reason="lifted means lifted with the cube")
-    rng = np.random.default_rng(coupling_seed)
-    for name in _ERRORS:
-        for t in rng.choice(TRIGGERS[1:], size=2, replace=False):
-            if (
-                c.find_synapse(name, str(t), gap) is None
-                and c.find_synapse(str(t), name, gap) is None
-            ):
-                c = coupling(
+        for j in SERVO_JOINTS:
+            for sign in "+-":
+                c = inhibition(
                     c,
-                    name,
-                    str(t),
-                    0.02,
+                    f"{target}_{j}{sign}",
+                    trigger,
                     rule=4,
-                    reason="each position sensor couples to two random upper interneurons",
+                    reason=f"an error to {target.upper()} means not arrived",
                 )
-    # Rule 5: the servo: error sensors through gates to the motors of their axis
-    descend_mv = _error_mv(DESCEND_TOLERANCE_M)
-    for target, active in _SERVO_TARGET.items():
-        for k in AXES:
-            for sign in ("+", "-"):
-                gate, sensor = f"g_{target}_{k}{sign}", f"{target}_{k}{sign}"
-                c = excitation(c, sensor, gate, 2.0, rule=5, reason=f"{sensor!r} drives its gate")
-                c = c.shape_synapse(sensor, gate, exc, _error_mv(0.02), 0.2)
-                c = excitation(
-                    c, gate, f"{k}{sign}", 3.0, rule=5, reason=f"servo toward {target.upper()}"
-                )
-                c = c.shape_synapse(gate, f"{k}{sign}", exc, -40.0, 0.25)
-                for p in PRIMITIVES:
-                    if p not in active:
-                        c = inhibition(
-                            c,
-                            p,
-                            gate,
-                            3.0,
-                            rule=5,
-                            reason=f"{p!r} does not servo to {target.upper()}",
-                        )
-        gate = f"g_{target}_z-"
-        for name in (f"{target}_{k}{s}" for k in "xy" for s in "+-"):
-            c = inhibition(
-                c, name, gate, 3.0, rule=5, reason=f"no descent while not above {target.upper()}"
+        c = excitation(c, f"d_{target}", trigger, rule=4, reason="arrived once lowered onto it")
+    c = excitation(c, "grasped", "t_grasped", rule=4, reason="the fingers hold the cube")
+    c = excitation(c, "object_z", "t_lifted", rule=4, reason="the cube is seen high")
+    c = excitation(c, "grasped", "t_lifted", rule=4, reason="lifted means lifted while held")
+    rng = np.random.default_rng(coupling_seed)
+    for j in JOINTS:
+        for t in rng.choice(TRIGGERS[1:], size=2, replace=False):
+            c = coupling(
+                c,
+                f"q_{j}",
+                str(t),
+                rule=4,
+                reason="each joint-angle sensor couples to two random upper interneurons",
             )
-            c = c.shape_synapse(name, gate, inh, descend_mv, 1.0)
+    # Rule 5: the servo of each target
+    for target in ("a", "b"):
+        for j in SERVO_JOINTS:
+            ins = _TARGET_SENSORS[target] + (("object_yaw",) if j == "wrist_roll" else ())
+            for sign in "+-":
+                n = f"{target}_{j}{sign}"
+                for s in ins:
+                    why = f"where {target.upper()} is sets {j}'s target"
+                    c = excitation(c, s, n, rule=5, reason=why)
+                    c = inhibition(c, s, n, rule=5, reason=why)
+                own = excitation if sign == "-" else inhibition
+                c = own(c, f"q_{j}", n, rule=5, reason=f"{j}'s angle against its target")
+                if j in _PITCH:
+                    why = "the descent lowers the hand"
+                    c = excitation(c, f"d_{target}", n, rule=5, reason=why)
+                    c = inhibition(c, f"d_{target}", n, rule=5, reason=why)
+                for p in PRIMITIVES:
+                    if p not in _SERVES[target]:
+                        c = inhibition(c, p, n, rule=5, reason=f"{p!r} does not go to {target}")
+                c = excitation(c, n, f"{j}{sign}", rule=5, reason=f"servo of {j}")
+        gate = f"d_{target}"
+        for p in _DESCENDS[target]:
+            c = excitation(c, p, gate, rule=5, reason=f"{p!r} lowers the hand onto it")
+        for sign in "+-":
+            c = inhibition(
+                c,
+                f"{target}_shoulder_roll{sign}",
+                gate,
+                rule=5,
+                reason="no descent before the hand is above the target",
+            )
+        for p in PRIMITIVES:
+            if p not in _DESCENDS[target]:
+                c = inhibition(c, p, gate, rule=5, reason=f"{p!r} keeps the hand up")
+    for j in HOLD_JOINTS:
+        for sign in "+-":
+            n = f"h_{j}{sign}"
+            own = excitation if sign == "-" else inhibition
+            c = own(c, f"q_{j}", n, rule=5, reason=f"{j} is held at 0")
+            c = excitation(c, n, f"{j}{sign}", rule=5, reason=f"hold {j}")
     for p in PRIMITIVES:
-        for m in MOTORS:
-            w = 1.0 if m in _DESIGNED_MOTORS[p] else dense_weight
-            c = excitation(c, p, m, w, rule=5, reason=f"{p!r} synapses onto the motor layer")
-    return c
+        for m in ("open", "close"):
+            w = 1.0 if m == _GRIPPER[p] else dense_weight
+            c = excitation(c, p, m, w, rule=5, reason=f"{p!r} synapses onto the gripper motors")
+    return _trainable(c)
 
 
 def make_arm_controller(
     circuit: Circuit | None = None, solver: Solver | None = None
 ) -> CircuitController:
-    """Compile ``circuit`` (default :func:`arm_circuit`) with the arm's ``"grip"`` interface and
-    ``solver`` (default ``Solver()``)."""
-    circuit = circuit if circuit is not None else arm_circuit()
+    """Compile ``circuit`` (default :func:`arm_circuit`) with the arm's joint interface: the
+    observations by name in, :data:`~wormjax.tasks.arm.env.ACTION_SIZE` velocity commands out."""
+    circuit = arm_circuit() if circuit is None else circuit
     solver = Solver() if solver is None else solver
     return build_controller(
-        circuit, INPUT_ENCODING, MOTOR_RANGES, 4, dt_s=0.01, solver=solver, sensors=arm_sensors
+        circuit, INPUT_ENCODING, MOTOR_RANGES, ACTION_SIZE, dt_s=0.01, solver=solver
     )

@@ -1,6 +1,6 @@
 """The arm's kinematics and the scripted reference manoeuvre of the pick-and-place task: pure JAX,
 no MJX, shared by the MJX environment (:mod:`wormjax.tasks.arm.grip_env`) and the kinematic surrogate
-(:mod:`wormjax.tasks.arm.surrogate`).
+(:mod:`wormjax.tasks.arm.grip_surrogate`).
 
 Kinematics: the model's geometry (``robots/cyton_arm/arm.xml``) and the closed-form inverse
 kinematics :func:`grip_ik` (shoulder yaw, wrist yaw and roll at 0, the hand pointing down).

@@ -1,11 +1,11 @@
 """The MJX arm task: the pick-and-place controller's weights trained hierarchically (paper Sec. VIII).
 
 Stages (``task.stage``), each training part of one weight vector (every synapse weight of
-:func:`wormjax.tasks.arm.controller.arm_circuit`) with the rest held at a base vector (the previous
+:func:`wormjax.tasks.arm.grip_controller.arm_circuit`) with the rest held at a base vector (the previous
 stage's result, ``task.init_params``, or the design's weights):
 
 * ``"triggers"``: the synapses into the upper interneurons. Open loop: the sensors replay the
-  scripted manoeuvre in the kinematic surrogate (:mod:`wormjax.tasks.arm.surrogate`) and each
+  scripted manoeuvre in the kinematic surrogate (:mod:`wormjax.tasks.arm.grip_surrogate`) and each
   trigger should be active (potential -20 mV) exactly when its condition holds (the grip at A,
   the cube held, the grip lifted, the grip at B; ``t_start`` always): the squared error of the
   normalised potentials, averaged over active and inactive ticks separately (:func:`balanced_error`). "Activate when the arm reaches a target."
@@ -55,7 +55,7 @@ from wormjax.rollout import Policy, Simulator, replay, rollout
 from wormjax.tasks.arm import grip_env as arm
 from wormjax.tasks.arm import kinematics
 from wormjax.tasks.arm.config import ArmTaskConfig
-from wormjax.tasks.arm.controller import (
+from wormjax.tasks.arm.grip_controller import (
     INPUT_ENCODING,
     MOTOR_RANGES,
     MOTORS,
@@ -74,7 +74,7 @@ from wormjax.tasks.arm.observations import (
     PLACE_B,
     obs_index,
 )
-from wormjax.tasks.arm.surrogate import surrogate_metrics, surrogate_reset, surrogate_step
+from wormjax.tasks.arm.grip_surrogate import surrogate_metrics, surrogate_reset, surrogate_step
 from wormjax.tasks.base import EvalOptions, finite_cost
 
 __all__ = [
