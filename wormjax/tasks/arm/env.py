@@ -79,6 +79,8 @@ __all__ = [
     "episode_metrics",
     "episode_ticks",
     "fold_yaw",
+    "sensed",
+    "home_target",
 ]
 
 JOINTS = (
@@ -293,11 +295,37 @@ def _quat_yaw(q: jax.Array) -> jax.Array:
     return jnp.arctan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z))
 
 
+def sensed(
+    config: ArmConfig,
+    ranges: ArmSceneRanges,
+    scene: ArmScene,
+    q: jax.Array,
+    opening: jax.Array,
+    obj: jax.Array,
+    yaw: jax.Array,
+    held: jax.Array,
+    t: jax.Array,
+) -> jax.Array:
+    """The observation vector (:data:`OBS_NAMES`) of the true joint angles ``q`` (7,) rad, finger
+    travel ``opening`` (1,) m, cube centre ``obj`` (3,) m and yaw (rad), grasp flag and tick ``t``:
+    the camera's and the marker's readings with the scene's bias and the tick's noise (drawn from
+    ``scene.noise_key`` and ``t``). Shared by the simulators and the kinematic surrogate."""
+    k_a, k_b, k_y = jax.random.split(jax.random.fold_in(scene.noise_key, t), 3)
+    seen_a = obj + scene.bias_a + ranges.position_noise_m * jax.random.normal(k_a, (3,))
+    noise_b = ranges.position_noise_m * jax.random.normal(k_b, (2,))
+    seen_b = scene.place_b[:2] + scene.bias_b + noise_b
+    noise_y = ranges.yaw_noise_rad * jax.random.normal(k_y)
+    seen_yaw = fold_yaw(fold_yaw(yaw) + scene.bias_yaw + noise_y)
+    time_s = (t * config.ctrl_dt_s).astype(jnp.float32)
+    flag = held.astype(jnp.float32)[None]
+    parts = [q, opening, seen_a, seen_yaw[None], seen_b, flag, time_s[None]]
+    return jnp.concatenate([jnp.asarray(p, jnp.float32) for p in parts])
+
+
 def _sense(env: ArmEnv, scene: ArmScene, physics: Physics, t: jax.Array):
     """(observations, true grip point, true cube centre, held) of ``physics`` at tick ``t``."""
     s = physics.sensordata
     q = jnp.concatenate([env.sensor(s, f"q_{j}") for j in JOINTS])
-    opening = env.sensor(s, "q_gripper")
     grip = env.sensor(s, "grip_pos")
     obj = env.sensor(s, "object_pos")
     yaw = _quat_yaw(env.sensor(s, "object_quat"))
@@ -307,15 +335,8 @@ def _sense(env: ArmEnv, scene: ArmScene, physics: Physics, t: jax.Array):
         for side in ("left", "right")
     }
     held = touch["left"] & touch["right"]
-    r = env.ranges
-    k_a, k_b, k_y = jax.random.split(jax.random.fold_in(scene.noise_key, t), 3)
-    seen_a = obj + scene.bias_a + r.position_noise_m * jax.random.normal(k_a, (3,))
-    seen_b = scene.place_b[:2] + scene.bias_b + r.position_noise_m * jax.random.normal(k_b, (2,))
-    seen_yaw = fold_yaw(fold_yaw(yaw) + scene.bias_yaw + r.yaw_noise_rad * jax.random.normal(k_y))
-    time_s = (t * env.config.ctrl_dt_s).astype(jnp.float32)
-    obs = jnp.concatenate(
-        [q, opening, seen_a, seen_yaw[None], seen_b, held.astype(jnp.float32)[None], time_s[None]]
-    ).astype(jnp.float32)
+    opening = env.sensor(s, "q_gripper")
+    obs = sensed(env.config, env.ranges, scene, q, opening, obj, yaw, held, t)
     return obs, grip.astype(jnp.float32), obj.astype(jnp.float32), held
 
 

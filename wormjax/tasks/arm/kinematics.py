@@ -44,6 +44,7 @@ __all__ = [
     "place_metrics",
     "action_limits",
     "integrate_grip_command",
+    "grip_fk",
 ]
 
 ACTION_MODES = ("joint", "grip")
@@ -264,3 +265,32 @@ def integrate_grip_command(config: ArmConfig, grip, gripper, action):
     v = jnp.clip(action, -action_limits(config), action_limits(config))
     grip = jnp.clip(grip + config.ctrl_dt_s * v[:3], box[:, 0], box[:, 1])
     return grip, jnp.clip(gripper + config.ctrl_dt_s * v[3], CLOSE_M, OPEN_M)
+
+
+# ---- forward kinematics -----------------------------------------------------------------------
+# The chain of robots/cyton_arm/arm.xml, base to grip site: (offset along the parent's z before the
+# joint, m; joint axis). The shoulder roll sits 0.06 m above the table, the grip site 0.06 m past
+# the wrist roll.
+_CHAIN = ((0.06, "z"), (0.06, "y"), (0.1, "z"), (0.1, "y"), (0.1, "z"), (0.1, "y"), (0.04, "z"))
+_GRIP_OFFSET_M = 0.06
+
+
+def _rot(axis: str, angle: jax.Array) -> jax.Array:
+    c, s = jnp.cos(angle), jnp.sin(angle)
+    one, zero = jnp.ones_like(c), jnp.zeros_like(c)
+    if axis == "z":
+        rows = ((c, -s, zero), (s, c, zero), (zero, zero, one))
+    else:
+        rows = ((c, zero, s), (zero, one, zero), (-s, zero, c))
+    return jnp.stack([jnp.stack(r) for r in rows])
+
+
+def grip_fk(q: jax.Array) -> jax.Array:
+    """The grip point (x, y, z) m of the 7 joint angles ``q`` (rad): the model's chain, pure JAX
+    (the inverse of :func:`grip_ik` where that is exact)."""
+    pos = jnp.zeros(3, q.dtype)
+    rot = jnp.eye(3, dtype=q.dtype)
+    for i, (offset, axis) in enumerate(_CHAIN):
+        pos = pos + rot @ jnp.array([0.0, 0.0, offset], q.dtype)
+        rot = rot @ _rot(axis, q[i])
+    return pos + rot @ jnp.array([0.0, 0.0, _GRIP_OFFSET_M], q.dtype)
