@@ -1,0 +1,109 @@
+"""A kinematic surrogate of the joint-space pick-and-place (:mod:`wormjax.tasks.arm.env`): pure JAX
+on small arrays, differentiable, for training the controller's parts on a CPU in minutes.
+
+The joints are their integrated targets (perfect position tracking; the MJX arm's position
+actuators lag them by tens of milliseconds), the grip point their forward kinematics
+(:func:`~wormjax.tasks.arm.kinematics.grip_fk`). The cube stays where it is until the gripper
+closes on it (finger travel below :data:`GRASP_OPENING_M` with the grip point within
+:data:`GRASP_RADIUS_M` of the cube's centre), then moves with the grip point, and drops onto the
+table below the grip point when the gripper opens; its yaw stays the scene's. Observations are the
+environment's (:func:`~wormjax.tasks.arm.env.sensed`: the same bias and noise), so a controller
+sees the same inputs in both; cost and success are the environment's functions.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass
+
+import jax
+import jax.numpy as jnp
+
+from wormjax.tasks.arm import env as E
+from wormjax.tasks.arm.kinematics import OPEN_M, grip_fk, place_metrics, trajectory_cost_term
+from wormjax.tasks.arm.scenes import CUBE_HALF_M, ArmScene
+
+__all__ = [
+    "GRASP_OPENING_M",
+    "GRASP_RADIUS_M",
+    "SurrogateState",
+    "surrogate_reset",
+    "surrogate_step",
+    "surrogate_metrics",
+]
+
+GRASP_OPENING_M = 0.016
+"""Finger travel below which the fingers hold a 3 cm cube (the pads touch it at 0.015), m."""
+GRASP_RADIUS_M = 0.02
+"""Largest grip-point distance from the cube's centre at which closing grasps it, m."""
+
+
+@jax.tree_util.register_dataclass
+@dataclass(frozen=True)
+class SurrogateState:
+    """The surrogate's state (a pytree; vmap for batches).
+
+    Attributes:
+        scene: The scene.
+        target: Joint and gripper targets, which the joints follow exactly (8,).
+        obj: The cube's centre (3,), m. held: Whether the gripper holds it.
+        grip: The grip point (3,), m.
+        obs: Observations (:data:`wormjax.tasks.arm.env.OBS_NAMES`).
+        cost: Trajectory cost so far (m^2). t: Ticks.
+    """
+
+    scene: ArmScene
+    target: jax.Array
+    obj: jax.Array
+    held: jax.Array
+    grip: jax.Array
+    obs: jax.Array
+    cost: jax.Array
+    t: jax.Array
+
+
+def _observe(env: E.ArmEnv, s: SurrogateState) -> jax.Array:
+    opening = jnp.minimum(s.target[7:8], OPEN_M)
+    opening = jnp.where(s.held, jnp.maximum(opening, CUBE_HALF_M), jnp.maximum(opening, 0.0))
+    return E.sensed(
+        env.config, env.ranges, s.scene, s.target[:7], opening, s.obj, s.scene.yaw, s.held, s.t
+    )
+
+
+def surrogate_reset(env: E.ArmEnv, scene: ArmScene) -> SurrogateState:
+    """The start of ``scene``: the arm at rest, the cube at A."""
+    target = E.home_target(env.config)
+    s = SurrogateState(
+        scene=scene,
+        target=target,
+        obj=scene.place_a.astype(jnp.float32),
+        held=jnp.zeros((), bool),
+        grip=grip_fk(target[:7]),
+        obs=jnp.zeros((E.OBS_SIZE,), jnp.float32),
+        cost=jnp.zeros((), jnp.float32),
+        t=jnp.zeros((), jnp.int32),
+    )
+    return dataclasses.replace(s, obs=_observe(env, s))
+
+
+def surrogate_step(env: E.ArmEnv, s: SurrogateState, action: jax.Array) -> SurrogateState:
+    """One tick of joint commands (:data:`~wormjax.tasks.arm.env.ACTION_SIZE`,), integrated and
+    clipped as :func:`wormjax.tasks.arm.env.control` does."""
+    s, target = E.control(env, s, action)
+    grip = grip_fk(target[:7])
+    closed = target[7] < GRASP_OPENING_M
+    near = jnp.linalg.norm(grip - s.obj) < GRASP_RADIUS_M
+    held = jnp.where(s.held, closed, closed & near)
+    dropped = s.held & ~held
+    obj = jnp.where(held, grip, s.obj)
+    obj = jnp.where(dropped, jnp.concatenate([grip[:2], jnp.array([CUBE_HALF_M])]), obj)
+    t = s.t + 1
+    sc = s.scene
+    term = trajectory_cost_term(env.config, sc.place_a, sc.place_b, t, grip, obj)
+    s = dataclasses.replace(s, target=target, obj=obj, held=held, grip=grip, t=t)
+    return dataclasses.replace(s, obs=_observe(env, s), cost=(s.cost + term).astype(jnp.float32))
+
+
+def surrogate_metrics(env: E.ArmEnv, s: SurrogateState) -> dict[str, jax.Array]:
+    """As :func:`wormjax.tasks.arm.env.episode_metrics`."""
+    return place_metrics(env.config, s.obj, s.scene.place_b, s.held, s.cost)
