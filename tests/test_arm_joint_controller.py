@@ -1,0 +1,129 @@
+"""The joint-space arm controller of issue 19 (wormjax.tasks.arm.controller), its kinematic
+surrogate, the forward kinematics and the motor stage's training."""
+
+from __future__ import annotations
+
+import functools
+
+import jax
+import jax.numpy as jnp
+import mujoco
+import numpy as np
+import pytest
+
+from wormjax.circuit.circuit import Role, SynapseType
+from wormjax.controllers.base import controller_init, controller_step
+from wormjax.rollout import Simulator, rollout
+from wormjax.tasks.arm import env as E
+from wormjax.tasks.arm.controller import (
+    MOTORS,
+    PRIMITIVES,
+    SENSORS,
+    TRIGGERS,
+    arm_circuit,
+    make_arm_controller,
+)
+from wormjax.tasks.arm.kinematics import grip_fk, grip_ik
+from wormjax.tasks.arm.scenes import TEST_RANGES, TRAIN_RANGES, draw_scenes, scene_key
+from wormjax.tasks.arm.scripted import scripted_policy
+from wormjax.tasks.arm.surrogate import surrogate_metrics, surrogate_reset, surrogate_step
+
+
+@functools.lru_cache(maxsize=1)
+def _env():
+    return E.make_env(ranges=TEST_RANGES)
+
+
+def test_grip_fk_is_the_models_kinematics():
+    m = E.load_model()
+    d = mujoco.MjData(m)
+    rng = np.random.default_rng(0)
+    fk = jax.jit(grip_fk)
+    for _ in range(20):
+        q = rng.uniform(-1.5, 1.5, 7)
+        d.qpos[:7] = q
+        mujoco.mj_kinematics(m, d)
+        np.testing.assert_allclose(np.asarray(fk(jnp.asarray(q))), d.site("grip").xpos, atol=1e-5)
+    p = jnp.array([0.3, 0.12, 0.05])
+    np.testing.assert_allclose(np.asarray(fk(grip_ik(p))), np.asarray(p), atol=1e-5)
+
+
+def test_circuit_follows_the_design():
+    c = arm_circuit()
+    names = [n.name for n in c.neurons]
+    roles = {r: [names[i] for i in c.neurons_with_role(r)] for r in Role}
+    assert tuple(roles[Role.SENSORY]) == SENSORS and len(SENSORS) == 15
+    assert tuple(roles[Role.MOTOR]) == MOTORS and len(MOTORS) == 16
+    assert tuple(roles[Role.COMMAND]) == PRIMITIVES
+    # every synapse is trainable (w and mu; gap junctions w) and says why it exists
+    for s in c.synapses:
+        assert s.rule in (1, 2, 3, 4, 5) and s.origin
+        want = {"w"} if s.kind == SynapseType.GAP_JUNCTION else {"w", "mu"}
+        assert s.trainable == frozenset(want)
+    # attention sparsity: each joint-angle sensor couples to exactly two upper interneurons
+    gap = SynapseType.GAP_JUNCTION
+    for j in E.JOINTS:
+        i = c.index(f"q_{j}")
+        targets = {names[s.post] for s in c.synapses if s.kind == gap and s.pre == i}
+        assert len(targets) == 2 and targets <= set(TRIGGERS[1:])
+    # the servo's sign is left to training: each target sensor reaches each servo neuron both ways
+    exc, inh = SynapseType.EXCITATORY, SynapseType.INHIBITORY
+    for n in ("a_shoulder_roll+", "b_wrist_pitch-"):
+        sensor = "object_x" if n.startswith("a") else "b_x"
+        assert c.find_synapse(sensor, n, exc) is not None
+        assert c.find_synapse(sensor, n, inh) is not None
+    # another coupling seed draws other pairs
+    other = arm_circuit(coupling_seed=1)
+    assert [s.post for s in other.synapses if s.kind == gap] != [
+        s.post for s in c.synapses if s.kind == gap
+    ]
+
+
+def test_controller_reads_the_observations_by_name():
+    ctl = make_arm_controller()
+    obs = jnp.zeros((E.OBS_SIZE,), jnp.float32).at[E.obs_index("object_x")].set(0.3)
+    v, action = controller_step(ctl, ctl.params, controller_init(ctl, ctl.params), obs)
+    assert action.shape == (E.ACTION_SIZE,)
+    assert np.all(np.isfinite(np.asarray(v)))
+    # each sensory neuron reads its observation by name, -70 mV at its range's low end and -20 mV
+    # at its high end (object_x's range is 0.05-0.45 m: 0.3 m is -38.75 mV)
+    assert ctl.input_obs == tuple(E.OBS_NAMES.index(n) for n in SENSORS)
+    k = SENSORS.index("object_x")
+    assert ctl.input_gain[k] * 0.3 + ctl.input_offset[k] == pytest.approx(-38.75)
+
+
+def test_the_scripted_manoeuvre_places_the_cube_in_the_surrogate():
+    env = _env()
+    sim = Simulator(reset=None, step=functools.partial(surrogate_step, env))
+    scenes = draw_scenes(scene_key(4, "test"), 16, TEST_RANGES)
+
+    def one(scene):
+        out = rollout(sim, scripted_policy(), surrogate_reset(env, scene), E.episode_ticks(env))
+        return surrogate_metrics(env, out.state)
+
+    m = jax.jit(jax.vmap(one))(scenes)
+    assert np.asarray(m["success"]).all()
+    assert np.asarray(m["place_error_m"]).max() < 0.01
+
+
+@pytest.mark.slow
+def test_the_motor_stage_lowers_its_loss():
+    from wormjax.tasks.arm.motor_stage import forced_controller, motor_loss, train_motor_stage
+
+    env = E.make_env(ranges=TRAIN_RANGES)
+    ctl = make_arm_controller()
+    test = draw_scenes(scene_key(1, "train"), 4, TRAIN_RANGES)
+    forced = forced_controller(ctl, env.config)
+    ev = jax.jit(lambda p: jnp.mean(jax.vmap(lambda s: motor_loss(forced, env, p, s))(test)))
+    before = float(ev(ctl.params))
+    params, history = train_motor_stage(
+        ctl, env, lambda k, n: draw_scenes(k, n, TRAIN_RANGES), steps=6, batch=4, lr=0.02
+    )
+    assert len(history) == 6 and np.isfinite(history).all()
+    assert float(ev(params)) < 0.8 * before
+    assert float(jnp.min(params.w)) >= 0.0
+    # only the motor network changed
+    names = ctl.structure.names
+    changed = np.flatnonzero(np.asarray(params.w) != np.asarray(ctl.params.w))
+    into = {names[int(ctl.structure.syn_post[i])] for i in changed}
+    assert not into & set(TRIGGERS + PRIMITIVES)
