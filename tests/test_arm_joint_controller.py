@@ -108,7 +108,7 @@ def test_the_scripted_manoeuvre_places_the_cube_in_the_surrogate():
 
 @pytest.mark.slow
 def test_the_motor_stage_lowers_its_loss():
-    from wormjax.tasks.arm.motor_stage import forced_controller, motor_loss, train_motor_stage
+    from wormjax.tasks.arm.stages import forced_controller, motor_loss, train_motor_stage
 
     env = E.make_env(ranges=TRAIN_RANGES)
     ctl = make_arm_controller()

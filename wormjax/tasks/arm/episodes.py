@@ -38,7 +38,14 @@ def scene_batch(fn: Callable, scenes: Any) -> Any:
 
 
 def _record(state, c, obs, action):
-    return {"obs": obs, "action": action, "grip": state.grip, "obj": state.obj, "held": state.held}
+    return {
+        "obs": obs,
+        "action": action,
+        "grip": state.grip,
+        "obj": state.obj,
+        "held": state.held,
+        "policy": c,
+    }
 
 
 @functools.lru_cache(maxsize=8)
@@ -65,8 +72,8 @@ def run_episodes(
 
     Returns:
         ``(metrics, record)``: per-scene :func:`~wormjax.tasks.arm.env.episode_metrics` as numpy
-        arrays, and with ``record`` the per-tick ``obs``, ``action``, true ``grip`` and ``obj`` and
-        ``held``, (scenes, ticks, ...).
+        arrays, and with ``record`` the per-tick ``obs``, ``action``, true ``grip`` and ``obj``,
+        ``held`` and the ``policy`` state (a circuit's potentials), (scenes, ticks, ...).
 
     Raises:
         ValueError: An unknown ``simulator``, or ``ticks`` < 1.

@@ -64,6 +64,7 @@ from wormjax.tasks.arm.grip_controller import (
     arm_sensors,
     make_arm_controller,
 )
+from wormjax.tasks.arm.grip_surrogate import surrogate_metrics, surrogate_reset, surrogate_step
 from wormjax.tasks.arm.observations import (
     AT_GRASPED,
     AT_GRIP,
@@ -74,7 +75,7 @@ from wormjax.tasks.arm.observations import (
     PLACE_B,
     obs_index,
 )
-from wormjax.tasks.arm.grip_surrogate import surrogate_metrics, surrogate_reset, surrogate_step
+from wormjax.tasks.arm.stages import balanced_error
 from wormjax.tasks.base import EvalOptions, finite_cost
 
 __all__ = [
@@ -193,22 +194,6 @@ def _trigger_labels(config: arm.ArmConfig, obs: jax.Array) -> jax.Array:
     lifted = held & (grip[:, 2] - place_b[:, 2] > 0.05)
     at_b = jnp.linalg.norm(grip - place_b, axis=1) < 0.02
     return jnp.stack([jnp.ones_like(at_a), at_a, held, lifted, at_b], axis=1).astype(jnp.float32)
-
-
-def balanced_error(level: jax.Array, label: jax.Array) -> jax.Array:
-    """Squared error of activation levels (ticks, neurons) in [0, 1] against 0/1 labels, averaged
-    separately over each neuron's active and inactive ticks (then over both and the neurons), so a
-    neuron that is rarely meant to be active cannot score well by staying off."""
-    on = label > 0.5
-    err = (level - label) ** 2
-
-    def part(mask):
-        n = jnp.sum(mask, axis=0)
-        return jnp.where(n > 0, jnp.sum(err * mask, axis=0) / jnp.maximum(n, 1), 0.0), n > 0
-
-    e_on, has_on = part(on)
-    e_off, has_off = part(~on)
-    return jnp.mean((e_on + e_off) / jnp.maximum(has_on.astype(err.dtype) + has_off, 1.0))
 
 
 def command_order_ok(controller: CircuitController, v_mv: np.ndarray, threshold_mv=-40.0) -> bool:

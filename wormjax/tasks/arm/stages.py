@@ -1,0 +1,350 @@
+"""The stages of the joint-space arm controller's hierarchical training (paper Sec. VIII) that run
+before the whole circuit is fine-tuned: (b) the motor network and (a) the upper interneurons, each
+trained in isolation on the kinematic surrogate with the command neurons forced by the scripted
+timeline. In this controller the triggers read the servo neurons (arrived = no error left), so the
+motor network trains first and the triggers on top of it.
+
+**Motor stage** (:func:`train_motor_stage`), "move the arm to the desired position while its
+command neuron is active": the command neurons are forced (pulse inputs) by the scripted timeline's phase
+(:data:`PHASE_PRIMITIVE`), the controller drives the kinematic surrogate
+(:mod:`wormjax.tasks.arm.surrogate`), and the loss is the squared error of the joint angles and the
+gripper target to the phase's goal (:func:`phase_goals`: the offline closed-form inverse kinematics
+of the phase's end waypoint, the wrist roll turned to the cube's yaw, the shoulder and wrist yaw
+0), averaged over the last :data:`SCORED_S` of every phase: the arm must have arrived when the
+phase ends. Only the synapses into the servo, descent-gate, hold and motor neurons train
+(:func:`motor_mask`); the gradient flows through the whole closed loop (BPTT, optax Adam with a
+cosine schedule), conductances kept >= 0.
+
+**Trigger stage** (:func:`train_trigger_stage`), "activate when the arm reaches the desired
+positions": the same forced closed loop; each upper interneuron's activation level ((v + 70) / 50,
+clipped to [0, 1]) against when its condition holds (:func:`trigger_labels`: ``t_start`` always,
+``t_at_a`` / ``t_at_b`` the grip within :data:`AT_RADIUS_M` of A / B, ``t_grasped`` the cube held,
+``t_lifted`` held and 5 cm up), scored by :func:`balanced_error`. Only the synapses into the
+triggers train (:func:`trigger_mask`).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import functools
+from collections.abc import Callable
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+import optax
+
+from wormjax.circuit.circuit import Role, SynapseType
+from wormjax.circuit.compiled import (
+    CircuitParams,
+    ravel_trainable,
+    trainable_mask,
+    unravel_trainable,
+)
+from wormjax.controllers.base import CircuitController, build_controller, circuit_policy
+from wormjax.rollout import Simulator, rollout
+from wormjax.tasks.arm import env as E
+from wormjax.tasks.arm.controller import (
+    HOLD_JOINTS,
+    INPUT_ENCODING,
+    MOTOR_RANGES,
+    MOTORS,
+    PRIMITIVES,
+    SERVO_JOINTS,
+    TRIGGERS,
+)
+from wormjax.tasks.arm.kinematics import TIMELINE, grip_ik
+from wormjax.tasks.arm.scenes import ArmScene
+from wormjax.tasks.arm.surrogate import surrogate_reset, surrogate_step
+
+__all__ = [
+    "PHASE_PRIMITIVE",
+    "SCORED_S",
+    "GRIPPER_WEIGHT",
+    "phase_goals",
+    "forced_controller",
+    "motor_mask",
+    "stage_mask",
+    "trigger_mask",
+    "trigger_labels",
+    "trigger_loss",
+    "train_trigger_stage",
+    "balanced_error",
+    "AT_RADIUS_M",
+    "motor_loss",
+    "train_motor_stage",
+]
+
+PHASE_PRIMITIVE = (0, 0, 1, 2, 3, 3, 4, 4)
+"""The primitive (:data:`~wormjax.tasks.arm.controller.PRIMITIVES` index) of each scripted phase
+(:data:`~wormjax.tasks.arm.kinematics.TIMELINE`): reach_a (reach, descend), grasp, lift, carry
+(carry, descend), release (release, retreat)."""
+SCORED_S = 0.3
+"""The end of each phase that the loss scores, s."""
+GRIPPER_WEIGHT = 400.0
+"""Weight of the gripper target's squared error (m^2) against the joints' (rad^2): 1 cm off
+counts as 0.2 rad."""
+_AT_TIME = E.obs_index("time")
+
+
+def _phase(time_s: jax.Array) -> jax.Array:
+    ends = jnp.array([p[1] for p in TIMELINE])
+    return jnp.minimum(jnp.sum(time_s >= ends), len(TIMELINE) - 1)
+
+
+def phase_goals(env: E.ArmEnv, scene: ArmScene) -> jax.Array:
+    """The goal of each phase: joint angles (7,) and gripper target, shape (phases, 8)."""
+    cfg = env.config
+    up = jnp.array([0.0, 0.0, cfg.hover_m])
+    points = {
+        "above_a": scene.place_a + up,
+        "at_a": scene.place_a,
+        "above_b": scene.place_b + up,
+        "at_b": scene.place_b,
+    }
+    yaw = E.fold_yaw(scene.yaw)
+    rows = []
+    for _, _, waypoint, gripper in TIMELINE:
+        q = grip_ik(points[waypoint])
+        q = q.at[6].set(q[0] - yaw)
+        rows.append(jnp.concatenate([q, jnp.array([gripper], jnp.float32)]))
+    return jnp.stack(rows)
+
+
+def forced_controller(controller: CircuitController, config) -> CircuitController:
+    """``controller`` with its command neurons forced from the scripted phase: pulse inputs at
+    -20 mV while their primitive runs, -70 mV otherwise (the same synapses, so the same
+    parameters)."""
+    c = controller.circuit
+    for p in PRIMITIVES:
+        c = c.replace_neuron(p, role=Role.PULSE)
+    n = E.OBS_SIZE
+    encoding = {
+        **INPUT_ENCODING,
+        **{p: (n + i, 50.0, -70.0, np.inf) for i, p in enumerate(PRIMITIVES)},
+    }
+    table = jnp.asarray(PHASE_PRIMITIVE)
+
+    def sensors(obs):
+        one_hot = jax.nn.one_hot(table[_phase(obs[_AT_TIME])], len(PRIMITIVES))
+        return jnp.concatenate([obs, one_hot])
+
+    return build_controller(
+        c,
+        encoding,
+        MOTOR_RANGES,
+        E.ACTION_SIZE,
+        dt_s=controller.dt_s,
+        solver=controller.solver,
+        sensors=sensors,
+    )
+
+
+def stage_mask(controller: CircuitController, posts) -> CircuitParams:
+    """The trainable entries of the synapses into the neurons named ``posts`` (a gap junction's
+    either way); every other entry frozen."""
+    c = controller.circuit
+    into = {c.index(n) for n in posts}
+
+    def keep(s):
+        return s.post in into or (s.kind == SynapseType.GAP_JUNCTION and s.pre in into)
+
+    staged = c.with_synapses(
+        s if keep(s) else dataclasses.replace(s, trainable=frozenset()) for s in c.synapses
+    )
+    return trainable_mask(staged)
+
+
+def motor_mask(controller: CircuitController) -> CircuitParams:
+    """The motor stage's trainable entries: the synapses into the servo, descent-gate, hold and
+    motor neurons."""
+    names = [
+        *(f"{t}_{j}{s}" for t in "ab" for j in SERVO_JOINTS for s in "+-"),
+        "d_a",
+        "d_b",
+        *(f"h_{j}{s}" for j in HOLD_JOINTS for s in "+-"),
+        *MOTORS,
+    ]
+    return stage_mask(controller, names)
+
+
+def _nonnegative(params: CircuitParams) -> CircuitParams:
+    return dataclasses.replace(
+        params, w=jnp.maximum(params.w, 0.0), gap_w=jnp.maximum(params.gap_w, 0.0)
+    )
+
+
+def motor_loss(
+    forced: CircuitController, env: E.ArmEnv, params: CircuitParams, scene: ArmScene
+) -> jax.Array:
+    """The stage's loss of one scene (module docstring)."""
+    goals = phase_goals(env, scene)
+    ends = jnp.array([p[1] for p in TIMELINE])
+    dt = env.config.ctrl_dt_s
+    weight = jnp.array([1.0] * 7 + [GRIPPER_WEIGHT])
+
+    def score(s, tick):
+        time_s = s.t * dt
+        k = _phase(time_s - dt)  # the phase the tick was in
+        scored = (time_s > ends[k] - SCORED_S) & (time_s <= ends[k])
+        err = jnp.sum(weight * (s.target - goals[k]) ** 2)
+        return jnp.where(scored, err, 0.0)
+
+    sim = Simulator(reset=None, step=functools.partial(surrogate_step, env))
+    ticks = int(round(TIMELINE[-1][1] / dt))
+    out = rollout(
+        sim, circuit_policy(forced, _nonnegative(params)), surrogate_reset(env, scene), ticks,
+        score=score,
+    )  # fmt: skip
+    return out.score / (len(TIMELINE) * round(SCORED_S / dt))
+
+
+def _train(
+    loss_of: Callable[[CircuitParams, ArmScene], jax.Array],
+    base: CircuitParams,
+    mask: CircuitParams,
+    draw: Callable[[jax.Array, int], ArmScene],
+    steps: int,
+    batch: int,
+    lr: float,
+    seed: int,
+    progress: Callable[[int, float], None] | None,
+) -> tuple[CircuitParams, list[float]]:
+    """Adam (cosine schedule) on the ``mask`` entries of ``base``: ``steps`` steps of the mean
+    ``loss_of`` over ``batch`` scenes drawn anew each step."""
+    opt = optax.adam(optax.cosine_decay_schedule(lr, steps))
+
+    def loss(x, scenes):
+        p = unravel_trainable(x, base, mask)
+        return jnp.mean(jax.vmap(lambda s: loss_of(p, s))(scenes))
+
+    @jax.jit
+    def update(x, state, key):
+        value, grad = jax.value_and_grad(loss)(x, draw(key, batch))
+        upd, state = opt.update(grad, state, x)
+        return optax.apply_updates(x, upd), state, value
+
+    x = ravel_trainable(base, mask)
+    state = opt.init(x)
+    key = jax.random.key(seed)
+    history = []
+    for i in range(steps):
+        key, k = jax.random.split(key)
+        x, state, value = update(x, state, k)
+        history.append(float(value))
+        if progress is not None:
+            progress(i, history[-1])
+    return _nonnegative(unravel_trainable(x, base, mask)), history
+
+
+def train_motor_stage(
+    controller: CircuitController,
+    env: E.ArmEnv,
+    draw: Callable[[jax.Array, int], ArmScene],
+    *,
+    steps: int = 300,
+    batch: int = 16,
+    lr: float = 0.02,
+    seed: int = 0,
+    params: CircuitParams | None = None,
+    progress: Callable[[int, float], None] | None = None,
+) -> tuple[CircuitParams, list[float]]:
+    """Train the motor network (module docstring) from ``params`` (default the controller's) on
+    ``batch`` scenes a step from ``draw(key, n)``; returns the trained parameters (w >= 0) and the
+    loss of every step."""
+    forced = forced_controller(controller, env.config)
+    base = controller.params if params is None else params
+    return _train(
+        lambda p, scene: motor_loss(forced, env, p, scene),
+        base,
+        motor_mask(controller),
+        draw,
+        steps,
+        batch,
+        lr,
+        seed,
+        progress,
+    )
+
+
+# ---- the trigger stage --------------------------------------------------------------------------
+AT_RADIUS_M = 0.015
+"""Grip-point distance from A (B) within which the arm counts as arrived, m."""
+LIFTED_M = 0.05
+"""Height of the held cube's centre above the table at which it counts as lifted, m."""
+
+
+def trigger_mask(controller: CircuitController) -> CircuitParams:
+    """The trigger stage's trainable entries: the synapses into the upper interneurons."""
+    return stage_mask(controller, TRIGGERS)
+
+
+def trigger_labels(s) -> jax.Array:
+    """When each trigger (:data:`~wormjax.tasks.arm.controller.TRIGGERS`) should be active in the
+    surrogate state ``s``, shape (5,) of 0/1 (module docstring)."""
+    sc = s.scene
+    at_a = jnp.linalg.norm(s.grip - sc.place_a) < AT_RADIUS_M
+    at_b = jnp.linalg.norm(s.grip - sc.place_b) < AT_RADIUS_M
+    lifted = s.held & (s.obj[2] > sc.place_a[2] + LIFTED_M)
+    return jnp.stack([jnp.ones_like(at_a), at_a, s.held, lifted, at_b]).astype(jnp.float32)
+
+
+def balanced_error(level: jax.Array, label: jax.Array) -> jax.Array:
+    """Squared error of activation levels (ticks, neurons) in [0, 1] against 0/1 labels, averaged
+    separately over each neuron's active and inactive ticks (then over both and the neurons), so a
+    neuron that is rarely meant to be active cannot score well by staying off."""
+    on = label > 0.5
+    err = (level - label) ** 2
+
+    def part(mask):
+        n = jnp.sum(mask, axis=0)
+        return jnp.where(n > 0, jnp.sum(err * mask, axis=0) / jnp.maximum(n, 1), 0.0), n > 0
+
+    e_on, has_on = part(on)
+    e_off, has_off = part(~on)
+    return jnp.mean((e_on + e_off) / jnp.maximum(has_on.astype(err.dtype) + has_off, 1.0))
+
+
+def trigger_loss(
+    forced: CircuitController, env: E.ArmEnv, params: CircuitParams, scene: ArmScene
+) -> jax.Array:
+    """The trigger stage's loss of one scene (module docstring)."""
+    idx = jnp.asarray([forced.structure.names.index(t) for t in TRIGGERS])
+    sim = Simulator(reset=None, step=functools.partial(surrogate_step, env))
+    out = rollout(
+        sim,
+        circuit_policy(forced, _nonnegative(params)),
+        surrogate_reset(env, scene),
+        E.episode_ticks(env),
+        record=lambda s, v, obs, action: (v[idx], trigger_labels(s)),
+    )
+    v, labels = out.record
+    return balanced_error(jnp.clip((v + 70.0) / 50.0, 0.0, 1.0), labels)
+
+
+def train_trigger_stage(
+    controller: CircuitController,
+    env: E.ArmEnv,
+    draw: Callable[[jax.Array, int], ArmScene],
+    *,
+    params: CircuitParams,
+    steps: int = 300,
+    batch: int = 16,
+    lr: float = 0.02,
+    seed: int = 0,
+    progress: Callable[[int, float], None] | None = None,
+) -> tuple[CircuitParams, list[float]]:
+    """Train the upper interneurons (module docstring) on top of ``params`` (the motor stage's
+    result): the trained parameters and the loss of every step."""
+    forced = forced_controller(controller, env.config)
+    return _train(
+        lambda p, scene: trigger_loss(forced, env, p, scene),
+        params,
+        trigger_mask(controller),
+        draw,
+        steps,
+        batch,
+        lr,
+        seed,
+        progress,
+    )
