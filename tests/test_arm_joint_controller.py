@@ -3,6 +3,7 @@ surrogate, the forward kinematics and the motor stage's training."""
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 
 import jax
@@ -127,3 +128,46 @@ def test_the_motor_stage_lowers_its_loss():
     changed = np.flatnonzero(np.asarray(params.w) != np.asarray(ctl.params.w))
     into = {names[int(ctl.structure.syn_post[i])] for i in changed}
     assert not into & set(TRIGGERS + PRIMITIVES)
+
+
+def test_trigger_labels_follow_the_surrogate_state():
+    from wormjax.tasks.arm.stages import trigger_labels
+
+    env = _env()
+    scene = jax.tree.map(lambda a: a[0], draw_scenes(scene_key(4, "test"), 1, TEST_RANGES))
+    s = surrogate_reset(env, scene)
+    np.testing.assert_array_equal(np.asarray(trigger_labels(s)), [1, 0, 0, 0, 0])
+    at_a = dataclasses.replace(s, grip=scene.place_a, held=jnp.array(True))
+    np.testing.assert_array_equal(np.asarray(trigger_labels(at_a)), [1, 1, 1, 0, 0])
+    up = scene.place_a + jnp.array([0.0, 0.0, 0.08])
+    lifted = dataclasses.replace(at_a, grip=up, obj=up)
+    np.testing.assert_array_equal(np.asarray(trigger_labels(lifted)), [1, 0, 1, 1, 0])
+    at_b = dataclasses.replace(s, grip=scene.place_b)
+    np.testing.assert_array_equal(np.asarray(trigger_labels(at_b)), [1, 0, 0, 0, 1])
+
+
+@pytest.mark.slow
+def test_the_trigger_stage_lowers_its_loss_and_trains_only_the_triggers():
+    from wormjax.tasks.arm.stages import forced_controller, train_trigger_stage, trigger_loss
+
+    env = E.make_env(ranges=TRAIN_RANGES)
+    ctl = make_arm_controller()
+    test = draw_scenes(scene_key(1, "train"), 4, TRAIN_RANGES)
+    forced = forced_controller(ctl, env.config)
+    ev = jax.jit(lambda p: jnp.mean(jax.vmap(lambda s: trigger_loss(forced, env, p, s))(test)))
+    before = float(ev(ctl.params))
+    params, history = train_trigger_stage(
+        ctl,
+        env,
+        lambda k, n: draw_scenes(k, n, TRAIN_RANGES),
+        params=ctl.params,
+        steps=8,
+        batch=4,
+        lr=0.05,
+    )
+    assert float(ev(params)) < 0.8 * before
+    names = ctl.structure.names
+    changed = np.flatnonzero(np.asarray(params.w) != np.asarray(ctl.params.w))
+    assert changed.size and {names[int(ctl.structure.syn_post[i])] for i in changed} <= set(
+        TRIGGERS
+    )
