@@ -317,11 +317,13 @@ def shipped_episodes():
     return out
 
 
+@pytest.mark.slow
 def test_the_shipped_controller_places_the_cube_in_mjx(shipped_episodes):
     success, _ = shipped_episodes["mjx"]
     assert success.all()
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("simulator", ["mjx", "surrogate"])
 def test_the_shipped_controllers_commands_activate_in_the_designed_order(
     shipped_episodes, simulator
@@ -333,6 +335,7 @@ def test_the_shipped_controllers_commands_activate_in_the_designed_order(
     assert order[success].all()
 
 
+@pytest.mark.slow
 def test_brax_arm_env_runs_under_brax_wrappers(shipped_episodes):
     """BraxArmEnv under Brax's EpisodeWrapper and VmapWrapper: the return is minus the task's cost,
     the episode ends at its length, the metrics carry the task's."""

@@ -128,6 +128,7 @@ def test_sensed_positions_carry_the_scene_bias_and_the_tick_noise():
     np.testing.assert_allclose(b.mean(axis=1), np.asarray(scenes.bias_b), atol=6e-4)
 
 
+@pytest.mark.slow
 def test_mjx_starts_where_the_c_engine_starts():
     """Both simulators see the same observations at the start of a scene: MJX's forward pass and
     the C engine's mj_forward of the same start qpos through the one shared sensing function."""

@@ -73,7 +73,7 @@ def run_episodes(
     Returns:
         ``(metrics, record)``: per-scene :func:`~wormjax.tasks.arm.env.episode_metrics` as numpy
         arrays, and with ``record`` the per-tick ``obs``, ``action``, true ``grip`` and ``obj``,
-        ``held`` and the ``policy`` state (a circuit's potentials), (scenes, ticks, ...).
+        ``held`` and the ``policy`` state (a circuit's potentials; any pytree), (scenes, ticks, ...).
 
     Raises:
         ValueError: An unknown ``simulator``, or ``ticks`` < 1.
@@ -100,5 +100,5 @@ def run_episodes(
         metrics = jax.vmap(functools.partial(E.episode_metrics, env))(out.state)
         rec = out.record
     metrics = {k: np.asarray(v) for k, v in metrics.items()}
-    rec = {k: np.asarray(v) for k, v in rec.items()} if record else None
+    rec = {k: jax.tree.map(np.asarray, v) for k, v in rec.items()} if record else None
     return metrics, rec
