@@ -134,6 +134,7 @@ def small_task():
     return RoverParkingTask.build(scenes=2, seed=0, ticks=60)
 
 
+@pytest.mark.slow
 def test_mjx_population_cost_is_the_mean_episode_cost(small_task):
     x0 = small_task.initial_vector()
     pop = jnp.stack([x0, jnp.clip(x0 + 0.3, 0.0, 2.0)])
