@@ -50,6 +50,7 @@ from wormjax.envs.observations import name_index
 from wormjax.tasks.arm.kinematics import (
     OPEN_M,
     ArmConfig,
+    action_limits,
     grip_ik,
     place_metrics,
     trajectory_cost_term,
@@ -359,15 +360,11 @@ def start_state(
     )
 
 
-def _limits(config: ArmConfig) -> jax.Array:
-    return jnp.array([config.max_joint_speed_radps] * 7 + [config.max_gripper_speed_mps])
-
-
 def control(env: ArmEnv, state: EnvState, action: jax.Array) -> tuple[EnvState, jax.Array]:
     """Integrate ``action`` (:data:`ACTION_SIZE` velocities, clipped to the limits) into the
     actuator targets (kept within the actuators' ranges): the new state and the ``ctrl`` (8,)."""
     cfg = env.config
-    limit = _limits(cfg)
+    limit = action_limits(cfg)
     target = state.target + cfg.ctrl_dt_s * jnp.clip(action.astype(jnp.float32), -limit, limit)
     target = jnp.clip(target, env.ctrl_low, env.ctrl_high)
     return dataclasses.replace(state, target=target), target

@@ -38,6 +38,7 @@ __all__ = [
     "reference_grip",
     "reference_object",
     "phase_index",
+    "phase_at",
     "scripted_command",
     "draw_places",
     "trajectory_cost_term",
@@ -150,7 +151,8 @@ def _waypoints(config: ArmConfig, place_a, place_b) -> jax.Array:
     )
 
 
-def _phase(time_s: jax.Array) -> jax.Array:
+def phase_at(time_s: jax.Array) -> jax.Array:
+    """The :data:`TIMELINE` phase at ``time_s`` (0 .. len - 1; the last after the timeline)."""
     ends = jnp.array([p[1] for p in TIMELINE])
     return jnp.minimum(jnp.sum(time_s >= ends), len(TIMELINE) - 1)
 
@@ -170,7 +172,7 @@ def reference_grip(config: ArmConfig, place_a, place_b, time_s) -> jax.Array:
     """The reference grip point at ``time_s`` (3,), m: each phase moves linearly from the previous
     waypoint to its own (smoothstep in time), then holds after the timeline's end."""
     start, end, t0, t1 = _segments(config, place_a, place_b)
-    k = _phase(time_s)
+    k = phase_at(time_s)
     s = jnp.clip((time_s - t0[k]) / (t1[k] - t0[k]), 0.0, 1.0)
     s = s * s * (3 - 2 * s)
     return start[k] + s * (end[k] - start[k])
@@ -188,7 +190,7 @@ def reference_object(config: ArmConfig, place_a, place_b, time_s) -> jax.Array:
 
 def phase_index(config: ArmConfig, t: jax.Array) -> jax.Array:
     """The :data:`TIMELINE` phase of tick ``t`` (0 .. len - 1; the last after the timeline)."""
-    return _phase(t * config.ctrl_dt_s)
+    return phase_at(t * config.ctrl_dt_s)
 
 
 def scripted_command(
@@ -204,7 +206,7 @@ def scripted_command(
     point a moment ahead, and the phase's gripper target."""
     time_s = t * config.ctrl_dt_s
     grip = reference_grip(config, place_a, place_b, time_s + 0.1)
-    gripper = jnp.array([p[3] for p in TIMELINE])[_phase(time_s)] - gripper_target
+    gripper = jnp.array([p[3] for p in TIMELINE])[phase_at(time_s)] - gripper_target
     return gain_per_s * jnp.concatenate([grip - grip_target, gripper[None]])
 
 

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from wormjax.envs.observations import name_index
+from wormjax.tasks.arm.env import JOINTS
 
 __all__ = [
     "JOINTS",
@@ -22,15 +23,6 @@ __all__ = [
     "AT_OPENING",
 ]
 
-JOINTS = (
-    "shoulder_roll",
-    "shoulder_pitch",
-    "shoulder_yaw",
-    "elbow_pitch",
-    "wrist_yaw",
-    "wrist_pitch",
-    "wrist_roll",
-)
 OBS_NAMES = (
     *(f"q_{j}" for j in JOINTS),
     "gripper_opening",

@@ -16,8 +16,8 @@ from __future__ import annotations
 import jax.numpy as jnp
 
 from wormjax.rollout import Policy
-from wormjax.tasks.arm.env import fold_yaw, obs_index
-from wormjax.tasks.arm.kinematics import TIMELINE, ArmConfig, grip_ik, reference_grip
+from wormjax.tasks.arm.env import JOINTS, fold_yaw, obs_index
+from wormjax.tasks.arm.kinematics import TIMELINE, ArmConfig, grip_ik, phase_at, reference_grip
 from wormjax.tasks.arm.scenes import CUBE_HALF_M
 
 __all__ = ["LOOKAHEAD_S", "GAIN_PER_S", "scripted_policy"]
@@ -27,20 +27,7 @@ LOOKAHEAD_S = 0.1
 GAIN_PER_S = 4.0
 """Joint command per unit of joint-angle error, 1/s."""
 
-_AT_Q = obs_index(
-    tuple(
-        f"q_{j}"
-        for j in (
-            "shoulder_roll",
-            "shoulder_pitch",
-            "shoulder_yaw",
-            "elbow_pitch",
-            "wrist_yaw",
-            "wrist_pitch",
-            "wrist_roll",
-        )
-    )
-)
+_AT_Q = obs_index(tuple(f"q_{j}" for j in JOINTS))
 _AT_OPENING = obs_index("gripper_opening")
 _AT_OBJECT = obs_index(("object_x", "object_y"))
 _AT_YAW = obs_index("object_yaw")
@@ -52,7 +39,6 @@ def scripted_policy(config: ArmConfig | None = None) -> Policy:
     """The scripted manoeuvre (module docstring) as a :class:`~wormjax.rollout.Policy`; its state
     is ``(started, A (3,), yaw)``."""
     cfg = ArmConfig() if config is None else config
-    ends = jnp.array([p[1] for p in TIMELINE])
     opening = jnp.array([p[3] for p in TIMELINE])
     z = jnp.array([CUBE_HALF_M], jnp.float32)
 
@@ -67,7 +53,7 @@ def scripted_policy(config: ArmConfig | None = None) -> Policy:
         time_s = obs[_AT_TIME]
         q_goal = grip_ik(reference_grip(cfg, a, b, time_s + LOOKAHEAD_S))
         q_goal = q_goal.at[6].set(q_goal[0] - fold_yaw(yaw))
-        phase = jnp.minimum(jnp.sum(time_s >= ends), len(TIMELINE) - 1)
+        phase = phase_at(time_s)
         q = obs[_AT_Q]
         action = GAIN_PER_S * jnp.concatenate(
             [q_goal - q, (opening[phase] - obs[_AT_OPENING])[None]]

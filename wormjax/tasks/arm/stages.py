@@ -53,7 +53,7 @@ from wormjax.tasks.arm.controller import (
     SERVO_JOINTS,
     TRIGGERS,
 )
-from wormjax.tasks.arm.kinematics import TIMELINE, grip_ik
+from wormjax.tasks.arm.kinematics import TIMELINE, grip_ik, phase_at
 from wormjax.tasks.arm.scenes import ArmScene
 from wormjax.tasks.arm.surrogate import surrogate_reset, surrogate_step
 
@@ -85,11 +85,6 @@ GRIPPER_WEIGHT = 400.0
 """Weight of the gripper target's squared error (m^2) against the joints' (rad^2): 1 cm off
 counts as 0.2 rad."""
 _AT_TIME = E.obs_index("time")
-
-
-def _phase(time_s: jax.Array) -> jax.Array:
-    ends = jnp.array([p[1] for p in TIMELINE])
-    return jnp.minimum(jnp.sum(time_s >= ends), len(TIMELINE) - 1)
 
 
 def phase_goals(env: E.ArmEnv, scene: ArmScene) -> jax.Array:
@@ -126,7 +121,7 @@ def forced_controller(controller: CircuitController, config) -> CircuitControlle
     table = jnp.asarray(PHASE_PRIMITIVE)
 
     def sensors(obs):
-        one_hot = jax.nn.one_hot(table[_phase(obs[_AT_TIME])], len(PRIMITIVES))
+        one_hot = jax.nn.one_hot(table[phase_at(obs[_AT_TIME])], len(PRIMITIVES))
         return jnp.concatenate([obs, one_hot])
 
     return build_controller(
@@ -185,7 +180,7 @@ def motor_loss(
 
     def score(s, tick):
         time_s = s.t * dt
-        k = _phase(time_s - dt)  # the phase the tick was in
+        k = phase_at(time_s - dt)  # the phase the tick was in
         scored = (time_s > ends[k] - SCORED_S) & (time_s <= ends[k])
         err = jnp.sum(weight * (s.target - goals[k]) ** 2)
         return jnp.where(scored, err, 0.0)

@@ -75,7 +75,7 @@ from wormjax.tasks.arm.observations import (
     PLACE_B,
     obs_index,
 )
-from wormjax.tasks.arm.stages import balanced_error
+from wormjax.tasks.arm.stages import PHASE_PRIMITIVE, balanced_error
 from wormjax.tasks.base import EvalOptions, finite_cost
 
 __all__ = [
@@ -98,10 +98,6 @@ ARRIVAL_PHASES = (("descend_a", obs_index(PLACE_A)), ("descend_b", obs_index(PLA
 ARRIVAL_WEIGHT = 1000.0
 """Weight of the motor stage's arrival term, per m^2 (1 cm off adds 0.1, about the scripted
 manoeuvre's whole trajectory cost)."""
-
-PHASE_PRIMITIVE = (0, 0, 1, 2, 3, 3, 4, 4)
-"""The primitive (:data:`PRIMITIVES` index) of each scripted phase (:data:`wormjax.tasks.arm.kinematics.TIMELINE`):
-reach_a (reach, descend), grasp, lift, carry (carry, descend), release (release, retreat)."""
 
 
 def _stage_circuit(circuit: Circuit, posts: tuple[str, ...] | None) -> Circuit:
