@@ -62,14 +62,15 @@ def test_def_lines_stand_in_for_numbers():
         ("size 3\ncm 1 0\n", 2, "capacitance must be > 0"),
         ("size 3\nex 0 1 -1\n", 2, ">= 0"),
         ("size 3\nex 0 1 nan\n", 2, "finite"),
-        ("size 3\nex 0 1 1.0\nex 1 2 0.", 3, None),  # truncated mid-number still parses: 0.
-        ("size 3\nex 0 1 1.0\nex 1 2", 3, "takes 3 value"),  # truncated mid-line
+        ("size 3\nex 0 1 1.0\nex 1 2 0.", 3, "no newline at its end"),  # cut mid-number
+        ("size 3\nex 0 1 1.0\nex 1 2", 3, "truncated"),  # cut mid-line
+        ("size 3\nex 1 2\n", 2, "takes 3 value"),
+        ("size 3\nex 0 1 1e39\n", 2, "overflows float32"),
+        ("size 3\ncm 0 1e-50\n", 2, "capacitance must be > 0 in float32"),
+        ("size 100001\n", 1, "more than the 100,000 neurons"),
     ],
 )
 def test_strict_errors_name_file_and_line(text, line, match):
-    if match is None:
-        assert parse_bnn(text, "t.bnn").synapses[-1].w == 0.0
-        return
     with pytest.raises(CircuitFileError, match=match) as info:
         parse_bnn(text, "bad.bnn")
     assert info.value.line == line

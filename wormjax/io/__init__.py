@@ -1,7 +1,7 @@
 """Circuit file formats: the authors' ``.bnn`` and the lossless native JSON."""
 
 from wormjax.io.bnn import bnn_incompatibilities, format_bnn, parse_bnn, read_bnn, write_bnn
-from wormjax.io.errors import CircuitFileError, CircuitFileWarning
+from wormjax.io.errors import MAX_NEURONS, MAX_SYNAPSES, CircuitFileError, CircuitFileWarning
 from wormjax.io.native import (
     circuit_from_dict,
     circuit_to_dict,
@@ -12,6 +12,8 @@ from wormjax.io.native import (
 )
 
 __all__ = [
+    "MAX_NEURONS",
+    "MAX_SYNAPSES",
     "CircuitFileError",
     "CircuitFileWarning",
     "bnn_incompatibilities",

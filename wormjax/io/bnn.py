@@ -13,18 +13,24 @@ Everything else takes the authors' network-wide constants (G_leak = 1, V_leak = 
 sigma = 0.5 /mV, E_exc = 0 mV, E_inh = -90 mV, Cm = 0.05 unless ``cm`` says otherwise).
 
 Strict mode (the default) raises :class:`~wormjax.io.errors.CircuitFileError` naming the file and line
-for a malformed line, an unknown keyword, a neuron index out of range, or a duplicate synapse (same
-source, destination and type). Lenient mode reproduces the authors' loader: such lines are skipped with
-a :class:`~wormjax.io.errors.CircuitFileWarning` and the FIRST of two duplicate synapses is kept.
-In both modes a gap junction listed in both directions with the same weight (as the authors' writer
-does) is one junction.
+for a malformed line, an unknown keyword, a neuron index out of range, a duplicate synapse (same
+source, destination and type), a number that is not finite in float32 (what the simulator computes
+in: magnitudes above 3.4e38, or a capacitance that rounds to 0), or a last line without a newline
+(every file the authors ship ends with one: a file cut short). Lenient mode reproduces the authors'
+loader: such lines are skipped with a :class:`~wormjax.io.errors.CircuitFileWarning` and the FIRST of
+two duplicate synapses is kept; a last line without a newline is read with a warning. In both modes a
+gap junction listed in both directions with the same weight (as the authors' writer does) is one
+junction, a leading UTF-8 byte-order mark is ignored, and a file of more than
+:data:`~wormjax.io.errors.MAX_NEURONS` neurons or :data:`~wormjax.io.errors.MAX_SYNAPSES` synapses is
+refused before anything of that size is allocated.
 """
 
 from __future__ import annotations
 
-import math
 import warnings
 from pathlib import Path
+
+import numpy as np
 
 from wormjax.circuit.circuit import (
     DEFAULT_CM,
@@ -38,7 +44,16 @@ from wormjax.circuit.circuit import (
     Synapse,
     SynapseType,
 )
-from wormjax.io.errors import CircuitFileError, CircuitFileWarning, read_text_file
+from wormjax.io.errors import (
+    MAX_NEURONS,
+    MAX_SYNAPSES,
+    CircuitFileError,
+    CircuitFileWarning,
+    atomic_write_text,
+    float32_problem,
+    quote,
+    read_text_file,
+)
 
 __all__ = ["read_bnn", "parse_bnn", "format_bnn", "write_bnn", "bnn_incompatibilities"]
 
@@ -72,9 +87,21 @@ def parse_bnn(text: str, source: str | Path = "<string>", lenient: bool = False)
 
     Raises:
         CircuitFileError: For the problems listed in the module docstring (strict mode), and in both
-            modes for a file with no ``size`` statement.
+            modes for a file with no ``size`` statement or beyond the size limits.
     """
     source = str(source)
+    text = text.removeprefix("\ufeff")
+    lines = text.splitlines()
+    if text.strip() and text[-1] not in "\r\n" and lines[-1].strip():
+        problem = (
+            f"the last line ({quote(lines[-1].strip())}) has no newline at its end: the file looks "
+            "truncated (every .bnn file ends with a newline)"
+        )
+        if not lenient:
+            raise CircuitFileError(source, problem, len(lines))
+        warnings.warn(
+            f"{source}:{len(lines)}: {problem}; read as it is", CircuitFileWarning, stacklevel=2
+        )
     name = Path(source).stem if source != "<string>" else ""
     defs: dict[str, float] = {}
     size: int | None = None
@@ -89,16 +116,17 @@ def parse_bnn(text: str, source: str | Path = "<string>", lenient: bool = False)
         try:
             value = float(token)
         except ValueError:
-            known = f" (defined names: {sorted(defs)})" if defs else ""
-            raise _Skip(f"{token!r} is not a number or a defined name{known}") from None
-        if not math.isfinite(value):
-            raise _Skip(f"{token!r} is not a finite number")
+            known = f" (defined names: {quote(str(sorted(defs)), 80)})" if defs else ""
+            raise _Skip(f"{quote(token)} is not a number or a defined name{known}") from None
+        problem = float32_problem(value)
+        if problem:
+            raise _Skip(f"{quote(token)} {problem}")
         return value
 
     def neuron(token: str) -> int:
         value = number(token)
         if value != int(value):
-            raise _Skip(f"neuron index {token!r} is not an integer")
+            raise _Skip(f"neuron index {quote(token)} is not an integer")
         i = int(value)
         if size is None:
             raise _Skip("a neuron is named before the 'size N' statement")
@@ -106,7 +134,7 @@ def parse_bnn(text: str, source: str | Path = "<string>", lenient: bool = False)
             raise _Skip(f"neuron index {i} out of range 0..{size - 1} (size {size})")
         return i
 
-    for lineno, raw in enumerate(text.splitlines(), start=1):
+    for lineno, raw in enumerate(lines, start=1):
         line = raw.strip()
         if not line or line.startswith("#"):
             continue
@@ -114,17 +142,17 @@ def parse_bnn(text: str, source: str | Path = "<string>", lenient: bool = False)
         keyword, args = tokens[0], tokens[1:]
         try:
             if keyword not in _ARITY:
-                raise _Skip(f"unknown keyword {keyword!r}; known: {sorted(_ARITY)}")
+                raise _Skip(f"unknown keyword {quote(keyword)}; known: {sorted(_ARITY)}")
             if len(args) != _ARITY[keyword]:
                 raise _Skip(
-                    f"'{keyword}' takes {_ARITY[keyword]} value(s), got {len(args)}: {line!r}"
+                    f"'{keyword}' takes {_ARITY[keyword]} value(s), got {len(args)}: {quote(line)}"
                 )
             if keyword == "def":
                 if args[0] in defs:
-                    raise _Skip(f"name {args[0]!r} defined twice")
+                    raise _Skip(f"name {quote(args[0])} defined twice")
                 try:
                     float(args[0])
-                    raise _Skip(f"cannot define a number ({args[0]!r}) as a name")
+                    raise _Skip(f"cannot define a number ({quote(args[0])}) as a name")
                 except ValueError:
                     pass
                 defs[args[0]] = number(args[1])
@@ -133,12 +161,19 @@ def parse_bnn(text: str, source: str | Path = "<string>", lenient: bool = False)
                     raise _Skip(f"second 'size' statement (size is already {size})")
                 value = number(args[0])
                 if value != int(value) or value < 1:
-                    raise _Skip(f"size must be a positive integer, got {args[0]!r}")
+                    raise _Skip(f"size must be a positive integer, got {quote(args[0])}")
+                if value > MAX_NEURONS:
+                    raise CircuitFileError(  # in both modes: nothing of that size is made
+                        source,
+                        f"size {value:.0f} is more than the {MAX_NEURONS:,} neurons a circuit "
+                        "file may declare",
+                        lineno,
+                    )
                 size = int(value)
             elif keyword == "cm":
                 i, c = neuron(args[0]), number(args[1])
-                if not c > 0:
-                    raise _Skip(f"capacitance must be > 0, got {c}")
+                if not np.float32(c) > 0:
+                    raise _Skip(f"capacitance must be > 0 in float32, got {c:g}")
                 if i in cm:
                     raise _Skip(f"capacitance of neuron {i} set twice")
                 cm[i] = c
@@ -168,6 +203,12 @@ def parse_bnn(text: str, source: str | Path = "<string>", lenient: bool = False)
                     raise _Skip(
                         f"duplicate {keyword} synapse {a} -> {b} (first on line {first_line}, "
                         f"w={first_w:g}); the first is kept in lenient mode"
+                    )
+                if len(synapses) >= MAX_SYNAPSES:
+                    raise CircuitFileError(  # in both modes
+                        source,
+                        f"more than the {MAX_SYNAPSES:,} synapses a circuit file may hold",
+                        lineno,
                     )
                 seen[key] = (lineno, w, (a, b), False)
                 synapses.append(Synapse(a, b, kind, w, origin=f"{Path(source).name}:{lineno}"))
@@ -275,9 +316,6 @@ def format_bnn(circuit: Circuit, gap_junctions: str = "once", digits: int | None
 def write_bnn(
     circuit: Circuit, path: str | Path, gap_junctions: str = "once", digits: int | None = None
 ) -> None:
-    """Write ``circuit`` to ``path`` as ``.bnn`` (see :func:`format_bnn`); atomic replace."""
-    path = Path(path)
-    text = format_bnn(circuit, gap_junctions, digits)
-    tmp = path.with_name(path.name + ".tmp")
-    tmp.write_text(text, encoding="utf-8")
-    tmp.replace(path)
+    """Write ``circuit`` to ``path`` as ``.bnn`` (see :func:`format_bnn`); atomic replace (errors
+    name ``path``, see :func:`~wormjax.io.errors.atomic_write_text`)."""
+    atomic_write_text(path, format_bnn(circuit, gap_junctions, digits))

@@ -3,7 +3,10 @@
 Unlike ``.bnn``, the native format holds everything a :class:`~wormjax.circuit.Circuit` has: names,
 roles, every per-neuron and per-synapse parameter, the trainable mask and each element's origin (the
 design operator and rule that made a synapse, or the file line it was read from). Synapse ends are
-stored by neuron name. Floats are written with ``repr`` so they read back bit for bit.
+stored by neuron name. Floats are written with ``repr`` so they read back bit for bit. The reader
+checks every number against float32 (what the simulator computes in: NaN, infinities and magnitudes
+above 3.4e38 are refused) and the sizes against :data:`~wormjax.io.errors.MAX_NEURONS` and
+:data:`~wormjax.io.errors.MAX_SYNAPSES` before it builds anything.
 
 Example::
 
@@ -23,7 +26,14 @@ from typing import Any
 
 from wormjax.circuit.circuit import Circuit, Neuron, Role, Synapse, SynapseType
 from wormjax.io.bnn import read_bnn, write_bnn
-from wormjax.io.errors import CircuitFileError, read_text_file
+from wormjax.io.errors import (
+    MAX_NEURONS,
+    MAX_SYNAPSES,
+    CircuitFileError,
+    atomic_write_text,
+    float32_problem,
+    read_text_file,
+)
 
 __all__ = [
     "FORMAT_NAME",
@@ -101,6 +111,43 @@ def _check_keys(
         raise ValueError(f"{where}: missing key(s) {missing}")
 
 
+_NEURON_NUMBERS = ("cm", "gleak", "vleak_mv", "clamp_mv")
+_SYNAPSE_NUMBERS = ("w", "mu_mv", "sigma_per_mv", "erev_mv")
+_NAMES = ("name", "origin", "operator", "rule")
+
+
+def _check_values(entry: dict, numbers: tuple[str, ...], where: str) -> None:
+    """Each of ``numbers`` in ``entry`` a finite float32 (or null), each text field a string."""
+    for key in numbers:
+        value = entry.get(key)
+        if value is None:
+            continue
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise ValueError(f"{where}.{key}: expected a number, got {value!r:.40}")
+        problem = float32_problem(float(value))
+        if problem:
+            raise ValueError(f"{where}.{key}: {value!r} {problem}")
+    for key in _NAMES:
+        value = entry.get(key)
+        if value is not None and not isinstance(value, str):
+            raise ValueError(f"{where}.{key}: expected a string, got {value!r:.40}")
+    trainable = entry.get("trainable", [])
+    if not isinstance(trainable, list) or not all(isinstance(t, str) for t in trainable):
+        raise ValueError(f"{where}.trainable: expected a list of names, got {trainable!r:.40}")
+
+
+def _entries(data: dict, key: str, limit: int) -> list:
+    """``data[key]``: a list of at most ``limit`` entries."""
+    entries = data[key]
+    if not isinstance(entries, list):
+        raise ValueError(f"'{key}' must be a list, got {type(entries).__name__}")
+    if len(entries) > limit:
+        raise ValueError(
+            f"'{key}' has {len(entries):,} entries; a circuit file may hold at most {limit:,}"
+        )
+    return entries
+
+
 def circuit_from_dict(data: Any, source: str = "<dict>") -> Circuit:
     """Rebuild a circuit from :func:`circuit_to_dict` output.
 
@@ -120,10 +167,13 @@ def circuit_from_dict(data: Any, source: str = "<dict>") -> Circuit:
             raise ValueError(
                 f"'version' is {data['version']!r}; this wormjax reads {FORMAT_VERSION}"
             )
+        if not isinstance(data.get("name", ""), str):
+            raise ValueError(f"'name' must be a string, got {data['name']!r:.40}")
         neurons = []
-        for i, entry in enumerate(data["neurons"]):
+        for i, entry in enumerate(_entries(data, "neurons", MAX_NEURONS)):
             where = f"neurons[{i}]"
             _check_keys(entry, _NEURON_KEYS, ("name",), where)
+            _check_values(entry, _NEURON_NUMBERS, where)
             try:
                 kwargs = dict(entry)
                 if "role" in kwargs:
@@ -134,13 +184,14 @@ def circuit_from_dict(data: Any, source: str = "<dict>") -> Circuit:
                 raise ValueError(f"{where}: {exc}") from None
         index = {n.name: i for i, n in enumerate(neurons)}
         synapses = []
-        for k, entry in enumerate(data["synapses"]):
+        for k, entry in enumerate(_entries(data, "synapses", MAX_SYNAPSES)):
             where = f"synapses[{k}]"
             _check_keys(entry, _SYNAPSE_KEYS, ("pre", "post", "kind", "w"), where)
+            _check_values(entry, _SYNAPSE_NUMBERS, where)
             try:
                 kwargs = dict(entry)
                 for end in ("pre", "post"):
-                    if kwargs[end] not in index:
+                    if not isinstance(kwargs[end], str) or kwargs[end] not in index:
                         raise ValueError(f"{end} names unknown neuron {kwargs[end]!r}")
                     kwargs[end] = index[kwargs[end]]
                 kwargs["kind"] = SynapseType(kwargs["kind"])
@@ -163,15 +214,14 @@ def read_circuit_json(path: str | Path) -> Circuit:
         raise CircuitFileError(
             path, f"invalid JSON: {exc.msg} (column {exc.colno})", exc.lineno
         ) from None
+    except RecursionError:
+        raise CircuitFileError(path, "invalid JSON: nested too deeply") from None
     return circuit_from_dict(data, source=str(path))
 
 
 def write_circuit_json(circuit: Circuit, path: str | Path) -> None:
     """Write ``circuit`` in the native format (atomic replace)."""
-    path = Path(path)
-    tmp = path.with_name(path.name + ".tmp")
-    tmp.write_text(json.dumps(circuit_to_dict(circuit), indent=1) + "\n", encoding="utf-8")
-    tmp.replace(path)
+    atomic_write_text(path, json.dumps(circuit_to_dict(circuit), indent=1) + "\n")
 
 
 def load_circuit(path: str | Path, lenient: bool = False) -> Circuit:

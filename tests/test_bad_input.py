@@ -1,0 +1,204 @@
+"""Bad input (issue 21): bounded sizes, float32-finite numbers, truncated files, one-line errors."""
+
+import json
+import time
+import warnings
+
+import pytest
+
+from wormjax.data import authors_file
+from wormjax.io import (
+    MAX_NEURONS,
+    CircuitFileError,
+    CircuitFileWarning,
+    parse_bnn,
+    read_bnn,
+    read_circuit_json,
+    write_bnn,
+    write_circuit_json,
+)
+from wormjax.io import bnn as bnn_module
+from wormjax.io import native as native_module
+from wormjax.io.errors import atomic_write_text
+from wormjax.io.tables import write_csv_table
+
+# --- .bnn reader -------------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("size", ["10000000", "2000000000", "1e12", "1e38"])
+def test_huge_size_is_refused_at_once(size):
+    t0 = time.perf_counter()
+    with pytest.raises(CircuitFileError, match=r"h.bnn:1: size .* more than the 100,000 neurons"):
+        parse_bnn(f"size {size}\nex 0 1 1\n", "h.bnn")
+    with pytest.raises(CircuitFileError, match="more than the 100,000"):  # lenient too
+        parse_bnn(f"size {size}\nex 0 1 1\n", "h.bnn", lenient=True)
+    assert time.perf_counter() - t0 < 1.0
+
+
+def test_size_at_the_maximum_loads():
+    c = parse_bnn(f"size {MAX_NEURONS}\nex 0 {MAX_NEURONS - 1} 1\n")
+    assert c.n_neurons == MAX_NEURONS and c.n_synapses == 1
+
+
+def test_too_many_synapses_is_refused_in_both_modes(monkeypatch):
+    monkeypatch.setattr(bnn_module, "MAX_SYNAPSES", 2)
+    text = "size 4\nex 0 1 1\nex 1 2 1\nex 2 3 1\n"
+    for lenient in (False, True):
+        with pytest.raises(CircuitFileError, match=r"s.bnn:4: more than the 2 synapses"):
+            parse_bnn(text, "s.bnn", lenient=lenient)
+
+
+@pytest.mark.parametrize(
+    "line",
+    [
+        "ex 0 1 1e39",
+        "inh 0 1 -1e39",
+        "gj 0 1 3.5e38",
+        "cm 0 1e39",
+        "const 0 1e39",
+        "const 0 -1e39",
+        "def W 1e39",
+        "ex 0 1 inf",
+        "cm 0 nan",
+    ],
+)
+def test_numbers_beyond_float32_are_errors_naming_the_line(line):
+    text = f"size 3\n{line}\n"
+    with pytest.raises(CircuitFileError, match=r"^f.bnn:2: .*(float32|finite)") as info:
+        parse_bnn(text, "f.bnn")
+    assert info.value.line == 2
+    with pytest.warns(CircuitFileWarning, match=r"f.bnn:2: .*line skipped"):
+        c = parse_bnn(text, "f.bnn", lenient=True)
+    assert c.n_synapses == 0
+
+
+def test_largest_float32_and_tiny_capacitance():
+    c = parse_bnn("size 2\nex 0 1 3.4e38\ncm 1 1e-40\n")
+    assert c.synapses[0].w == 3.4e38 and c.neurons[1].cm == 1e-40  # a float32 subnormal: > 0
+    with pytest.raises(CircuitFileError, match="capacitance must be > 0 in float32"):
+        parse_bnn("size 2\ncm 1 1e-46\n")  # rounds to 0 in float32
+
+
+def test_last_line_without_newline_is_truncation():
+    text = authors_file("opt_1.bnn").read_text()
+    assert text.endswith("ex 26 27 1\n")
+    n = len(text.splitlines())
+    mid_number = text[: text.index("inh 21 27 1.95828") + len("inh 21 27 1.")]  # parses as 1.0
+    for cut, line in ((text[:-1], n), (mid_number, n - 1)):
+        with pytest.raises(CircuitFileError, match=rf"^t.bnn:{line}: the last line .* truncated"):
+            parse_bnn(cut, "t.bnn")
+    with pytest.warns(CircuitFileWarning, match=rf"t.bnn:{n}: .*truncated.*read as it is"):
+        c = parse_bnn(text[:-1], "t.bnn", lenient=True)
+    assert c == parse_bnn(text, "t.bnn")  # lenient: read as the authors' loader would
+    parse_bnn(text + "   ", "t.bnn")  # blanks after the last newline are not a line
+    parse_bnn("size 2\r\nex 0 1 1\r\n", "t.bnn")
+
+
+def test_byte_order_mark_is_ignored(tmp_path):
+    path = tmp_path / "bom.bnn"
+    path.write_bytes(b"\xef\xbb\xbfsize 2\nex 0 1 1\n")
+    assert read_bnn(path).n_synapses == 1
+    assert parse_bnn("\ufeffsize 2\n").n_neurons == 2
+
+
+@pytest.mark.parametrize(
+    "text",
+    [
+        "size 3\n" + "x" * 100_000 + " 1 2\n",
+        "size 3\nex 0 1 " + "9" * 100_000 + "\n",
+        "size 3\nex 0 1 " + "w" * 100_000 + "\n",
+        "size 3\nex 0 1 1 " + "2 " * 50_000 + "\n",
+        "size 3\nex 0 1 " + "1" * 100_000,
+    ],
+)
+def test_error_lines_quoting_a_huge_line_are_cut(text):
+    with pytest.raises(CircuitFileError) as info:
+        parse_bnn(text, "long.bnn")
+    message = str(info.value)
+    assert len(message) < 300 and "\n" not in message
+    assert message.startswith("long.bnn:2: ")
+
+
+# --- native .json reader -----------------------------------------------------------------------
+
+
+def _native(neurons, synapses):
+    return json.dumps(
+        {"format": "wormjax-circuit", "version": 1, "neurons": neurons, "synapses": synapses}
+    )
+
+
+_TWO = [{"name": "a"}, {"name": "b"}]
+
+
+@pytest.mark.parametrize(
+    "text, match",
+    [
+        (_native([{"name": "a", "cm": float("nan")}], []), r"neurons\[0\].cm: nan is not a finite"),
+        (_native([{"name": "a", "cm": 1e39}], []), r"neurons\[0\].cm: 1e\+39 overflows float32"),
+        (
+            _native([{"name": "a", "vleak_mv": "x"}], []),
+            r"neurons\[0\].vleak_mv: expected a number",
+        ),
+        (_native([{"name": 7}], []), r"neurons\[0\].name: expected a string"),
+        (
+            _native(_TWO, [{"pre": "a", "post": "b", "kind": "excitatory", "w": float("inf")}]),
+            r"synapses\[0\].w: inf is not a finite",
+        ),
+        (
+            _native(_TWO, [{"pre": "a", "post": "b", "kind": "excitatory", "w": True}]),
+            r"synapses\[0\].w: expected a number",
+        ),
+        (
+            _native(_TWO, [{"pre": ["a"], "post": "b", "kind": "excitatory", "w": 1}]),
+            r"synapses\[0\]: pre names unknown neuron",
+        ),
+        (_native(5, []), r"'neurons' must be a list, got int"),
+        (_native(_TWO, {"a": 1}), r"'synapses' must be a list, got dict"),
+        (_native([{"name": "a", "trainable": "w"}], []), r"trainable: expected a list"),
+        ("[" * 100_000 + "]" * 100_000, "nested too deeply"),
+    ],
+)
+def test_native_reader_refuses_bad_values(tmp_path, text, match):
+    path = tmp_path / "c.json"
+    path.write_text(text)
+    with pytest.raises(CircuitFileError, match=match) as info:
+        read_circuit_json(path)
+    assert str(info.value).startswith(str(path))
+
+
+def test_native_reader_bounds_the_sizes(tmp_path, monkeypatch):
+    monkeypatch.setattr(native_module, "MAX_NEURONS", 1)
+    path = tmp_path / "c.json"
+    path.write_text(_native(_TWO, []))
+    with pytest.raises(CircuitFileError, match="'neurons' has 2 entries; .* at most 1"):
+        read_circuit_json(path)
+
+
+# --- writers name the file asked for, never their temporary file -------------------------------
+
+
+def test_write_errors_name_the_target(tmp_path):
+    c = read_bnn(authors_file("opt_1.bnn"))
+    folder = tmp_path / "d"
+    folder.mkdir()
+    for write in (
+        lambda p: write_bnn(c, p),
+        lambda p: write_circuit_json(c, p),
+        lambda p: write_csv_table(p, ["a"], [[1.0]]),
+        lambda p: atomic_write_text(p, "x"),
+    ):
+        with pytest.raises(IsADirectoryError) as info:
+            write(folder)
+        assert info.value.filename == str(folder)
+        with pytest.raises(FileNotFoundError) as info:
+            write(tmp_path / "missing" / "x.bnn")
+        assert info.value.filename == str(tmp_path / "missing" / "x.bnn")
+    assert sorted(p.name for p in tmp_path.rglob("*")) == ["d"]  # no .tmp left behind
+
+
+def test_shipped_networks_still_load_strictly():
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", CircuitFileWarning)
+        for name in ("opt_1", "npark", "npark_opt", "noopt"):
+            read_bnn(authors_file(f"{name}.bnn"))
