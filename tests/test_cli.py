@@ -96,7 +96,7 @@ def test_convert_round_trip(tmp_path):
         (
             "size 3\n",
             ["bnn", "simulate", "{f}", "--steps", "-1", "--out", "x.csv"],
-            "--steps must be",
+            "argument --steps: must be in 0..",
         ),
         (
             "size 3\n",
@@ -119,7 +119,7 @@ def test_errors_are_one_line_and_nonzero(tmp_path, make, args, match):
     assert r.returncode != 0
     lines = r.stderr.strip().splitlines()
     assert len(lines) == 1, r.stderr
-    assert lines[0].startswith("wormjax: error: ")
+    assert lines[0].startswith("wormjax") and ": error: " in lines[0]
     assert match.replace("{f}", str(f)) in lines[0]
 
 

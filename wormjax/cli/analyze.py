@@ -5,7 +5,16 @@ from __future__ import annotations
 
 import argparse
 
-from wormjax.cli._common import _add_network_args, _CliError, _figure, _load_any
+from wormjax.cli._common import (
+    MAX_STEPS,
+    _add_network_args,
+    _CliError,
+    _figure,
+    _float_arg,
+    _int_arg,
+    _load_any,
+    _seed_arg,
+)
 
 __all__ = ["add_parser"]
 
@@ -111,20 +120,30 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
     p = asub.add_parser("operators", help="random-pulse cross-correlation of each design operator")
     p.add_argument("--out", help="figure file (.png or .svg)")
     p.add_argument("--json", action="store_true", help="print one JSON object instead of a table")
-    p.add_argument("--seed", type=int, default=0)
-    p.add_argument("--steps", type=int, default=6000, help="10 ms ticks per trial")
-    p.add_argument("--trials", type=int, default=16)
+    p.add_argument("--seed", type=_seed_arg, default=0)
+    p.add_argument(
+        "--steps",
+        type=_int_arg(301, MAX_STEPS, "longer than the largest lag, 3 s"),
+        default=6000,
+        help="10 ms ticks per trial (> 300)",
+    )
+    p.add_argument("--trials", type=_int_arg(1, 1024), default=16)
     p.set_defaults(run=_cmd_analyze_operators)
     p = asub.add_parser("bifurcation", help="fixed points of self-conservation against the weight")
     p.add_argument("--out", help="figure file (.png or .svg)")
     p.add_argument("--json", action="store_true", help="print one JSON object, nothing else")
     p.add_argument(
-        "--weights", type=float, nargs="+", help="self-synapse weights (default: 20 from 0.25 to 5)"
+        "--weights",
+        type=_float_arg(0.0),
+        nargs="+",
+        help="self-synapse weights (default: 20 from 0.25 to 5)",
     )
     p.set_defaults(run=_cmd_analyze_bifurcation)
     p = asub.add_parser("pathways", help="list every sensory -> motor pathway")
     _add_network_args(p)
     p.add_argument("--park", action="store_true", help="label the authors' park binding")
     p.add_argument("--lateral", action="store_true", help="allow moves within a layer")
-    p.add_argument("--max-length", type=int, default=8, help="most synapses on a pathway")
+    p.add_argument(
+        "--max-length", type=_int_arg(1, 64), default=8, help="most synapses on a pathway"
+    )
     p.set_defaults(run=_cmd_analyze_pathways)

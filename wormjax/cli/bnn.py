@@ -5,7 +5,15 @@ from __future__ import annotations
 
 import argparse
 
-from wormjax.cli._common import _add_network_args, _CliError, _load, _load_network
+from wormjax.cli._common import (
+    MAX_STEPS,
+    _add_network_args,
+    _check_finite,
+    _CliError,
+    _int_arg,
+    _load,
+    _load_network,
+)
 
 __all__ = ["add_parser"]
 
@@ -53,8 +61,6 @@ def _cmd_simulate(args: argparse.Namespace) -> None:
     from wormjax.io.tables import write_csv_table
     from wormjax.tasks.legacy_parking import DT_S
 
-    if args.steps < 0:
-        raise _CliError(f"--steps must be >= 0, got {args.steps}")
     circuit = _load(args)
     structure, params = compile_circuit(circuit)
     solver = _solver(args)
@@ -68,6 +74,7 @@ def _cmd_simulate(args: argparse.Namespace) -> None:
         n_steps=args.steps,
     )
     v = np.asarray(v, np.float64)
+    _check_finite(v, f"{args.file}: potentials (step, neuron)")
     header = ["step"] + [f"v_{i}" for i in range(structure.n_neurons)]
     write_csv_table(args.out, header, np.column_stack([np.arange(v.shape[0]), v]))
     print(f"wrote {args.out}: {args.steps} steps of {structure.n_neurons} neurons")
@@ -94,6 +101,7 @@ def _cmd_park(args: argparse.Namespace) -> None:
     structure, params = compile_circuit(circuit)
     schedule = park_schedule(trace)
     cost, trajectory = park_rollout(structure, params, schedule, solver=_solver(args), record=True)
+    _check_finite(cost, f"{args.file}: closed-loop cost {float(cost)}")
     header, rows = park_table(structure, params, trajectory)
     write_csv_table(args.out, header, rows)
     print(f"wrote {args.out}: {schedule.n_steps} steps, {trace.n_points} trace points")
@@ -117,7 +125,9 @@ def _add_solver_args(p: argparse.ArgumentParser) -> None:
         default="semi_implicit",
         help="semi_implicit (authors', default), euler or rk4",
     )
-    p.add_argument("--unfolds", type=int, default=1, help="solver sub-steps per 10 ms tick")
+    p.add_argument(
+        "--unfolds", type=_int_arg(1, 1000), default=1, help="solver sub-steps per 10 ms tick"
+    )
     p.add_argument(
         "--allow-fma",
         action="store_true",
@@ -138,7 +148,9 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
     p.set_defaults(run=_cmd_info)
     p = sub.add_parser("simulate", help="open loop from reset; CSV step,v_0..v_{N-1}")
     _add_network_args(p)
-    p.add_argument("--steps", type=int, required=True, help="number of 10 ms steps")
+    p.add_argument(
+        "--steps", type=_int_arg(0, MAX_STEPS), required=True, help="number of 10 ms steps"
+    )
     p.add_argument("--out", required=True, help="CSV file to write")
     _add_solver_args(p)
     p.set_defaults(run=_cmd_simulate, authors_arithmetic=True)

@@ -4,7 +4,15 @@ from __future__ import annotations
 
 import argparse
 
-from wormjax.cli._common import _add_network_args, _CliError, _figure, _load_any
+from wormjax.cli._common import (
+    MAX_STEPS,
+    _add_network_args,
+    _check_finite,
+    _CliError,
+    _figure,
+    _int_arg,
+    _load_any,
+)
 
 __all__ = ["add_parser"]
 
@@ -53,6 +61,7 @@ def _cmd_plot_traces(args: argparse.Namespace) -> None:
             )
         )
         title = f"{circuit.name}: open loop from reset"
+    _check_finite(v, f"{args.file}: potentials (step, neuron)")
     _figure(lambda: plot_traces(circuit, v, DT_S, args.out, title=title))
     print(f"wrote {args.out}")
 
@@ -74,7 +83,9 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
     p = psub.add_parser("traces", help="neuron potentials grouped by role")
     _add_network_args(p)
     p.add_argument("--out", required=True, help="figure file (.png or .svg)")
-    p.add_argument("--steps", type=int, default=2200, help="10 ms steps (default 2200)")
+    p.add_argument(
+        "--steps", type=_int_arg(1, MAX_STEPS), default=2200, help="10 ms steps (default 2200)"
+    )
     p.add_argument(
         "--park",
         action="store_true",

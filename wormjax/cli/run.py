@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import argparse
 
-from wormjax.cli._common import _CliError
+from wormjax.cli._common import MAX_STEPS, _CliError, _int_arg, _seed_arg
 
 __all__ = ["add_parser"]
 
@@ -135,12 +135,44 @@ def _task_and_vector(config_path, params):
                 f"tasks that do: {', '.join(able)}"
             )
         full = load_params_vector(params)
+        _check_finite_vector(full, params)
         task = build_task(config)
         if not isinstance(task, Evaluates):  # pragma: no cover - a spec that says it evaluates
             raise _CliError(f"{config_path}: task {spec.name!r} does not implement evaluate")
         return config, task, checked_stage_vector(task, full, params)
     except (ConfigError, FileNotFoundError) as exc:
         raise _CliError(str(exc)) from None
+
+
+def _check_finite_vector(full, source) -> None:
+    """A trained vector read from ``source`` whose every entry is a finite float32."""
+    import numpy as np
+
+    from wormjax.io.errors import float32_problem
+
+    values = np.asarray(full, dtype=np.float64).ravel()
+    for i, v in enumerate(values):
+        problem = float32_problem(float(v))
+        if problem:
+            raise _CliError(f"{source}: parameter {i} of {values.size} ({v!r}) {problem}")
+
+
+def _check_finite_result(result: dict, what: str) -> None:
+    """Every float of an evaluation's ``result`` (nested lists and dicts too) finite: else an
+    error naming ``what`` and the key (a rollout that overflowed, never a NaN in the JSON)."""
+    import math
+
+    def walk(value, key: str) -> None:
+        if isinstance(value, float) and not math.isfinite(value):
+            raise _CliError(f"{what}: {key} is {value} (not finite): the rollouts diverged")
+        if isinstance(value, dict):
+            for k, v in value.items():
+                walk(v, f"{key}.{k}" if key else str(k))
+        elif isinstance(value, (list, tuple)):
+            for i, v in enumerate(value):
+                walk(v, f"{key}[{i}]")
+
+    walk(result, "")
 
 
 def _eval_options(args: argparse.Namespace):
@@ -156,9 +188,6 @@ def _eval_options(args: argparse.Namespace):
 
 def _cmd_evaluate(args: argparse.Namespace) -> None:
     import json
-
-    if args.scenes < 1:
-        raise _CliError(f"--scenes must be >= 1, got {args.scenes}")
     from pathlib import Path
 
     config, task, x = _task_and_vector(args.config, args.params)
@@ -170,6 +199,7 @@ def _cmd_evaluate(args: argparse.Namespace) -> None:
         raise _CliError(str(exc)) from None
     if per_scene and (not per_scene.exists() or per_scene.stat().st_mtime_ns == before):
         raise _CliError(f"--per-scene: task {config.task.kind!r} writes no per-scene figures")
+    _check_finite_result(result, f"{args.params}: evaluating it on {config.task.kind}")
     if not args.json:
         for k, v in result.items():
             print(f"{k}: {v}")
@@ -218,8 +248,8 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument(
         "--params", required=True, help="a run / results folder with best.npy, or a .npy"
     )
-    p.add_argument("--scenes", type=int, default=100)
-    p.add_argument("--seed", type=int, default=0, help="seed the scenes are drawn from")
+    p.add_argument("--scenes", type=_int_arg(1, 100_000), default=100)
+    p.add_argument("--seed", type=_seed_arg, default=0, help="seed the scenes are drawn from")
     p.add_argument(
         "--scene",
         help="the task's kind of scene (parking: parking or avoidance; default the first)",
@@ -238,8 +268,10 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
         "render", help="GIF and figures of a run's best MJX parking or arm controller"
     )
     p.add_argument("run_dir", metavar="RUN_DIR")
-    p.add_argument("--seed", type=int, default=0, help="seed of the scene")
-    p.add_argument("--every", type=int, default=10, help="ticks per animation frame")
+    p.add_argument("--seed", type=_seed_arg, default=0, help="seed of the scene")
+    p.add_argument(
+        "--every", type=_int_arg(1, MAX_STEPS), default=10, help="ticks per animation frame"
+    )
     p.add_argument(
         "--simulator",
         help="the task's simulator (default mjx; parking, cartpole: mjx or mujoco; arm: mjx or surrogate)",

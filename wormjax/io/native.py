@@ -113,7 +113,7 @@ def _check_keys(
 
 _NEURON_NUMBERS = ("cm", "gleak", "vleak_mv", "clamp_mv")
 _SYNAPSE_NUMBERS = ("w", "mu_mv", "sigma_per_mv", "erev_mv")
-_NAMES = ("name", "origin", "operator", "rule")
+_NAMES = ("name", "origin", "operator")
 
 
 def _check_values(entry: dict, numbers: tuple[str, ...], where: str) -> None:
