@@ -108,7 +108,10 @@ def _run(args: argparse.Namespace, circuit_error: type, n_skipped) -> int:
     try:
         if os.environ.get("WORMJAX_DISTRIBUTED") == "1":  # multi-host: wormjax.optim.sharding
             _start_distributed()
-        args.run(args)
+        status = args.run(args)
+    except KeyboardInterrupt:
+        print("wormjax: interrupted", file=sys.stderr)
+        return 130
     except (_CliError, circuit_error) as exc:
         skipped = n_skipped()
         note = f" (after {skipped} --lenient warning(s), not shown)" if skipped else ""
@@ -118,4 +121,4 @@ def _run(args: argparse.Namespace, circuit_error: type, n_skipped) -> int:
         name = exc.filename if exc.filename else ""
         print(f"wormjax: error: {name}: {exc.strerror or exc}", file=sys.stderr)
         return 2
-    return 0
+    return status or 0

@@ -41,59 +41,105 @@ def _request_host_devices(args: argparse.Namespace) -> None:
         one_cpu_device_per_core(devices)
 
 
-def _cmd_run(args: argparse.Namespace) -> None:
+def _cmd_run(args: argparse.Namespace) -> int | None:
+    """``wormjax run``: SIGINT / SIGTERM stop it checkpointed (status 130 / 143, one line on how
+    to resume); a start that fails before any round removes the folder it made."""
     import time
-    from pathlib import Path
 
-    from wormjax.experiments.config import ConfigError, load_config
+    from wormjax.experiments.config import ConfigError
+    from wormjax.experiments.runner import RunInterrupted, graceful_interrupts
 
     started = time.perf_counter()
+    made: list = []  # (folder, whether it existed) once this command has written a new run there
     try:
-        from wormjax.experiments.schedule import has_schedule, run_schedule
+        with graceful_interrupts() as stop:
+            result = _start_run(args, started, stop, made)
+    except RunInterrupted as exc:
+        import sys
 
-        _request_host_devices(args)
+        folder = args.resume or (made[0][0] if made else exc.run_dir)
+        print(
+            f"wormjax: {exc}; resume with: wormjax run --resume {folder}",
+            file=sys.stderr,
+        )
+        return 128 + exc.signum
+    except BaseException as exc:
+        if made and not isinstance(exc, KeyboardInterrupt):
+            from wormjax.experiments.runner import remove_unstarted_run
 
-        if args.resume:
-            from wormjax.experiments.runner import resume_experiment
+            remove_unstarted_run(made[0][0], created=not made[0][1])
+        if isinstance(exc, ConfigError | FileExistsError | FileNotFoundError):
+            raise _CliError(str(exc)) from None
+        raise
+    return _report_run(result)
 
-            if args.config or args.set:
-                raise _CliError(
-                    "--resume RUN_DIR takes the run's own config.toml; give no CONFIG or --set"
-                )
-            if (Path(args.resume) / "schedule.toml").is_file():
-                result = run_schedule(
-                    None, args.resume, resume=True, until=args.until, progress_fn=_print_stage
-                )[-1]
-            else:
-                result = resume_experiment(args.resume)
-        else:
-            if not args.config:
-                raise _CliError("give an experiment CONFIG.toml (or --resume RUN_DIR)")
-            from wormjax.experiments.runner import default_run_dir, make_run_dir, run_experiment
 
-            if has_schedule(args.config):
-                from wormjax.experiments.schedule import stage_configs
+def _start_run(args: argparse.Namespace, started: float, stop, made: list):
+    """The run ``args`` ask for, new or resumed; ``made`` gets ``(folder, existed)`` once a new
+    run's files are written there."""
+    from pathlib import Path
 
-                out = args.out or default_run_dir(stage_configs(args.config, args.set)[0][1])
-                print(f"run folder: {out}")
-                result = run_schedule(
-                    args.config, out, args.set, until=args.until, progress_fn=_print_stage
-                )[-1]
-            else:
-                if args.until:
-                    raise _CliError(f"--until: {args.config} has no [[schedule]] stages")
-                config = load_config(args.config, args.set)
-                run_dir = make_run_dir(config, args.out)
-                print(f"run folder: {run_dir}")
-                result = run_experiment(config, run_dir, started=started)
-    except ConfigError as exc:
-        raise _CliError(str(exc)) from None
-    except (FileExistsError, FileNotFoundError) as exc:
-        raise _CliError(str(exc)) from None
+    from wormjax.experiments.config import load_config
+    from wormjax.experiments.schedule import has_schedule, run_schedule
+
+    _request_host_devices(args)
+    if args.resume:
+        from wormjax.experiments.runner import resume_experiment
+
+        if args.config or args.set:
+            raise _CliError(
+                "--resume RUN_DIR takes the run's own config.toml; give no CONFIG or --set"
+            )
+        if (Path(args.resume) / "schedule.toml").is_file():
+            return run_schedule(
+                None,
+                args.resume,
+                resume=True,
+                until=args.until,
+                progress_fn=_print_stage,
+                stop=stop,
+            )[-1]
+        return resume_experiment(args.resume, stop=stop)
+    if not args.config:
+        raise _CliError("give an experiment CONFIG.toml (or --resume RUN_DIR)")
+    from wormjax.experiments.runner import default_run_dir, make_run_dir, run_experiment
+
+    if has_schedule(args.config):
+        from wormjax.experiments.schedule import stage_configs
+
+        out = Path(args.out or default_run_dir(stage_configs(args.config, args.set)[0][1]))
+        existed = out.exists()
+        if not (out / "schedule.toml").exists():
+            made.append((out, existed))
+        print(f"run folder: {out}")
+        return run_schedule(
+            args.config, out, args.set, until=args.until, progress_fn=_print_stage, stop=stop
+        )[-1]
+    if args.until:
+        raise _CliError(f"--until: {args.config} has no [[schedule]] stages")
+    config = load_config(args.config, args.set)
+    out = Path(args.out) if args.out else default_run_dir(config)
+    existed = out.exists()
+    run_dir = make_run_dir(config, out)
+    made.append((run_dir, existed))
+    print(f"run folder: {run_dir}")
+    return run_experiment(config, run_dir, started=started, stop=stop)
+
+
+def _report_run(result) -> None:
+    """What ``wormjax run`` prints at the end; a search that found no finite cost is an error."""
+    import math
+
     s = result.summary
     from wormjax import registry
 
     spec = registry.get(result.kind)
+    if result.best_vector is not None and not math.isfinite(result.best_cost):
+        raise _CliError(
+            f"{result.run_dir}: the search found no finite cost in {s['rounds']} round(s) and "
+            f"{s['gradient_steps']} gradient step(s) ({s['nan_costs']} NaN costs): every rollout "
+            "diverged; check the network's constants and the bounds of the weights"
+        )
     if result.best_vector is None:  # a task with its own run (the RNN baselines)
         for line in spec.report(s) if spec.report else []:
             print(line)

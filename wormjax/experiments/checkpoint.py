@@ -95,13 +95,18 @@ class Checkpoints:
         Without ``step``: the newest checkpoint that reads back completely; one that does not (a
         write cut short by a crash that left a step folder behind) is skipped with a warning.
         """
+        return self.restore_with_step(template, step)[1]
+
+    def restore_with_step(self, template: Any, step: int | None = None) -> tuple[int | None, Any]:
+        """``(the step restored, the tree)``, as :meth:`restore`; the step is None on a process
+        other than the writer (it has no view of the folder)."""
         abstract = jax.tree_util.tree_map(host_value, template)
-        raw = self._read(abstract, step) if self._writer else abstract
+        step, raw = self._read(abstract, step) if self._writer else (None, abstract)
         if jax.process_count() > 1:  # process 0's checkpoint, to every process
             from jax.experimental import multihost_utils
 
             raw = multihost_utils.broadcast_one_to_all(raw)
-        return jax.tree_util.tree_map(
+        tree = jax.tree_util.tree_map(
             lambda r, a, t: (
                 jax.random.wrap_key_data(np.asarray(r), impl=jax.random.key_impl(t))
                 if is_key(t)
@@ -111,14 +116,16 @@ class Checkpoints:
             abstract,
             template,
         )
+        return step, tree
 
-    def _read(self, abstract: Any, step: int | None) -> Any:
+    def _read(self, abstract: Any, step: int | None) -> tuple[int, Any]:
         self._manager.reload()
         steps = sorted(self._manager.all_steps(), reverse=True) if step is None else [step]
         raw = None
         for candidate in steps:
             try:
                 raw = self._manager.restore(candidate, args=ocp.args.StandardRestore(abstract))
+                step = candidate
                 break
             except Exception as exc:  # noqa: BLE001 - any unreadable checkpoint is skipped
                 warnings.warn(
@@ -127,7 +134,7 @@ class Checkpoints:
                 )
         if raw is None:
             raise FileNotFoundError(f"{self.folder}: no complete checkpoint to resume from")
-        return raw
+        return step, raw
 
     def close(self) -> None:
         if self._manager is not None:

@@ -1,14 +1,17 @@
 """Experiment configs: frozen dataclasses, read from TOML, overridden with ``--set section.key=value``.
 
 Unknown or mistyped keys are errors that name the key and list the valid ones (with a "did you mean");
-values are type-checked against the field types. :func:`config_to_toml` writes the resolved config that
-every run folder keeps.
+values are type-checked against the field types, every float must be finite (TOML's ``nan`` and ``inf``
+are refused), and the budgets must make sense (``memetic.max_rounds``, ``evosax.max_rounds`` and
+``gradient.steps`` >= 1, ``experiment.max_seconds`` >= 0); an empty config file is an error, not a
+default run. :func:`config_to_toml` writes the resolved config that every run folder keeps.
 """
 
 from __future__ import annotations
 
 import dataclasses
 import difflib
+import math
 import tomllib
 import typing
 import warnings
@@ -191,6 +194,11 @@ def _section(cls: type, value: dict[str, Any], name: str, source: str) -> Any:
             raise ConfigError(
                 f"{source}: '{name}.{key}' must be {_type_name(hints[key])}, got {v!r}"
             )
+        numbers = v if isinstance(v, list) else [v]
+        if any(isinstance(x, float) and not math.isfinite(x) for x in numbers):
+            raise ConfigError(f"{source}: '{name}.{key}' must be a finite number, got {v!r}")
+        if any(isinstance(x, int) and not -(2**63) <= x < 2**63 for x in numbers):
+            raise ConfigError(f"{source}: '{name}.{key}' does not fit a 64-bit integer: {v!r}")
     try:
         return cls(**{k: _coerce(v, hints[k]) for k, v in value.items()})
     except (TypeError, ValueError) as exc:
@@ -307,7 +315,26 @@ def _validate(
         )
     if e.max_rounds < 0:
         raise ConfigError(
-            f"{source}: 'experiment.max_rounds' must be >= 0 (0: each optimiser's own budget)"
+            f"{source}: 'experiment.max_rounds' must be >= 0 (0: each optimiser's own budget), "
+            f"got {e.max_rounds}"
+        )
+    if e.max_seconds < 0:
+        raise ConfigError(
+            f"{source}: 'experiment.max_seconds' must be >= 0 (0: no time limit), got {e.max_seconds}"
+        )
+    for key, value in (
+        ("memetic.max_rounds", config.memetic.max_rounds),
+        ("evosax.max_rounds", config.evosax.max_rounds),
+        ("gradient.steps", config.gradient.steps),
+    ):
+        if value < 1:
+            raise ConfigError(
+                f"{source}: '{key}' must be >= 1, got {value} (a search of no round has no result)"
+            )
+    if config.gradient.truncate_steps < 0:
+        raise ConfigError(
+            f"{source}: 'gradient.truncate_steps' must be >= 0 (0: back-propagate through the "
+            f"whole rollout), got {config.gradient.truncate_steps}"
         )
     if e.devices > 1 and any(s.startswith("evosax.") for s in stages):
         raise ConfigError(
@@ -321,8 +348,10 @@ def _validate(
             f"{source}: 'memetic.pop_size' {config.memetic.pop_size} does not split over "
             f"'experiment.devices' = {e.devices}"
         )
-    if config.checkpoint.every_rounds < 1 or config.checkpoint.keep < 1:
-        raise ConfigError(f"{source}: checkpoint.every_rounds and checkpoint.keep must be >= 1")
+    for key in ("every_rounds", "keep"):
+        value = getattr(config.checkpoint, key)
+        if value < 1:
+            raise ConfigError(f"{source}: 'checkpoint.{key}' must be >= 1, got {value}")
 
 
 def apply_overrides(
@@ -347,8 +376,18 @@ def apply_overrides(
 
 
 def load_config(path: str | Path, overrides: list[str] | None = None) -> ExperimentConfig:
-    """Read a TOML experiment config, apply ``overrides``, validate."""
+    """Read a TOML experiment config, apply ``overrides``, validate.
+
+    Raises:
+        ConfigError: naming the file and the key; for an empty file too (it would otherwise run
+            a full default training).
+    """
     raw = read_toml(path, ConfigError, "config")
+    if not raw:
+        raise ConfigError(
+            f"{path}: the config file is empty (no tables or keys); start from a shipped one, "
+            "e.g. experiments/legacy_parking.toml"
+        )
     return config_from_dict(apply_overrides(raw, overrides or []), source=str(path))
 
 

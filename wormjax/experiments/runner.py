@@ -15,22 +15,34 @@ A run folder holds ``config.toml`` (resolved), ``environment.json`` (package ver
 command), ``metrics.jsonl`` (one line a round or gradient step), ``checkpoints/`` (orbax, atomic),
 ``best.json`` (native circuit), ``best.bnn`` (where the circuit fits the authors' format),
 ``summary.json`` (costs, evaluations, compile and search times) and figures. ``--resume`` restores the
-latest checkpoint and continues; with the same config and seed the result equals an uninterrupted run
-(bit for bit on the CPU) as long as the run stops on round counts (``max_seconds`` and ``target_cost``
-depend on wall time only through when they stop).
+latest checkpoint and continues (``metrics.jsonl`` cut back to the checkpoint's rows, so that no round
+is listed twice; a run folder with no checkpoint yet starts again from the beginning); with the same
+config and seed the result equals an uninterrupted run (bit for bit on the CPU) as long as the run
+stops on round counts (``max_seconds`` and ``target_cost`` depend on wall time only through when they
+stop).
+
+Interrupts: inside :func:`graceful_interrupts` (what ``wormjax run`` uses), SIGINT or SIGTERM during
+the search abandons the round in flight, writes a checkpoint of the last finished one and the metrics
+so far, and raises :class:`RunInterrupted`; during a compile the process ends at once with the signal
+(nothing of the stage has run yet); a second signal ends it at once too. One process only: under
+``jax.distributed`` the signals keep their usual meaning.
 """
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import datetime as _dt
 import json
 import math
 import os
 import platform
+import shutil
+import signal
 import sys
+import threading
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 from importlib import metadata
 from pathlib import Path
@@ -62,7 +74,11 @@ from wormjax.optim.sharding import (
 from wormjax.tasks.base import Task, load_params_vector
 
 __all__ = [
+    "Interrupt",
+    "RunInterrupted",
     "RunResult",
+    "graceful_interrupts",
+    "remove_unstarted_run",
     "default_run_dir",
     "make_run_dir",
     "build_task",
@@ -84,6 +100,114 @@ class RunResult:
     best_vector: np.ndarray | None
     summary: dict[str, Any]
     kind: str = "legacy_parking"
+
+
+class RunInterrupted(Exception):
+    """A run stopped by SIGINT or SIGTERM; its checkpoint and metrics are written up to ``steps``.
+
+    Attributes:
+        signum: The signal (``signal.SIGINT`` or ``signal.SIGTERM``).
+        run_dir: The run folder.
+        steps: Rounds and steps of every stage so far (the checkpoint's number).
+    """
+
+    def __init__(self, signum: int, run_dir: Path, steps: int) -> None:
+        self.signum, self.run_dir, self.steps = signum, Path(run_dir), steps
+        super().__init__(
+            f"{run_dir}: interrupted by {signal.Signals(signum).name} after {steps} round(s) or "
+            "step(s); checkpoint and metrics written"
+        )
+
+
+class Interrupt:
+    """Whether (and by which signal) a run was asked to stop: set by the handlers that
+    :func:`graceful_interrupts` installs, read by the run's loop between and during steps."""
+
+    def __init__(self) -> None:
+        self.signum: int | None = None
+        self._handler: Callable | None = None
+
+    def __bool__(self) -> bool:
+        return self.signum is not None
+
+    @contextlib.contextmanager
+    def at_once(self) -> Iterator[None]:
+        """While inside (a compile, which a Python handler cannot interrupt), SIGINT and SIGTERM
+        end the process at once, with the signal's own status (130 / 143 in a shell)."""
+        if self._handler is None:
+            yield
+            return
+        for s in _SIGNALS:
+            signal.signal(s, signal.SIG_DFL)
+        try:
+            yield
+        finally:
+            for s in _SIGNALS:
+                signal.signal(s, self._handler)
+
+
+_SIGNALS = (signal.SIGINT, signal.SIGTERM)
+
+
+@contextlib.contextmanager
+def graceful_interrupts() -> Iterator[Interrupt]:
+    """Catch SIGINT and SIGTERM while inside, for :func:`run_experiment`'s ``stop``: the first
+    asks the run to stop after checkpointing; a second ends the process at once. The previous
+    handlers come back on leaving. Outside the main thread, or under ``jax.distributed`` (the
+    processes could disagree on the step they stop at), nothing is installed."""
+    stop = Interrupt()
+    if threading.current_thread() is not threading.main_thread() or jax.process_count() > 1:
+        yield stop
+        return
+
+    def handler(signum: int, frame: Any) -> None:
+        if stop.signum is not None:  # the second: at once, with the signal's status
+            signal.signal(signum, signal.SIG_DFL)
+            os.kill(os.getpid(), signum)
+        stop.signum = signum
+
+    previous = {s: signal.signal(s, handler) for s in _SIGNALS}
+    stop._handler = handler
+    try:
+        yield stop
+    finally:
+        for s, h in previous.items():
+            signal.signal(s, h)
+
+
+def remove_unstarted_run(run_dir: Path, created: bool) -> bool:
+    """Remove what a run's start wrote in ``run_dir`` if no round ran (no checkpoint, no metrics
+    row): ``config.toml``, ``environment.json``, ``schedule.toml`` and its overrides, empty
+    ``metrics.jsonl`` and ``checkpoints/``, the same in stage folders, and the folder itself if
+    ``created`` (it did not exist before). Anything else is left. Returns whether it removed.
+    """
+    run_dir = Path(run_dir)
+    if not run_dir.is_dir():
+        return False
+    for metrics in run_dir.rglob("metrics.jsonl"):
+        if metrics.stat().st_size:
+            return False
+    for ckpt in run_dir.rglob("checkpoints"):
+        if ckpt.is_dir() and any(p.name.isdigit() for p in ckpt.iterdir()):
+            return False
+    made = {"config.toml", "environment.json", "metrics.jsonl", "schedule.toml"}
+    made.add("schedule_overrides.txt")
+
+    def clean(folder: Path) -> None:
+        for path in folder.iterdir():
+            if path.is_dir() and path.name == "checkpoints":
+                shutil.rmtree(path, ignore_errors=True)
+            elif path.is_dir():
+                clean(path)
+                if not any(path.iterdir()):
+                    path.rmdir()
+            elif path.name in made:
+                path.unlink()
+
+    clean(run_dir)
+    if created and not any(run_dir.iterdir()):
+        run_dir.rmdir()
+    return True
 
 
 def _versions() -> dict[str, str]:
@@ -340,6 +464,8 @@ class _Run:
     metrics: _Metrics
     ckpt: Checkpoints
     clock: _Clock
+    run_dir: Path
+    stop: Interrupt | None = None
     compile_s: float = 0.0
 
     @property
@@ -356,13 +482,35 @@ class _Run:
         """Whether the whole run stops: the target reached or the time up."""
         return best_cost <= self.target or self.clock() >= self.deadline
 
-    def save(self, stage: int, states: list, key: jax.Array) -> None:
-        """A checkpoint numbered by the steps of every stage so far."""
+    def save(self, stage: int, states: list, key: jax.Array) -> int:
+        """A checkpoint numbered by the steps of every stage so far; returns that number."""
         steps = sum(
             int(host_value(s.optimizer.counts(state)["steps"]))
             for s, state in zip(self.stages, states)
         )
         self.ckpt.save(steps, _checkpoint_tree(stage, states, key, self.clock()))
+        return steps
+
+    def interrupted(self, steps: int) -> RunInterrupted | None:
+        """The exception to raise if a stop was asked for (the checkpoint ``steps`` written)."""
+        if not self.stop:
+            return None
+        return RunInterrupted(self.stop.signum, self.run_dir, steps)
+
+
+def _finished(tree: Any, stop: Interrupt | None) -> bool:
+    """Wait for the arrays of ``tree`` (a step dispatched asynchronously); False, at once, if a
+    stop is asked for before they are ready (the step is abandoned)."""
+    if stop is None:
+        return True
+    leaves = [x for x in jax.tree_util.tree_leaves(tree) if isinstance(x, jax.Array)]
+    pause = 0.0005
+    while not all(x.is_ready() for x in leaves):
+        if stop:
+            return False
+        time.sleep(pause)  # a signal's handler runs here
+        pause = min(2 * pause, 0.02)
+    return True
 
 
 def _checkpoint_tree(stage: int, states: list, key: jax.Array, elapsed: float) -> dict[str, Any]:
@@ -397,18 +545,24 @@ def _run_stage(run: _Run, k: int, states: list, key: jax.Array):
 
     if stopped(counts, state):
         return state, key
+    if run.stop:  # asked before this stage began: its predecessor's end is saved
+        raise run.interrupted(run.save(k, states, key))
     t0 = time.perf_counter()
-    state, step_fn = _compile_step(stage, state, key, run.config)
+    with run.stop.at_once() if run.stop is not None else contextlib.nullcontext():
+        state, step_fn = _compile_step(stage, state, key, run.config)
     run.compile_s += time.perf_counter() - t0
     bar = _progress(stage.budget, run.config.output.progress, optimizer.name, optimizer.unit)
     if bar is not None:
         bar.update(counts["steps"])
     run.clock.start()
-    while not stopped(counts, state):
-        key, key_step = jax.random.split(key)
+    while not stopped(counts, state) and not run.stop:
+        key_next, key_step = jax.random.split(key)
         t_step = time.perf_counter()
         evaluations = counts.get("evaluations", 0)
-        state, metrics = step_fn(key_step, state, hyper)
+        state_next, metrics = step_fn(key_step, state, hyper)
+        if not _finished(metrics, run.stop):
+            break  # abandoned: the checkpoint holds the state and key before it
+        state, key = state_next, key_next
         row = {"phase": optimizer.name, **_host(metrics)}
         counts = _host(optimizer.counts(state))
         dt = time.perf_counter() - t_step
@@ -425,7 +579,9 @@ def _run_stage(run: _Run, k: int, states: list, key: jax.Array):
     run.clock.pause()
     if bar is not None:
         bar.close()
-    run.save(k, [*states[:k], state, *states[k + 1 :]], key)
+    steps = run.save(k, [*states[:k], state, *states[k + 1 :]], key)
+    if run.stop:
+        raise run.interrupted(steps)
     return state, key
 
 
@@ -454,10 +610,38 @@ def _search(run: _Run, stage: int, states: list, key: jax.Array) -> tuple[int, l
     return len(run.stages) - 1, states
 
 
+def _cut_rows(path: Path, rows: int) -> None:
+    """Keep the first ``rows`` complete lines of ``path`` (a resumed run's ``metrics.jsonl``: what
+    was written after its checkpoint is run again)."""
+    if not is_writer() or not path.exists():
+        return
+    with open(path, "rb") as f:
+        lines = f.read().split(b"\n")
+    kept = [line + b"\n" for line in lines[:-1]][:rows]  # the last piece: after the last newline
+    with open(path, "wb") as f:
+        f.write(b"".join(kept))
+
+
 def run_experiment(
-    config: ExperimentConfig, run_dir: Path, resume: bool = False, started: float | None = None
+    config: ExperimentConfig,
+    run_dir: Path,
+    resume: bool = False,
+    started: float | None = None,
+    stop: Interrupt | None = None,
 ) -> RunResult:
-    """Run (or, with ``resume``, continue) the experiment of ``config`` in ``run_dir``."""
+    """Run (or, with ``resume``, continue) the experiment of ``config`` in ``run_dir``.
+
+    Args:
+        config: The resolved config.
+        run_dir: The run folder (:func:`make_run_dir`).
+        resume: Continue from the newest complete checkpoint (none yet: from the start), with
+            ``metrics.jsonl`` cut back to it.
+        started: ``time.perf_counter()`` when the command started (for ``to_best_bnn_s``).
+        stop: From :func:`graceful_interrupts`: stop, checkpointed, when a signal asks for it.
+
+    Raises:
+        RunInterrupted: ``stop`` was asked for; the checkpoint and metrics are written.
+    """
     started = time.perf_counter() if started is None else started
     spec = registry.get(config.task.kind)
     if spec.run is not None:  # a task that trains something other than one vector
@@ -473,14 +657,22 @@ def run_experiment(
     ]
     ckpt = Checkpoints(run_dir / "checkpoints", keep=config.checkpoint.keep)
     stage, elapsed = 0, 0.0
-    if resume:
-        tree = ckpt.restore(_checkpoint_tree(0, states, key, 0.0))
+    fresh = jax.process_count() == 1 and ckpt.latest_step() is None
+    if resume and fresh:  # stopped before its first checkpoint: from the start
+        _cut_rows(run_dir / "metrics.jsonl", 0)
+    elif resume:
+        step, tree = ckpt.restore_with_step(_checkpoint_tree(0, states, key, 0.0))
         stage, states, key = int(tree["stage"]), tree["states"], tree["key"]
         elapsed = float(tree["elapsed_s"])
-    run = _Run(config, stages, _Metrics(run_dir / "metrics.jsonl"), ckpt, _Clock(elapsed))
-    last, states = _search(run, stage, states, key)
-    run.metrics.close()
-    ckpt.close()
+        if step is not None:
+            _cut_rows(run_dir / "metrics.jsonl", step)
+    metrics = _Metrics(run_dir / "metrics.jsonl")
+    run = _Run(config, stages, metrics, ckpt, _Clock(elapsed), run_dir, stop)
+    try:
+        last, states = _search(run, stage, states, key)
+    finally:
+        run.metrics.close()
+        ckpt.close()
     times = {"compile_s": run.compile_s, "search_s": run.clock()}
     best_cost, best = _best(stages[: last + 1], states)
     counts = [_host(s.optimizer.counts(state)) for s, state in zip(stages, states)]
@@ -506,7 +698,7 @@ def _write_outputs(task, config, run_dir, best, best_cost, totals, times, starte
         write_bnn(circuit, run_dir / "best.bnn", digits=9)
     times["to_best_bnn_s"] = time.perf_counter() - started
     summary = {
-        "best_cost": best_cost,
+        "best_cost": best_cost if math.isfinite(best_cost) else None,  # JSON has no inf
         "optimizer": config.optimizer.name,
         **totals,
         "best_bnn": wrote_bnn,
@@ -523,8 +715,9 @@ def _write_outputs(task, config, run_dir, best, best_cost, totals, times, starte
     return summary
 
 
-def resume_experiment(run_dir: str | Path) -> RunResult:
-    """Continue the run in ``run_dir`` from its latest checkpoint, with its saved config."""
+def resume_experiment(run_dir: str | Path, stop: Interrupt | None = None) -> RunResult:
+    """Continue the run in ``run_dir`` from its latest checkpoint, with its saved config
+    (``stop`` as in :func:`run_experiment`)."""
     run_dir = Path(run_dir)
     config = load_config(run_dir / "config.toml")
-    return run_experiment(config, run_dir, resume=True)
+    return run_experiment(config, run_dir, resume=True, stop=stop)

@@ -95,11 +95,13 @@ def run_schedule(
     resume: bool = False,
     until: str | None = None,
     progress_fn: Callable[[str], None] | None = None,
+    stop: Any = None,
 ) -> list[Any]:
     """Run (or, with ``resume``, continue) the stages of the schedule in ``path`` under ``run_dir``,
     all of them or up to the one named ``until`` (e.g. the CPU stages, before a GPU one); returns each
     stage's :class:`~wormjax.experiments.runner.RunResult`. ``progress_fn(folder)`` is called as a
-    stage starts from scratch (the CLI prints ``stage <folder>``)."""
+    stage starts from scratch (the CLI prints ``stage <folder>``); ``stop`` (an
+    :class:`~wormjax.experiments.runner.Interrupt`) is passed to each stage's run."""
     from wormjax.experiments.runner import make_run_dir, resume_experiment, run_experiment
 
     run_dir = Path(run_dir)
@@ -127,9 +129,9 @@ def run_schedule(
         if (stage_dir / "summary.json").exists():
             results.append(_finished(stage_dir, config.task.kind))
         elif (stage_dir / "config.toml").exists():
-            results.append(resume_experiment(stage_dir))
+            results.append(resume_experiment(stage_dir, stop=stop))
         else:
             if progress_fn is not None:
                 progress_fn(folder)
-            results.append(run_experiment(config, make_run_dir(config, stage_dir)))
+            results.append(run_experiment(config, make_run_dir(config, stage_dir), stop=stop))
     return results
