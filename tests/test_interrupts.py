@@ -1,0 +1,179 @@
+"""Interrupts of ``wormjax run`` (issue 21): SIGINT / SIGTERM mid-run checkpoint and exit 130 / 143
+with one line on how to resume; ``--resume`` then ends with the uninterrupted run's best vector,
+best cost and metrics (timing fields aside), no round listed twice; a start that fails removes
+what it wrote.
+
+The runs are in-process (``main([...])``, a thread sends the signal to this process once a
+checkpoint exists), so that only the compiles cost time; a stray signal after the run is caught by
+a handler of the test's own."""
+
+import contextlib
+import json
+import os
+import signal
+import subprocess
+import sys
+import tempfile
+import threading
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from wormjax.cli import main
+
+ROOT = Path(__file__).parent.parent
+CONFIG = ROOT / "experiments" / "legacy_parking.toml"
+TINY = [
+    "memetic.pop_size=16",
+    "memetic.local_steps=3",
+    "memetic.max_rounds=12",
+    "checkpoint.every_rounds=3",
+    "output.plots=false",
+    "output.progress=false",
+    "experiment.max_seconds=0",
+    "experiment.target_cost=-1",
+]
+TIMING = {"elapsed_s", "evals_per_s"}
+
+
+def _sets(items):
+    return [x for item in items for x in ("--set", item)]
+
+
+@contextlib.contextmanager
+def _signal_when(path: Path, signum: int):
+    """Send ``signum`` to this process once ``path`` exists (a checkpoint folder: orbax renames
+    it into place when complete); a signal that comes after the run is swallowed."""
+    caught = []
+    previous = {s: signal.signal(s, lambda n, f: caught.append(n)) for s in (2, 15)}
+    done = threading.Event()
+
+    def watch():
+        while not done.is_set():
+            if path.exists():
+                os.kill(os.getpid(), signum)
+                return
+            time.sleep(0.005)
+
+    thread = threading.Thread(target=watch, daemon=True)
+    thread.start()
+    try:
+        yield caught
+    finally:
+        done.set()
+        thread.join()
+        for s, h in previous.items():
+            signal.signal(s, h)
+
+
+def _rows(run_dir: Path):
+    lines = (run_dir / "metrics.jsonl").read_text().splitlines()
+    return [{k: v for k, v in json.loads(x).items() if k not in TIMING} for x in lines]
+
+
+def _assert_same_run(a: Path, b: Path):
+    sa, sb = (json.loads((d / "summary.json").read_text()) for d in (a, b))
+    assert sb["best_cost"] == sa["best_cost"] and sb["evaluations"] == sa["evaluations"]
+    np.testing.assert_array_equal(np.load(b / "best.npy"), np.load(a / "best.npy"))
+    assert _rows(b) == _rows(a)
+
+
+@pytest.fixture(scope="module")
+def uninterrupted(tmp_path_factory):
+    out = tmp_path_factory.mktemp("full") / "run"
+    assert main(["run", str(CONFIG), "--out", str(out), *_sets(TINY)]) == 0
+    return out
+
+
+def test_sigint_then_sigterm_then_resume_equals_uninterrupted(uninterrupted, tmp_path, capsys):
+    out = tmp_path / "run"
+    capsys.readouterr()
+    with _signal_when(out / "checkpoints" / "3", signal.SIGINT) as stray:
+        status = main(["run", str(CONFIG), "--out", str(out), *_sets(TINY)])
+    assert status == 130 and not stray
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "interrupted by SIGINT" in err[0]
+    assert err[0].endswith(f"resume with: wormjax run --resume {out}")
+    assert not (out / "summary.json").exists()
+    steps = max(int(p.name) for p in (out / "checkpoints").iterdir() if p.name.isdigit())
+    assert 3 <= steps < 12
+    assert [r["round"] for r in _rows(out)] == list(range(1, steps + 1))  # metrics up to it
+
+    # a kill after a metrics row but before its checkpoint: the resume must not list it twice
+    with open(out / "metrics.jsonl", "a") as f:
+        f.write(json.dumps({"round": 999}) + "\n" + '{"round": 1000, "trunc')
+
+    with _signal_when(out / "checkpoints" / str(steps + 3), signal.SIGTERM) as stray:
+        status = main(["run", "--resume", str(out)])
+    assert status == 143 and not stray
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "interrupted by SIGTERM" in err[0]
+
+    assert main(["run", "--resume", str(out)]) == 0
+    _assert_same_run(uninterrupted, out)
+    assert [r["round"] for r in _rows(out)] == list(range(1, 13))
+
+
+def test_failed_start_removes_what_it_made(tmp_path, capsys):
+    out = tmp_path / "run"
+    sets = [*_sets(TINY), "--set", f"task.network={tmp_path / 'missing.bnn'}"]
+    assert main(["run", str(CONFIG), "--out", str(out), *sets]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "missing.bnn" in err[0]
+    assert not out.exists()  # neither a rerun nor --resume is blocked
+    out.mkdir()  # a folder that existed before keeps existing, empty
+    assert main(["run", str(CONFIG), "--out", str(out), *sets]) == 2
+    assert out.is_dir() and not any(out.iterdir())
+
+
+def test_an_existing_run_is_never_removed(tmp_path, capsys):
+    out = tmp_path / "run"
+    out.mkdir()
+    (out / "config.toml").write_text("[experiment]\n")
+    assert main(["run", str(CONFIG), "--out", str(out), *_sets(TINY)]) == 2
+    assert "already holds a run" in capsys.readouterr().err
+    assert (out / "config.toml").read_text() == "[experiment]\n"
+
+
+@pytest.mark.slow
+def test_signal_during_compile_ends_at_once_and_resume_starts_over(uninterrupted, tmp_path):
+    """A subprocess: during a compile the signal ends the process at once (status -SIGTERM);
+    the folder has no round checkpointed, and --resume runs the whole search from the start."""
+    out = tmp_path / "run"
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "wormjax", "run", str(CONFIG), "--out", str(out), *_sets(TINY)],
+        cwd=tempfile.gettempdir(),
+        stdout=subprocess.PIPE,
+        stderr=subprocess.DEVNULL,
+        text=True,
+    )
+    assert proc.stdout.readline().startswith("run folder:")
+    time.sleep(1.0)  # building the task is quick; compiling the round takes seconds
+    proc.send_signal(signal.SIGTERM)
+    # at once (killed by the signal) in the compile; 143 if it came just before it
+    assert proc.wait(timeout=60) in (-signal.SIGTERM, 143)
+    assert {p.name for p in (out / "checkpoints").glob("*") if p.name.isdigit()} <= {"0"}
+    assert main(["run", "--resume", str(out)]) == 0
+    _assert_same_run(uninterrupted, out)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize(
+    "extra, every",
+    [
+        (["optimizer.name=memetic+gradient", "gradient.steps=6"], 3),
+        (["optimizer.name=evosax.SNES", "evosax.pop_size=8", "evosax.max_rounds=12"], 3),
+    ],
+)
+def test_interrupt_of_other_optimisers_resumes_exactly(tmp_path, extra, every):
+    sets = [*TINY, *extra]
+    full = tmp_path / "full"
+    assert main(["run", str(CONFIG), "--out", str(full), *_sets(sets)]) == 0
+    out = tmp_path / "run"
+    n = len(_rows(full))
+    with _signal_when(out / "checkpoints" / str(n - every), signal.SIGINT):
+        assert main(["run", str(CONFIG), "--out", str(out), *_sets(sets)]) == 130
+    assert main(["run", "--resume", str(out)]) == 0
+    _assert_same_run(full, out)
