@@ -4,6 +4,7 @@ import json
 import time
 import warnings
 
+import numpy as np
 import pytest
 
 from wormjax.data import authors_file
@@ -202,3 +203,187 @@ def test_shipped_networks_still_load_strictly():
         warnings.simplefilter("error", CircuitFileWarning)
         for name in ("opt_1", "npark", "npark_opt", "noopt"):
             read_bnn(authors_file(f"{name}.bnn"))
+
+
+# --- fuzz: mutated copies of the shipped networks through the reader and the command line ------
+
+_TOKENS = [
+    "nan", "inf", "-inf", "1e38", "3e38", "1e39", "-1e39", "-1", "0", "1e-46", "abc", "1e12",
+    "2000000000", "10000000", "0x10", "1_0", "\u0663", "1.5", "99999", "-0", "1e308", "3.4e38",
+]  # fmt: skip
+_KEYWORDS = ["size", "cm", "const", "ex", "inh", "gj", "def", "sizee", "#", "EX", "\ufeffsize"]
+_BASES = ["opt_1", "npark", "npark_opt", "noopt", "modelred1", "narm_release_8"]
+
+
+def _mutate(rng, data: bytes) -> bytes:
+    """One random mutation of a file's bytes (of the kinds issue 21's reporter tried)."""
+    lines = data.split(b"\n")
+    kind = rng.randrange(12)
+    i = rng.randrange(len(lines))
+    if kind == 0:  # delete a line
+        del lines[i]
+    elif kind == 1:  # duplicate a line
+        lines.insert(i, lines[i])
+    elif kind == 2:  # truncate anywhere
+        return data[: rng.randrange(len(data) + 1)]
+    elif kind == 3:  # flip a byte
+        b = bytearray(data)
+        b[rng.randrange(len(b))] = rng.randrange(256)
+        return bytes(b)
+    elif kind in (4, 5, 6):  # a number token replaced
+        tokens = lines[i].split(b" ")
+        j = rng.randrange(len(tokens))
+        tokens[j] = rng.choice(_TOKENS).encode()
+        lines[i] = b" ".join(tokens)
+    elif kind == 7:  # a keyword swapped
+        tokens = lines[i].split(b" ")
+        tokens[0] = rng.choice(_KEYWORDS).encode()
+        lines[i] = b" ".join(tokens)
+    elif kind == 8:  # a huge or odd size
+        size = rng.choice(["10000000", "2000000000", "1e12", "0", "-3", "1.5", "100001", "29"])
+        lines = [b"size " + size.encode() if x.startswith(b"size") else x for x in lines]
+    elif kind == 9:  # byte-order mark, CRLF
+        return b"\xef\xbb\xbf" + data.replace(b"\n", b"\r\n")
+    elif kind == 10:  # a very long line
+        lines.insert(i, b"ex 0 1 " + b"7" * rng.choice([10, 100_000]))
+    else:  # every weight set to one value
+        w = rng.choice([b"1e38", b"3e38", b"1e39", b"0", b"1e30"])
+        lines = [
+            b" ".join(x.split(b" ")[:3] + [w]) if x.split(b" ")[0] in (b"ex", b"inh", b"gj") else x
+            for x in lines
+        ]
+    return b"\n".join(lines)
+
+
+def _mutants(n: int, seed: int = 21) -> list[bytes]:
+    rng = __import__("random").Random(seed)
+    bases = [authors_file(f"{b}.bnn").read_bytes() for b in _BASES]
+    out = []
+    for _ in range(n):
+        data = rng.choice(bases)
+        for _ in range(rng.choice([1, 1, 2, 3])):
+            data = _mutate(rng, data)
+        out.append(data)
+    return out
+
+
+def _main(args: list[str]) -> tuple[int, str, str]:
+    """``wormjax ARGS`` in-process: ``(status, stdout, stderr)``; any exception fails the test."""
+    import contextlib
+    import io
+
+    from wormjax.cli import main
+
+    out, err = io.StringIO(), io.StringIO()
+
+    def show(message, category, filename, lineno, file=None, line=None):  # as on a terminal
+        err.write(warnings.formatwarning(message, category, filename, lineno))
+
+    t0 = time.perf_counter()
+    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+        with warnings.catch_warnings():
+            warnings.showwarning = show
+            status = main(args)
+    assert time.perf_counter() - t0 < 30, f"{args}: took {time.perf_counter() - t0:.0f} s"
+    return status, out.getvalue(), err.getvalue()
+
+
+def _assert_clean(status: int, err: str, args) -> None:
+    """Exit 0, or exit 2 with exactly one non-empty stderr line that is the error."""
+    assert status in (0, 2), (args, status, err)
+    if status == 2:
+        lines = [x for x in err.splitlines() if x.strip()]
+        assert len(lines) == 1 and lines[0].startswith("wormjax: error: "), (args, err)
+        assert len(lines[0]) < 1000 and "Traceback" not in err
+    assert "Traceback" not in err
+
+
+def _finite_circuit(c) -> bool:
+    numbers = [x for n in c.neurons for x in (n.cm, n.gleak, n.vleak_mv, n.clamp_mv or 0.0)]
+    numbers += [s.w for s in c.synapses]
+    return all(abs(x) <= 3.4028234663852886e38 for x in numbers) and c.n_neurons <= MAX_NEURONS
+
+
+@pytest.fixture(scope="module")
+def mutants(tmp_path_factory):
+    """400 mutated files (seeded) and which of them load: ``(paths, [(path, lenient), ...])``."""
+    folder = tmp_path_factory.mktemp("mutants")
+    paths, loaded = [], []
+    for k, data in enumerate(_mutants(400)):
+        path = folder / f"m{k}.bnn"
+        path.write_bytes(data)
+        paths.append(path)
+        for lenient in (False, True):
+            try:
+                with warnings.catch_warnings():
+                    warnings.simplefilter("ignore", CircuitFileWarning)
+                    read_bnn(path, lenient=lenient)
+            except CircuitFileError:
+                continue
+            loaded.append((path, lenient))
+    return paths, loaded
+
+
+def test_fuzz_reader_and_info(mutants):
+    """400 mutated files through the reader (both modes) and ``bnn info`` in-process, 3 as
+    subprocesses: a clean one-line error or a finite circuit, never a traceback, a hang or a
+    value the simulator would hold as inf or NaN."""
+    import subprocess
+    import sys
+
+    paths, _ = mutants
+    outcomes = set()
+    for k, path in enumerate(paths):
+        data = path.read_bytes()
+        for lenient in (False, True):
+            t0 = time.perf_counter()
+            try:
+                with warnings.catch_warnings():
+                    warnings.simplefilter("ignore", CircuitFileWarning)
+                    c = read_bnn(path, lenient=lenient)
+            except CircuitFileError as exc:
+                assert str(exc).startswith(str(path)) and "\n" not in str(exc)
+                assert len(str(exc)) < 1000
+                outcomes.add(("error", lenient))
+            else:
+                assert _finite_circuit(c)
+                if not data.endswith((b"\n", b"\r")) and data.strip():
+                    assert lenient  # strict mode refuses a file cut short
+                outcomes.add(("loaded", lenient))
+            assert time.perf_counter() - t0 < 5
+        args = ["bnn", "info", str(path)] + (["--lenient"] if k % 2 else [])
+        status, out, err = _main(args)
+        _assert_clean(status, err, args)
+        if status == 0:
+            assert "neurons:" in out
+    assert len(outcomes) == 4  # both modes both loaded and refused some
+    procs = [
+        subprocess.Popen(
+            [sys.executable, "-m", "wormjax", "bnn", "info", str(paths[k])],
+            stdout=subprocess.DEVNULL,
+            stderr=subprocess.PIPE,
+            text=True,
+        )
+        for k in (0, 1, 2)
+    ]
+    for p in procs:
+        err = p.communicate(timeout=60)[1]
+        _assert_clean(p.returncode, err, p.args)
+
+
+@pytest.mark.slow
+def test_fuzz_park(mutants, tmp_path):
+    """20 of the mutated files that load through ``bnn park`` in-process (some 25 s: most are new
+    circuit structures, each compiled): a finite cost or a clean one-line error."""
+    _, loaded = mutants
+    statuses = []
+    for path, lenient in loaded[::2][:20]:
+        args = ["bnn", "park", str(path), "--out", str(tmp_path / "p.csv")]
+        args += ["--lenient"] if lenient else []
+        status, out, err = _main(args)
+        _assert_clean(status, err, args)
+        if status == 0:
+            cost = float(out.strip().splitlines()[-1].removeprefix("cost="))
+            assert np.isfinite(cost)
+        statuses.append(status)
+    assert 0 in statuses and 2 in statuses  # both outcomes were exercised

@@ -58,10 +58,13 @@ def _cmd_simulate(args: argparse.Namespace) -> None:
 
     from wormjax.circuit import compile_circuit
     from wormjax.dynamics import reset_potentials, simulate
-    from wormjax.io.tables import write_csv_table
+    from wormjax.io.tables import table_size_problem, write_csv_table
     from wormjax.tasks.legacy_parking import DT_S
 
     circuit = _load(args)
+    problem = table_size_problem(args.steps + 1, circuit.n_neurons + 1)
+    if problem:
+        raise _CliError(f"{args.out}: {problem}; ask for fewer --steps")
     structure, params = compile_circuit(circuit)
     solver = _solver(args)
     v = simulate(
@@ -83,8 +86,9 @@ def _cmd_simulate(args: argparse.Namespace) -> None:
 def _cmd_park(args: argparse.Namespace) -> None:
     from wormjax.circuit import compile_circuit
     from wormjax.data import robot_trace_path
-    from wormjax.io.tables import write_csv_table
+    from wormjax.io.tables import table_size_problem, write_csv_table
     from wormjax.tasks.legacy_parking import (
+        TRAJECTORY_COLUMNS,
         bind_park,
         park_rollout,
         park_schedule,
@@ -98,8 +102,11 @@ def _cmd_park(args: argparse.Namespace) -> None:
     except ValueError as exc:
         raise _CliError(str(exc)) from None
     trace = read_trace(args.trace or robot_trace_path())
-    structure, params = compile_circuit(circuit)
     schedule = park_schedule(trace)
+    problem = table_size_problem(schedule.n_steps + 1, len(TRAJECTORY_COLUMNS) + circuit.n_neurons)
+    if problem:
+        raise _CliError(f"{args.out}: {problem} ({circuit.n_neurons:,} neurons)")
+    structure, params = compile_circuit(circuit)
     cost, trajectory = park_rollout(structure, params, schedule, solver=_solver(args), record=True)
     _check_finite(cost, f"{args.file}: closed-loop cost {float(cost)}")
     header, rows = park_table(structure, params, trajectory)
