@@ -5,7 +5,7 @@ training-distribution scenes of another key. Saves the whole trained weight vect
 trainable entry of the controller, ``ravel_trainable`` order) as ``--save`` and appends one JSON
 line (with device, versions, seed) to ``--out``.
 
-    python benchmarks/arm_motor_stage.py --steps 1500 --lr 0.03 --seed 0
+    python benchmarks/arm_stages.py --motor-steps 2000 --trigger-steps 300 --seed 0
 """
 
 from __future__ import annotations
@@ -25,7 +25,7 @@ from wormjax.circuit.compiled import count_trainable, ravel_trainable
 from wormjax.controllers.base import circuit_policy
 from wormjax.rollout import Simulator, rollout
 from wormjax.tasks.arm import env as E
-from wormjax.tasks.arm.controller import PRIMITIVES, make_arm_controller
+from wormjax.tasks.arm.controller import make_arm_controller
 from wormjax.tasks.arm.episodes import run_episodes
 from wormjax.tasks.arm.kinematics import TIMELINE, grip_fk
 from wormjax.tasks.arm.scenes import TRAIN_RANGES, draw_scenes, scene_key
@@ -40,6 +40,7 @@ from wormjax.tasks.arm.stages import (
     trigger_mask,
 )
 from wormjax.tasks.arm.surrogate import surrogate_metrics, surrogate_reset, surrogate_step
+from wormjax.tasks.arm.task import command_order_ok
 from wormjax.tasks.evaluation import run_record
 
 OUT = Path(__file__).resolve().parents[1] / "experiments" / "results" / "arm_joint"
@@ -76,20 +77,8 @@ def _figures(env, forced, params, scenes) -> dict:
     }
 
 
-def _order_ok(v: np.ndarray, names, threshold_mv: float = -40.0) -> bool:
-    """Whether the command neurons first became active in the designed order, every one."""
-    firsts = []
-    for p in PRIMITIVES:
-        active = np.flatnonzero(v[:, names.index(p)] > threshold_mv)
-        if active.size == 0:
-            return False
-        firsts.append(int(active[0]))
-    return all(a < b for a, b in zip(firsts, firsts[1:]))
-
-
 def _stacked(env, ctl, params, scenes, simulator: str) -> dict:
     """The whole network, nothing forced, on the surrogate or a simulator."""
-    names = ctl.structure.names
     if simulator == "surrogate":
         sim = Simulator(reset=None, step=functools.partial(surrogate_step, env))
 
@@ -108,7 +97,7 @@ def _stacked(env, ctl, params, scenes, simulator: str) -> dict:
     else:
         m, rec = run_episodes(env, circuit_policy(ctl, params), scenes, simulator, record=True)
         v = rec["policy"]
-    order = np.array([_order_ok(v[i], names) for i in range(v.shape[0])])
+    order = np.array([command_order_ok(ctl, v[i]) for i in range(v.shape[0])])
     return {
         "simulator": simulator,
         "scenes": int(v.shape[0]),

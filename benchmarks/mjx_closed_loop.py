@@ -125,55 +125,59 @@ def _rover(batch: int, ticks: int, repeats: int) -> list[dict]:
 
 
 def arm_loops(batch: int, ticks: int, split: bool = False):
-    """``(substeps, inputs, [(impl, jitted fn)])`` of the arm: the 49-neuron pick-and-place
-    controller in ``"grip"`` mode + the MJX arm (IK, contacts, observations, cost) against bare MJX.
+    """``(substeps, inputs, [(impl, jitted fn)])`` of the arm: the 72-neuron joint-space
+    pick-and-place controller (the design's weights) + the MJX arm (contacts, observations, cost)
+    against bare MJX, each scene its own model (mass, friction).
 
     Two bare baselines: ``bare_mjx`` holds the start pose (the arm still, the cube on the table),
     ``bare_replay`` replays the actuator targets the closed loop produced in each scene (recorded in
-    an untimed call), so the physics does the same work (the same motion, the same grasp contacts)
-    with no controller and no environment code. With ``split`` also ``env_only``: the arm's step at
-    a constant (zero) command, no controller."""
-    from wormjax.tasks.arm.grip_env import ACTION_SIZES
-    from wormjax.tasks.arm.task import (
-        MjxArmTask,
-        arm_closed_loop,
-    )
+    an untimed call), so the physics does the same work (the same motion, the same contacts) with
+    no controller and no environment code. With ``split`` also ``env_only``: the arm's step at a
+    constant (zero) command, no controller."""
+    import functools
+
+    from wormjax.controllers.base import circuit_policy
+    from wormjax.rollout import Simulator, rollout
+    from wormjax.tasks.arm import env as E
+    from wormjax.tasks.arm.scenes import draw_scenes, scene_key
+    from wormjax.tasks.arm.task import MjxArmTask
 
     task = MjxArmTask.build(stage="mjx", scenes=1)
-    sim = task.simulator("mjx")
-    env = task._env
-    params = task.params
-    keys = jax.random.split(jax.random.key(0), batch)
+    env = task.env
+    policy = circuit_policy(task.controller, task.params_of(task.initial_vector()))
+    sim = Simulator(reset=None, step=functools.partial(E.step, env))
+    scenes = draw_scenes(scene_key(0, "train"), batch, env.ranges)
 
-    @jax.jit
-    def record_targets(keys):
-        record = lambda k: arm_closed_loop(task.controller, params, sim, k, ticks, record=True)  # noqa: E731
-        return jax.vmap(lambda k: record(k)[1]["target"])(keys)
+    def closed(scene, record: bool):
+        keep = (lambda s, c, o, a: s.target) if record else None
+        return rollout(sim, policy, E.reset(env, scene), ticks, record=keep)
 
-    inputs = (keys, jax.block_until_ready(record_targets(keys)).astype(jnp.float32))
+    targets = jax.jit(jax.vmap(lambda s: closed(s, True).record))(scenes)
+    inputs = (scenes, jax.block_until_ready(targets).astype(jnp.float32))
 
     @jax.jit
     def run_closed(inputs):
-        return jax.vmap(lambda k: arm_closed_loop(task.controller, params, sim, k, ticks).cost)(
-            inputs[0]
-        )
+        return jax.vmap(lambda s: closed(s, False).state.cost)(inputs[0])
 
     # Every side resets inside its jit (one forward pass each, not a tick).
-    start = lambda x: (env.model, sim.reset(x[0]).data)  # noqa: E731
-    ctrl = sim.reset(keys[0]).target.astype(jnp.float32)
+    def start(x):
+        return E.scene_model(env, x[0]), E.reset(env, x[0]).data
+
+    first = jax.tree.map(lambda a: a[0], scenes)
+    ctrl = E.reset(env, first).target.astype(jnp.float32)
     fns = [
         ("bare_mjx", _bare(start, env.substeps, ticks, ctrl)),
         ("bare_replay", _bare(start, env.substeps, ticks, lambda x: x[1])),
         ("closed_loop", run_closed),
     ]
     if split:
-        zero = jnp.zeros(ACTION_SIZES[task.config.action_mode], jnp.float32)
+        zero = jnp.zeros(E.ACTION_SIZE, jnp.float32)
 
         @jax.jit
         def run_env(inputs):
-            def one(k):
-                tick = lambda s, _: (sim.step(s, zero), None)  # noqa: E731
-                return jax.lax.scan(tick, sim.reset(k), None, length=ticks)[0].cost
+            def one(scene):
+                tick = lambda s, _: (E.step(env, s, zero), None)  # noqa: E731
+                return jax.lax.scan(tick, E.reset(env, scene), None, length=ticks)[0].cost
 
             return jax.vmap(one)(inputs[0])
 

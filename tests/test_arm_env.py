@@ -93,13 +93,6 @@ def test_fold_yaw():
     np.testing.assert_allclose(k, np.round(k), atol=1e-4)
 
 
-def test_environment_refuses_grip_commands():
-    from wormjax.tasks.arm.kinematics import ArmConfig
-
-    with pytest.raises(ValueError, match="joint commands"):
-        E.make_env(ArmConfig(action_mode="grip"))
-
-
 def test_scripted_pick_and_place_holds_the_cube_through_the_carry_on_the_c_engine():
     """The physics can do the task: the offline-IK script places the cube in every scene (with
     yaw, mass and friction varied), and the pads hold it, lifted, through the whole carry."""
@@ -126,6 +119,13 @@ def test_sensed_positions_carry_the_scene_bias_and_the_tick_noise():
     np.testing.assert_allclose(err.std(axis=1), TEST_RANGES.position_noise_m, rtol=0.25)
     b = rec["obs"][:, :, E.obs_index(("b_x", "b_y"))] - np.asarray(scenes.place_b)[:, None, :2]
     np.testing.assert_allclose(b.mean(axis=1), np.asarray(scenes.bias_b), atol=6e-4)
+    # the polar readings are the same readings about the shoulder axis (the origin)
+    for p in ("object", "b"):
+        x, y, r, bearing = (
+            rec["obs"][..., E.obs_index(f"{p}_{q}")] for q in ("x", "y", "range", "bearing")
+        )
+        np.testing.assert_allclose(r, np.hypot(x, y), rtol=1e-5)
+        np.testing.assert_allclose(bearing, np.arctan2(y, x), atol=1e-5)
 
 
 @pytest.mark.slow

@@ -19,6 +19,7 @@ from wormjax.tasks.arm import env as E
 from wormjax.tasks.arm.controller import (
     MOTORS,
     PRIMITIVES,
+    SENSOR_SIGMA_PER_MV,
     SENSORS,
     TRIGGERS,
     arm_circuit,
@@ -56,10 +57,10 @@ def test_circuit_follows_the_design():
     assert tuple(roles[Role.SENSORY]) == SENSORS and len(SENSORS) == 15
     assert tuple(roles[Role.MOTOR]) == MOTORS and len(MOTORS) == 16
     assert tuple(roles[Role.COMMAND]) == PRIMITIVES
-    # every synapse is trainable (w and mu; gap junctions w) and says why it exists
+    # every synapse is trainable (w, mu and sigma; gap junctions w) and says why it exists
     for s in c.synapses:
         assert s.rule in (1, 2, 3, 4, 5) and s.origin
-        want = {"w"} if s.kind == SynapseType.GAP_JUNCTION else {"w", "mu"}
+        want = {"w"} if s.kind == SynapseType.GAP_JUNCTION else {"w", "mu", "sigma"}
         assert s.trainable == frozenset(want)
     # attention sparsity: each joint-angle sensor couples to exactly two upper interneurons
     gap = SynapseType.GAP_JUNCTION
@@ -67,12 +68,18 @@ def test_circuit_follows_the_design():
         i = c.index(f"q_{j}")
         targets = {names[s.post] for s in c.synapses if s.kind == gap and s.pre == i}
         assert len(targets) == 2 and targets <= set(TRIGGERS[1:])
-    # the servo's sign is left to training: each target sensor reaches each servo neuron both ways
+    # the servo's sign is left to training: the sensor a joint's target depends on reaches its
+    # servo neurons both ways (the bearing the roll, the range the pitch joints), at the wider
+    # slope; the other one does not reach them
     exc, inh = SynapseType.EXCITATORY, SynapseType.INHIBITORY
-    for n in ("a_shoulder_roll+", "b_wrist_pitch-"):
-        sensor = "object_x" if n.startswith("a") else "b_x"
-        assert c.find_synapse(sensor, n, exc) is not None
-        assert c.find_synapse(sensor, n, inh) is not None
+    for n, sensor, other in (
+        ("a_shoulder_roll+", "object_bearing", "object_range"),
+        ("b_wrist_pitch-", "b_range", "b_bearing"),
+    ):
+        for kind in (exc, inh):
+            k = c.find_synapse(sensor, n, kind)
+            assert k is not None and c.synapses[k].sigma_per_mv == SENSOR_SIGMA_PER_MV
+            assert c.find_synapse(other, n, kind) is None
     # another coupling seed draws other pairs
     other = arm_circuit(coupling_seed=1)
     assert [s.post for s in other.synapses if s.kind == gap] != [
@@ -82,15 +89,15 @@ def test_circuit_follows_the_design():
 
 def test_controller_reads_the_observations_by_name():
     ctl = make_arm_controller()
-    obs = jnp.zeros((E.OBS_SIZE,), jnp.float32).at[E.obs_index("object_x")].set(0.3)
+    obs = jnp.zeros((E.OBS_SIZE,), jnp.float32).at[E.obs_index("object_range")].set(0.3)
     v, action = controller_step(ctl, ctl.params, controller_init(ctl, ctl.params), obs)
     assert action.shape == (E.ACTION_SIZE,)
     assert np.all(np.isfinite(np.asarray(v)))
     # each sensory neuron reads its observation by name, -70 mV at its range's low end and -20 mV
-    # at its high end (object_x's range is 0.05-0.45 m: 0.3 m is -38.75 mV)
+    # at its high end (object_range's range is 0.1-0.45 m: 0.3 m is -41.43 mV)
     assert ctl.input_obs == tuple(E.OBS_NAMES.index(n) for n in SENSORS)
-    k = SENSORS.index("object_x")
-    assert ctl.input_gain[k] * 0.3 + ctl.input_offset[k] == pytest.approx(-38.75)
+    k = SENSORS.index("object_range")
+    assert ctl.input_gain[k] * 0.3 + ctl.input_offset[k] == pytest.approx(-70 + 50 * 0.2 / 0.35)
 
 
 def test_the_scripted_manoeuvre_places_the_cube_in_the_surrogate():

@@ -5,8 +5,9 @@ weights from training (:mod:`wormjax.tasks.arm.task`).
 Layers, input to output, and the rule that adds each part:
 
 * **15 sensory neurons** (rule 4, :data:`SENSORS`, encodings :data:`INPUT_ENCODING`): the 7 joint
-  angles, the finger travel and the grasp flag (the gripper's state), the cube's position and yaw
-  as the camera gives them, and the place B as the table marker gives it (the observations by name,
+  angles, the finger travel and the grasp flag (the gripper's state), the cube's position (range
+  and bearing about the shoulder axis, height) and yaw as the camera gives them, and the place B
+  (range, bearing) as the table marker gives it (the observations by name,
   :data:`wormjax.tasks.arm.env.OBS_NAMES`). One more than the paper's 14: the contact flag, which a
   real gripper's servo load gives, is what tells "holding" from "closed on nothing".
 * **5 upper interneurons** (rule 2), one trigger per primitive, fully connected among themselves,
@@ -20,9 +21,10 @@ Layers, input to output, and the rule that adds each part:
   ``carry`` -> ``release``.
 * **Servo interneurons** (rule 5's positive and negative correlations): for the target A and the
   target B, for each of the 5 joints the task moves (shoulder roll, shoulder pitch, elbow, wrist
-  pitch, wrist roll), a pair ``a_<joint>+`` / ``a_<joint>-``: the target's sensors (x, y; the yaw
-  for the wrist roll) reach both through an excitatory and an inhibitory synapse (the sign of each
-  dependence is for training to find), the joint's own angle inhibits the + and excites the -
+  pitch, wrist roll), a pair ``a_<joint>+`` / ``a_<joint>-``: the sensors its target depends on
+  (:data:`_READS`: the bearing for the shoulder roll, the range for the pitch joints, bearing and
+  yaw for the wrist roll) reach both through an excitatory and an inhibitory synapse (the sign of
+  each dependence is for training to find), the joint's own angle inhibits the + and excites the -
   neuron. Commands that do not servo to a target inhibit its neurons. Two hold pairs keep the
   shoulder and wrist yaw at 0. Two descent gates, ``d_a`` and ``d_b``, lower the hand onto the
   target: on while their commands run (``reach_a`` and ``grasp``; ``carry`` and ``release``) and
@@ -33,7 +35,10 @@ Layers, input to output, and the rule that adds each part:
   excites the motor of its joint and sign; every command excites both gripper motors (its designed
   one at weight 1, the other at ``dense_weight``).
 
-Every chemical synapse's ``w`` and ``mu`` (threshold) are trainable, gap junctions' ``w`` too.
+Every chemical synapse's ``w``, ``mu`` (threshold, mV) and ``sigma`` (slope, 1/mV) are trainable,
+gap junctions' ``w`` too. The slope matters: at the operators' 0.5 /mV a synapse's sigmoid spans
+about 8 mV, 6 cm of a range sensor, too narrow for one synapse to follow the inverse kinematics
+across the workspace (the motor stage with ``mu`` and ``w`` alone left the grip 2-4 cm off).
 """
 
 from __future__ import annotations
@@ -59,6 +64,7 @@ __all__ = [
     "MOTOR_RANGES",
     "MAX_JOINT_SPEED_RADPS",
     "MAX_GRIPPER_SPEED_MPS",
+    "SENSOR_SIGMA_PER_MV",
     "arm_circuit",
     "make_arm_controller",
 ]
@@ -74,12 +80,12 @@ SENSORS = (
     *(f"q_{j}" for j in JOINTS),
     "gripper_opening",
     "grasped",
-    "object_x",
-    "object_y",
+    "object_range",
+    "object_bearing",
     "object_z",
     "object_yaw",
-    "b_x",
-    "b_y",
+    "b_range",
+    "b_bearing",
 )
 MOTORS = (*(f"{j}{s}" for j in JOINTS for s in "+-"), "open", "close")
 
@@ -95,12 +101,12 @@ _SENSOR_RANGE = {
     "q_wrist_roll": (-2.4, 2.4),
     "gripper_opening": (0.0, 0.03),
     "grasped": (0.0, 1.0),
-    "object_x": (0.05, 0.45),
-    "object_y": (-0.35, 0.35),
+    "object_range": (0.1, 0.45),
+    "object_bearing": (-1.6, 1.6),
     "object_z": (0.0, 0.15),
     "object_yaw": (-0.8, 0.8),
-    "b_x": (0.05, 0.45),
-    "b_y": (-0.35, 0.35),
+    "b_range": (0.1, 0.45),
+    "b_bearing": (-1.6, 1.6),
 }
 
 
@@ -134,7 +140,17 @@ rad/s, finger velocity m/s; 0 at rest (-70 mV)."""
 _SERVES = {"a": ("reach_a", "grasp", "lift"), "b": ("carry", "release")}
 """The commands that servo to each target (the others inhibit its neurons)."""
 _DESCENDS = {"a": ("reach_a", "grasp"), "b": ("carry", "release")}
-_TARGET_SENSORS = {"a": ("object_x", "object_y"), "b": ("b_x", "b_y")}
+_TARGET_SENSORS = {"a": ("object_range", "object_bearing"), "b": ("b_range", "b_bearing")}
+"""Each target's (range, bearing) sensors."""
+_READS = {
+    "shoulder_roll": ("bearing",),
+    "shoulder_pitch": ("range",),
+    "elbow_pitch": ("range",),
+    "wrist_pitch": ("range",),
+    "wrist_roll": ("bearing", "object_yaw"),
+}
+"""What sets each servo joint's target: the shoulder roll turns to the bearing, the pitch joints
+reach the range, the wrist roll turns to the bearing less the cube's yaw."""
 _GRIPPER = {
     "reach_a": "open",
     "grasp": "close",
@@ -142,16 +158,30 @@ _GRIPPER = {
     "carry": "close",
     "release": "open",
 }
-_TRAIN = frozenset({"w", "mu"})
+_TRAIN = frozenset({"w", "mu", "sigma"})
+SENSOR_SIGMA_PER_MV = 0.2
+"""Slope of the synapses from the sensors into the servo neurons, 1/mV (the operators' default is
+0.5): a sigmoid about 20 mV wide, 40 % of a sensor's 50 mV range, so one synapse can follow its
+target across the workspace. From 0.5 the motor stage left the grip 1.5-3.5 cm off (32 held-out
+training scenes, 600 steps); from 0.2 it placed the cube in all 32 with the commands forced
+(``docs/mjx_arm.md``)."""
 
 
 def _trainable(c: Circuit) -> Circuit:
-    """Every chemical synapse's ``w`` and ``mu`` trainable, every gap junction's ``w``."""
+    """Every chemical synapse's ``w``, ``mu`` and ``sigma`` trainable, every gap junction's
+    ``w``; the sensor-to-servo synapses at :data:`SENSOR_SIGMA_PER_MV`."""
     gap = SynapseType.GAP_JUNCTION
-    return c.with_synapses(
-        dataclasses.replace(s, trainable=frozenset({"w"}) if s.kind == gap else _TRAIN)
-        for s in c.synapses
-    )
+    sensors = {c.index(n) for n in SENSORS}
+    servos = {c.index(n.name) for n in c.neurons if n.origin in ("servo", "hold servo")}
+
+    def one(s):
+        if s.kind == gap:
+            return dataclasses.replace(s, trainable=frozenset({"w"}))
+        if s.pre in sensors and s.post in servos:
+            return dataclasses.replace(s, trainable=_TRAIN, sigma_per_mv=SENSOR_SIGMA_PER_MV)
+        return dataclasses.replace(s, trainable=_TRAIN)
+
+    return c.with_synapses(one(s) for s in c.synapses)
 
 
 def arm_circuit(coupling_seed: int = 0, dense_weight: float = 0.1) -> Circuit:
@@ -216,7 +246,9 @@ def arm_circuit(coupling_seed: int = 0, dense_weight: float = 0.1) -> Circuit:
     # Rule 5: the servo of each target
     for target in ("a", "b"):
         for j in SERVO_JOINTS:
-            ins = _TARGET_SENSORS[target] + (("object_yaw",) if j == "wrist_roll" else ())
+            rng_s, bearing_s = _TARGET_SENSORS[target]
+            named = {"range": rng_s, "bearing": bearing_s, "object_yaw": "object_yaw"}
+            ins = tuple(named[r] for r in _READS[j])
             for sign in "+-":
                 n = f"{target}_{j}{sign}"
                 for s in ins:

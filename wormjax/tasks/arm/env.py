@@ -15,7 +15,9 @@ Observations (:data:`OBS_NAMES`, by name through :func:`obs_index`): the 7 joint
 the finger travel (m) from the joint sensors; the cube's centre (m) and yaw (rad, folded into
 [-45, 45) degrees: a cube looks the same turned by 90 degrees) as a camera over the table gives
 them, and the place B (x, y, m) as a table marker gives it, each with the scene's bias and Gaussian
-noise a tick; ``grasped`` (1 when both fingers touch the cube: a pad of each, the contact sensors); the time since
+noise a tick, and the same two readings in polar form about the shoulder's vertical axis (range m,
+bearing rad: ``object_range``, ``object_bearing``, ``b_range``, ``b_bearing``, computed from the
+noisy readings, so they carry the same errors); ``grasped`` (1 when both fingers touch the cube: a pad of each, the contact sensors); the time since
 reset (s). The true grip point and cube are kept in the state for the cost and the verdict only.
 
 The same task code runs on both simulators (:mod:`wormjax.envs.mujoco_engine`): :func:`start_state`,
@@ -102,6 +104,10 @@ OBS_NAMES = (
     "object_yaw",
     "b_x",
     "b_y",
+    "object_range",
+    "object_bearing",
+    "b_range",
+    "b_bearing",
     "grasped",
     "time",
 )
@@ -203,12 +209,9 @@ def make_env(
     """The environment of ``robots/cyton_arm/arm.xml`` (or ``model``), put on the device.
 
     Raises:
-        ValueError: ``config.ctrl_dt_s`` is not a whole number of the model's timesteps, or
-            ``config.action_mode`` is not ``"joint"``.
+        ValueError: ``config.ctrl_dt_s`` is not a whole number of the model's timesteps.
     """
     config = ArmConfig() if config is None else config
-    if config.action_mode != "joint":
-        raise ValueError(f"the arm's environment takes joint commands, got {config.action_mode!r}")
     m = load_model() if model is None else model
     substeps = int(round(config.ctrl_dt_s / m.opt.timestep))
     if substeps < 1 or abs(substeps * m.opt.timestep - config.ctrl_dt_s) > 1e-9:
@@ -296,6 +299,14 @@ def _quat_yaw(q: jax.Array) -> jax.Array:
     return jnp.arctan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z))
 
 
+def _range(p: jax.Array) -> jax.Array:
+    return jnp.hypot(p[0], p[1])
+
+
+def _bearing(p: jax.Array) -> jax.Array:
+    return jnp.arctan2(p[1], p[0])
+
+
 def sensed(
     config: ArmConfig,
     ranges: ArmSceneRanges,
@@ -319,7 +330,10 @@ def sensed(
     seen_yaw = fold_yaw(fold_yaw(yaw) + scene.bias_yaw + noise_y)
     time_s = (t * config.ctrl_dt_s).astype(jnp.float32)
     flag = held.astype(jnp.float32)[None]
-    parts = [q, opening, seen_a, seen_yaw[None], seen_b, flag, time_s[None]]
+    polar = jnp.stack(
+        [f(p) for p in (seen_a, seen_b) for f in (_range, _bearing)]
+    )  # about the shoulder's vertical axis, which stands at the origin
+    parts = [q, opening, seen_a, seen_yaw[None], seen_b, polar, flag, time_s[None]]
     return jnp.concatenate([jnp.asarray(p, jnp.float32) for p in parts])
 
 

@@ -1,9 +1,11 @@
 """The arm's kinematics and the scripted reference manoeuvre of the pick-and-place task: pure JAX,
-no MJX, shared by the MJX environment (:mod:`wormjax.tasks.arm.grip_env`) and the kinematic surrogate
-(:mod:`wormjax.tasks.arm.grip_surrogate`).
+no MJX, shared by the environment (:mod:`wormjax.tasks.arm.env`, MJX and MuJoCo's C engine) and the
+kinematic surrogate (:mod:`wormjax.tasks.arm.surrogate`).
 
-Kinematics: the model's geometry (``robots/cyton_arm/arm.xml``) and the closed-form inverse
-kinematics :func:`grip_ik` (shoulder yaw, wrist yaw and roll at 0, the hand pointing down).
+Kinematics: the model's geometry (``robots/cyton_arm/arm.xml``), its forward kinematics
+:func:`grip_fk` and the closed-form inverse kinematics :func:`grip_ik` (shoulder yaw, wrist yaw and
+roll at 0, the hand pointing down), used offline only: for the reference, the scripted policy and
+the motor stage's targets; the controller commands the joints.
 
 Reference and cost: the scripted manoeuvre is a timeline of grip-point waypoints (above A, at A,
 close, lift, above B, at B, open, lift: :data:`TIMELINE`), its joint targets from :func:`grip_ik`.
@@ -11,9 +13,7 @@ The cost adds, every ``reference_stride`` ticks, the squared distance (m^2) of t
 reference path (:func:`reference_grip`) and of the cube to where the reference carries it
 (:func:`reference_object`): :func:`trajectory_cost_term`. Success (:func:`place_metrics`): at the
 end the cube rests within ``success_radius_m`` of B on the table and the gripper has let go.
-:func:`scripted_command` is the manoeuvre as a ``"grip"``-mode command; :func:`draw_places` draws a
-scene's A and B; :func:`action_limits` and :func:`integrate_grip_command` are the command interface
-of the action modes.
+:func:`action_limits` are the joint-velocity command's limits.
 """
 
 from __future__ import annotations
@@ -24,7 +24,6 @@ import jax
 import jax.numpy as jnp
 
 __all__ = [
-    "ACTION_MODES",
     "ArmConfig",
     "SHOULDER_Z_M",
     "UPPER_ARM_M",
@@ -37,19 +36,12 @@ __all__ = [
     "grip_ik",
     "reference_grip",
     "reference_object",
-    "phase_index",
     "phase_at",
-    "scripted_command",
-    "draw_places",
     "trajectory_cost_term",
     "place_metrics",
     "action_limits",
-    "integrate_grip_command",
     "grip_fk",
 ]
-
-ACTION_MODES = ("joint", "grip")
-"""The arm's action modes (:class:`ArmConfig`)."""
 
 
 @dataclass(frozen=True)
@@ -58,40 +50,23 @@ class ArmConfig:
 
     Attributes:
         ctrl_dt_s: Control period, s (a multiple of the model's 5 ms timestep).
-        a_box: Cube start A: ((x lo, x hi), (y lo, y hi)), m.
-        b_box: Place B: ((x lo, x hi), (y lo, y hi)), m.
         hover_m: Height of the grip point above the cube's centre when approaching, m.
         home_m: Grip point at rest (x, y, z), m.
         max_joint_speed_radps: Joint velocity command limit, rad/s.
         max_gripper_speed_mps: Finger velocity command limit, m/s.
-        action_mode: ``"joint"`` (8 joint and gripper velocities) or ``"grip"`` (grip-point
-            velocity (3,) and gripper velocity).
-        max_grip_speed_mps: Grip-point velocity command limit per axis, m/s (``"grip"`` mode).
-        workspace_box: Bounds of the grip-point target ((x lo, x hi), (y lo, y hi), (z lo, z hi)), m.
         reference_stride: Ticks between scored reference points.
         success_radius_m: Cube centre to B (horizontal) at the end, m.
         episode_s: Episode length, s.
     """
 
     ctrl_dt_s: float = 0.01
-    a_box: tuple = ((0.24, 0.34), (0.05, 0.2))
-    b_box: tuple = ((0.2, 0.32), (-0.22, -0.08))
     hover_m: float = 0.08
     home_m: tuple = (0.2, 0.0, 0.2)
     max_joint_speed_radps: float = 1.5
     max_gripper_speed_mps: float = 0.06
-    action_mode: str = "joint"
-    max_grip_speed_mps: float = 0.15
-    workspace_box: tuple = ((0.12, 0.42), (-0.3, 0.3), (0.01, 0.3))
     reference_stride: int = 10
     success_radius_m: float = 0.03
     episode_s: float = 11.0
-
-    def __post_init__(self) -> None:
-        if self.action_mode not in ACTION_MODES:
-            raise ValueError(
-                f"ArmConfig.action_mode must be one of {ACTION_MODES}, got {self.action_mode!r}"
-            )
 
 
 # Geometry of the model (robots/cyton_arm/arm.xml), m: shoulder pitch axis height, upper arm, forearm,
@@ -188,42 +163,7 @@ def reference_object(config: ArmConfig, place_a, place_b, time_s) -> jax.Array:
     return jnp.where(time_s < lift, place_a, jnp.where(carried, grip, place_b))
 
 
-def phase_index(config: ArmConfig, t: jax.Array) -> jax.Array:
-    """The :data:`TIMELINE` phase of tick ``t`` (0 .. len - 1; the last after the timeline)."""
-    return phase_at(t * config.ctrl_dt_s)
-
-
-def scripted_command(
-    config: ArmConfig,
-    t: jax.Array,
-    place_a: jax.Array,
-    place_b: jax.Array,
-    grip_target: jax.Array,
-    gripper_target: jax.Array,
-    gain_per_s: float = 4.0,
-) -> jax.Array:
-    """The scripted manoeuvre's ``"grip"``-mode command (4,) at tick ``t``: toward the reference grip
-    point a moment ahead, and the phase's gripper target."""
-    time_s = t * config.ctrl_dt_s
-    grip = reference_grip(config, place_a, place_b, time_s + 0.1)
-    gripper = jnp.array([p[3] for p in TIMELINE])[phase_at(time_s)] - gripper_target
-    return gain_per_s * jnp.concatenate([grip - grip_target, gripper[None]])
-
-
 # ---- scenes and scoring -------------------------------------------------------------------------
-def draw_places(config: ArmConfig, key: jax.Array) -> tuple[jax.Array, jax.Array]:
-    """A scene's A and B (cube centres (3,), m), uniform in ``a_box`` / ``b_box``."""
-    ka, kb = jax.random.split(key)
-
-    def draw(k, box):
-        lo = jnp.array([box[0][0], box[1][0]])
-        hi = jnp.array([box[0][1], box[1][1]])
-        xy = jax.random.uniform(k, (2,), minval=lo, maxval=hi)
-        return jnp.concatenate([xy, jnp.array([CUBE_HALF_M])])
-
-    return draw(ka, config.a_box), draw(kb, config.b_box)
-
-
 def trajectory_cost_term(config: ArmConfig, place_a, place_b, t, grip, obj) -> jax.Array:
     """The cost added at tick ``t`` (every ``reference_stride`` ticks, else 0), m^2: squared
     distances of the grip point and the cube to the reference's."""
@@ -252,21 +192,8 @@ def place_metrics(config: ArmConfig, obj, place_b, held, cost) -> dict[str, jax.
 
 # ---- commands ----------------------------------------------------------------------------------
 def action_limits(config: ArmConfig) -> jax.Array:
-    """Per-entry limits of the config's action mode: ``"joint"`` (8,) rad/s and m/s, ``"grip"``
-    (4,) m/s."""
-    if config.action_mode == "joint":
-        return jnp.array([config.max_joint_speed_radps] * 7 + [config.max_gripper_speed_mps])
-    return jnp.array([config.max_grip_speed_mps] * 3 + [config.max_gripper_speed_mps])
-
-
-def integrate_grip_command(config: ArmConfig, grip, gripper, action):
-    """One tick of a ``"grip"``-mode command (4,), clipped to :func:`action_limits`: the grip-point
-    target (3,) m, kept in ``workspace_box``, and the finger travel target, kept in
-    [``CLOSE_M``, ``OPEN_M``]."""
-    box = jnp.asarray(config.workspace_box, jnp.float32)
-    v = jnp.clip(action, -action_limits(config), action_limits(config))
-    grip = jnp.clip(grip + config.ctrl_dt_s * v[:3], box[:, 0], box[:, 1])
-    return grip, jnp.clip(gripper + config.ctrl_dt_s * v[3], CLOSE_M, OPEN_M)
+    """Per-entry limits of the command (8,): the 7 joint velocities rad/s, the finger's m/s."""
+    return jnp.array([config.max_joint_speed_radps] * 7 + [config.max_gripper_speed_mps])
 
 
 # ---- forward kinematics -----------------------------------------------------------------------

@@ -19,15 +19,22 @@ def build(config: ArmTaskConfig, seed: int):
 
     base = load_params_vector(config.init_params) if config.init == "params" else None
     try:
-        return MjxArmTask.build(stage=config.stage, scenes=config.scenes, seed=seed, base=base)
+        return MjxArmTask.build(
+            stage=config.stage,
+            scenes=config.scenes,
+            seed=seed,
+            base=base,
+            workspace_m=config.workspace_m,
+        )
     except ValueError as exc:
         raise ValueError(f"task.init_params {config.init_params}: {exc}") from None
 
 
 SPEC = TaskSpec(
     name="mjx_arm",
-    summary="the MJX arm's hierarchical pick-and-place controller, trained in stages (Sec. VIII)",
+    summary="the arm's joint-space pick-and-place controller, trained hierarchically (Sec. VIII)",
     config=ArmTaskConfig,
     build=build,
     evaluates=True,
+    differentiable=True,  # the surrogate stages' costs (the gradient optimiser's stages)
 )

@@ -13,7 +13,7 @@ of the phase's end waypoint, the wrist roll turned to the cube's yaw, the should
 0), averaged over the last :data:`SCORED_S` of every phase: the arm must have arrived when the
 phase ends. Only the synapses into the servo, descent-gate, hold and motor neurons train
 (:func:`motor_mask`); the gradient flows through the whole closed loop (BPTT, optax Adam with a
-cosine schedule), conductances kept >= 0.
+cosine schedule), conductances kept >= 0 and slopes in range (:func:`feasible`).
 
 **Trigger stage** (:func:`train_trigger_stage`), "activate when the arm reaches the desired
 positions": the same forced closed loop; each upper interneuron's activation level ((v + 70) / 50,
@@ -71,6 +71,8 @@ __all__ = [
     "train_trigger_stage",
     "balanced_error",
     "AT_RADIUS_M",
+    "SIGMA_RANGE_PER_MV",
+    "feasible",
     "motor_loss",
     "train_motor_stage",
 ]
@@ -163,9 +165,20 @@ def motor_mask(controller: CircuitController) -> CircuitParams:
     return stage_mask(controller, names)
 
 
-def _nonnegative(params: CircuitParams) -> CircuitParams:
+SIGMA_RANGE_PER_MV = (0.01, 2.0)
+"""The range a trained sigmoid slope is kept in, 1/mV (the operators' default is 0.5): from nearly
+linear across the 50 mV a sensor spans to a step 2 mV wide."""
+
+
+def feasible(params: CircuitParams) -> CircuitParams:
+    """``params`` projected onto what the model allows: conductances >= 0, slopes in
+    :data:`SIGMA_RANGE_PER_MV`."""
+    lo, hi = SIGMA_RANGE_PER_MV
     return dataclasses.replace(
-        params, w=jnp.maximum(params.w, 0.0), gap_w=jnp.maximum(params.gap_w, 0.0)
+        params,
+        w=jnp.maximum(params.w, 0.0),
+        gap_w=jnp.maximum(params.gap_w, 0.0),
+        sigma_per_mv=jnp.clip(params.sigma_per_mv, lo, hi),
     )
 
 
@@ -188,7 +201,7 @@ def motor_loss(
     sim = Simulator(reset=None, step=functools.partial(surrogate_step, env))
     ticks = int(round(TIMELINE[-1][1] / dt))
     out = rollout(
-        sim, circuit_policy(forced, _nonnegative(params)), surrogate_reset(env, scene), ticks,
+        sim, circuit_policy(forced, feasible(params)), surrogate_reset(env, scene), ticks,
         score=score,
     )  # fmt: skip
     return out.score / (len(TIMELINE) * round(SCORED_S / dt))
@@ -229,7 +242,7 @@ def _train(
         history.append(float(value))
         if progress is not None:
             progress(i, history[-1])
-    return _nonnegative(unravel_trainable(x, base, mask)), history
+    return feasible(unravel_trainable(x, base, mask)), history
 
 
 def train_motor_stage(
@@ -245,7 +258,7 @@ def train_motor_stage(
     progress: Callable[[int, float], None] | None = None,
 ) -> tuple[CircuitParams, list[float]]:
     """Train the motor network (module docstring) from ``params`` (default the controller's) on
-    ``batch`` scenes a step from ``draw(key, n)``; returns the trained parameters (w >= 0) and the
+    ``batch`` scenes a step from ``draw(key, n)``; returns the trained parameters (:func:`feasible`) and the
     loss of every step."""
     forced = forced_controller(controller, env.config)
     base = controller.params if params is None else params
@@ -308,7 +321,7 @@ def trigger_loss(
     sim = Simulator(reset=None, step=functools.partial(surrogate_step, env))
     out = rollout(
         sim,
-        circuit_policy(forced, _nonnegative(params)),
+        circuit_policy(forced, feasible(params)),
         surrogate_reset(env, scene),
         E.episode_ticks(env),
         record=lambda s, v, obs, action: (v[idx], trigger_labels(s)),

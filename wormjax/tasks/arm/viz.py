@@ -7,24 +7,25 @@ from pathlib import Path
 
 import numpy as np
 
-from wormjax.tasks.arm.observations import AT_GRIP, AT_OBJECT, AT_PLACE_A, AT_PLACE_B
+from wormjax.tasks.arm.env import JOINTS, obs_index
 from wormjax.viz.controller import agg_figure
 
 __all__ = ["arm_link_points", "plot_arm_episode", "animate_arm_episode"]
 
 
 _CHAIN = ("base", "shoulder", "upper_arm", "forearm", "wrist", "hand")
+_AT_Q = obs_index([f"q_{j}" for j in JOINTS] + ["gripper_opening"])
 
 
 def arm_link_points(obs: np.ndarray) -> np.ndarray:
     """Joint positions of the arm's chain (base .. hand) and the two finger tips for each recorded
-    observation (:data:`wormjax.tasks.arm.grip_env.OBS_NAMES`: joint angles rad, gripper opening m), shape
-    (ticks, 8, 3), m."""
+    observation (:data:`wormjax.tasks.arm.env.OBS_NAMES`: the joint angles rad and the finger travel
+    m by name), shape (ticks, 8, 3), m."""
     import mujoco
 
-    from wormjax.tasks.arm.grip_env import load_arm_model
+    from wormjax.tasks.arm.env import load_model
 
-    m = load_arm_model()
+    m = load_model()
     d = mujoco.MjData(m)
     arm_adr = [
         m.jnt_qposadr[j] for j in range(m.njnt) if m.jnt_type[j] == mujoco.mjtJoint.mjJNT_HINGE
@@ -33,7 +34,7 @@ def arm_link_points(obs: np.ndarray) -> np.ndarray:
     bodies = [m.body(n).id for n in _CHAIN]
     tips = [m.geom(n).id for n in ("finger_left", "finger_right")]
     out = np.zeros((obs.shape[0], len(bodies) + 2, 3))
-    for k, o in enumerate(obs):
+    for k, o in enumerate(np.asarray(obs)[:, _AT_Q]):
         d.qpos[arm_adr[:7]] = o[:7]
         d.qpos[fingers] = max(float(o[7]), 0.0)
         mujoco.mj_kinematics(m, d)
@@ -43,10 +44,11 @@ def arm_link_points(obs: np.ndarray) -> np.ndarray:
 
 
 def plot_arm_episode(traj: dict, path: str | Path, title: str = "", dt_s: float = 0.01) -> Path:
-    """The grip point and the cube from above (with A and B), and their heights over time."""
-    obs = np.asarray(traj["obs"])
-    t = np.arange(obs.shape[0]) * dt_s
-    grip, cube, a, b = obs[:, AT_GRIP], obs[:, AT_OBJECT], obs[0, AT_PLACE_A], obs[0, AT_PLACE_B]
+    """The grip point and the cube from above (with A and B), and their heights over time (``traj``:
+    the true ``grip`` and ``obj`` (ticks, 3) and the scene's ``place_a`` and ``place_b``, m)."""
+    grip, cube = np.asarray(traj["grip"]), np.asarray(traj["obj"])
+    a, b = np.asarray(traj["place_a"]), np.asarray(traj["place_b"])
+    t = np.arange(grip.shape[0]) * dt_s
     fig, (top, side) = agg_figure((7, 6), rows=2)
     top.plot(grip[:, 0], grip[:, 1], "k-", lw=1, label="grip point")
     top.plot(cube[:, 0], cube[:, 1], "C1-", lw=2, alpha=0.7, label="cube")
@@ -71,14 +73,16 @@ def plot_arm_episode(traj: dict, path: str | Path, title: str = "", dt_s: float 
 def animate_arm_episode(
     traj: dict, path: str | Path, every: int = 10, fps: int = 20, title: str = ""
 ) -> Path:
-    """A GIF of the episode in 3-D (one frame every ``every`` ticks), via Pillow."""
+    """A GIF of the episode in 3-D (one frame every ``every`` ticks), via Pillow (``traj``: the
+    ``obs``, the true ``obj`` and the scene's ``place_a`` and ``place_b``)."""
     from matplotlib.animation import FuncAnimation, PillowWriter
 
     obs = np.asarray(traj["obs"])
     frames = list(range(0, obs.shape[0], every))
     points = arm_link_points(obs[frames])
     fig, ax = agg_figure((5, 5), projection="3d")
-    a, b = obs[0, AT_PLACE_A], obs[0, AT_PLACE_B]
+    a, b = np.asarray(traj["place_a"]), np.asarray(traj["place_b"])
+    objs = np.asarray(traj["obj"])
     ax.scatter(*a, c="C0", s=30, label="A")
     ax.scatter(*b, c="C3", marker="x", s=40, label="B")
     (arm_line,) = ax.plot([], [], [], "k-o", lw=2, ms=3)
@@ -98,7 +102,7 @@ def animate_arm_episode(
         p = points[i]
         arm_line.set_data_3d(p[:6, 0], p[:6, 1], p[:6, 2])
         fingers.set_data_3d(p[6:, 0], p[6:, 1], p[6:, 2])
-        c = obs[frames[i], AT_OBJECT]
+        c = objs[frames[i]]
         cube.set_data_3d([c[0]], [c[1]], [c[2]])
         label.set_text(f"{title}  t = {frames[i] * 0.01:.1f} s".strip())
         return arm_line, fingers, cube, label
