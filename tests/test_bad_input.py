@@ -1,8 +1,10 @@
 """Bad input (issue 21): bounded sizes, float32-finite numbers, truncated files, one-line errors."""
 
 import json
+import re
 import time
 import warnings
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -387,3 +389,143 @@ def test_fuzz_park(mutants, tmp_path):
             assert np.isfinite(cost)
         statuses.append(status)
     assert 0 in statuses and 2 in statuses  # both outcomes were exercised
+
+
+# --- command-line arguments, configs, results ----------------------------------------------------
+
+CONFIG = Path(__file__).parent.parent / "experiments" / "legacy_parking.toml"
+
+
+@pytest.mark.parametrize(
+    "args, match",
+    [
+        (
+            ["analyze", "operators", "--trials", "0"],
+            "argument --trials: must be in 1..1,024, got 0",
+        ),
+        (["analyze", "operators", "--trials", "-1"], "argument --trials: must be in 1.."),
+        (["analyze", "operators", "--steps", "-5"], "argument --steps: must be in 301.."),
+        (["analyze", "operators", "--steps", "0"], "argument --steps: must be in 301.."),
+        (["analyze", "operators", "--seed", str(2**64)], "argument --seed: must be in"),
+        (["analyze", "bifurcation", "--weights", "nan"], "argument --weights: must be a finite"),
+        (["analyze", "bifurcation", "--weights", "-1"], "argument --weights: must be >= 0"),
+        (["analyze", "pathways", "opt_1", "--max-length", "0"], "argument --max-length"),
+        (["plot", "traces", "opt_1", "--out", "x.png", "--steps", "-3"], "argument --steps"),
+        (["bnn", "simulate", "opt_1", "--steps", "abc", "--out", "x.csv"], "expected an integer"),
+        (
+            ["bnn", "simulate", "opt_1", "--steps", "1", "--out", "x.csv", "--unfolds", "0"],
+            "unfolds",
+        ),
+        (["evaluate", str(CONFIG), "--params", "x.npy", "--scenes", "0"], "argument --scenes"),
+        (["render", "r", "--every", "0"], "argument --every"),
+        (["bnn", "simulate", "opt_1", "--steps", "999999", "--out", "x.csv"], "the table would"),
+    ],
+)
+def test_bad_numeric_arguments_are_one_line(args, match, tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    status, out, err = _main(args)
+    _assert_clean(status, err, args)
+    assert status == 2 and match in err and out == ""
+    assert not list(tmp_path.iterdir())
+
+
+@pytest.mark.parametrize(
+    "sets, match",
+    [
+        (["memetic.max_rounds=0"], "'memetic.max_rounds' must be >= 1, got 0"),
+        (["evosax.max_rounds=-2"], "'evosax.max_rounds' must be >= 1"),
+        (["gradient.steps=0"], "'gradient.steps' must be >= 1"),
+        (["gradient.truncate_steps=-1"], "'gradient.truncate_steps' must be >= 0"),
+        (["experiment.max_seconds=-5"], "'experiment.max_seconds' must be >= 0"),
+        (["experiment.max_seconds=nan"], "'experiment.max_seconds' must be a finite number"),
+        (["memetic.step_size=inf"], "'memetic.step_size' must be a finite number"),
+        (["memetic.min_step_size=0"], "min_step_size must be in (0, step_size]"),
+        (["checkpoint.keep=0"], "'checkpoint.keep' must be >= 1, got 0"),
+        (["experiment.max_rounds=-1"], "'experiment.max_rounds' must be >= 0"),
+    ],
+)
+def test_nonsense_config_values_are_refused(sets, match, tmp_path):
+    from wormjax.experiments.config import ConfigError, load_config
+
+    with pytest.raises(ConfigError, match=re.escape(match)) as info:
+        load_config(CONFIG, sets)
+    assert str(info.value).startswith(str(CONFIG))
+    out = tmp_path / "run"
+    args = ["run", str(CONFIG), "--out", str(out)] + [x for s in sets for x in ("--set", s)]
+    status, _, err = _main(args)
+    _assert_clean(status, err, args)
+    assert status == 2 and match in err and not out.exists()
+
+
+def test_empty_bom_and_binary_configs(tmp_path):
+    from wormjax.experiments.config import ConfigError, load_config
+
+    for text in (b"", b"# nothing but a comment\n"):
+        (tmp_path / "e.toml").write_bytes(text)
+        with pytest.raises(ConfigError, match=r"e.toml: the config file is empty"):
+            load_config(tmp_path / "e.toml")
+    (tmp_path / "bom.toml").write_bytes(b"\xef\xbb\xbf" + CONFIG.read_bytes())
+    assert load_config(tmp_path / "bom.toml") == load_config(CONFIG)
+    (tmp_path / "bin.toml").write_bytes(b"\xff\xfe[x]\n")
+    with pytest.raises(ConfigError, match=r"bin.toml: not UTF-8"):
+        load_config(tmp_path / "bin.toml")
+    status, _, err = _main(["run", str(tmp_path / "e.toml"), "--out", str(tmp_path / "r")])
+    assert status == 2 and "empty" in err and not (tmp_path / "r").exists()
+
+
+def _every_weight(value: str, tmp_path) -> Path:
+    lines = authors_file("opt_1.bnn").read_text().splitlines()
+    kinds = ("ex", "inh", "gj")
+    text = [" ".join(x.split()[:3] + [value]) if x.split()[:1] in ([k] for k in kinds) else x
+            for x in lines]  # fmt: skip
+    path = tmp_path / f"w{value}.bnn"
+    path.write_text("\n".join(text) + "\n")
+    return path
+
+
+def test_overflowing_network_is_an_error_naming_it(tmp_path):
+    path = _every_weight("3e38", tmp_path)  # finite in float32, but the dynamics overflow
+    status, out, err = _main(["bnn", "park", str(path), "--out", str(tmp_path / "p.csv")])
+    _assert_clean(status, err, path)
+    assert status == 2 and f"{path}: closed-loop cost nan: not finite" in err
+    assert not (tmp_path / "p.csv").exists()
+    args = ["bnn", "simulate", str(path), "--steps", "50", "--out", str(tmp_path / "s.csv")]
+    status, out, err = _main(args)
+    assert status == 2 and f"{path}: potentials (step, neuron): not finite" in err
+    path = _every_weight("1e39", tmp_path)  # not even a float32: refused where it is read
+    status, out, err = _main(["bnn", "info", str(path)])
+    assert status == 2 and f"{path}:" in err and "overflows float32" in err
+
+
+def test_lenient_error_is_one_line_and_success_shows_warnings(tmp_path):
+    bad = tmp_path / "bad.bnn"
+    bad.write_text("size 3\nbogus\nex 0 1 1\nex 0 1 1e39\n")  # loads, but has no park binding
+    status, out, err = _main(["bnn", "park", str(bad), "--lenient", "--out", "p.csv"])
+    assert status == 2 and len(err.strip().splitlines()) == 1
+    assert "park binding" in err and "after 2 --lenient warning(s), not shown" in err
+    status, out, err = _main(["bnn", "info", str(bad), "--lenient"])
+    assert status == 0 and "neurons: 3" in out
+    assert [x.split(":")[3] for x in err.strip().splitlines()] == ["2", "4"]
+
+
+def test_out_errors_name_the_file_asked_for(tmp_path):
+    folder = tmp_path / "d"
+    folder.mkdir()
+    status, _, err = _main(["bnn", "park", "opt_1", "--out", str(folder)])
+    assert status == 2 and err.strip() == f"wormjax: error: {folder}: is a folder; give a file name"
+    status, _, err = _main(["bnn", "convert", "opt_1", str(tmp_path / "no" / "x.bnn")])
+    assert status == 2 and f"{tmp_path / 'no' / 'x.bnn'}: " in err and ".tmp" not in err
+
+
+def test_evaluate_json_stdout_holds_only_its_output(tmp_path):
+    """MuJoCo's MJX prints ``Failed to import warp`` on stdout when it is imported: kept off."""
+    import subprocess
+    import sys
+
+    config = CONFIG.parent / "cartpole.toml"
+    args = ["evaluate", str(config), "--params", str(tmp_path / "none.npy"), "--json"]
+    r = subprocess.run(
+        [sys.executable, "-m", "wormjax", *args], capture_output=True, text=True, timeout=120
+    )
+    assert r.returncode == 2 and r.stdout == ""
+    assert len(r.stderr.strip().splitlines()) == 1 and "none.npy" in r.stderr

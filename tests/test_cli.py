@@ -119,7 +119,7 @@ def test_errors_are_one_line_and_nonzero(tmp_path, make, args, match):
     assert r.returncode != 0
     lines = r.stderr.strip().splitlines()
     assert len(lines) == 1, r.stderr
-    assert lines[0].startswith("wormjax") and ": error: " in lines[0]
+    assert lines[0].startswith("wormjax: error: ")
     assert match.replace("{f}", str(f)) in lines[0]
 
 

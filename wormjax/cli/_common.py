@@ -50,7 +50,9 @@ class _Parser(argparse.ArgumentParser):
     other error of the command line."""
 
     def error(self, message: str) -> NoReturn:
-        self.exit(2, f"{self.prog}: error: {message} (see: {self.prog} --help)\n")
+        command = self.prog.removeprefix("wormjax").strip()
+        where = f"{command}: " if command else ""
+        self.exit(2, f"wormjax: error: {where}{message} (see: {self.prog} --help)\n")
 
 
 def _int_arg(low: int, high: int | None = None, why: str = "") -> Callable[[str], int]:
