@@ -126,6 +126,7 @@ class Interrupt:
     def __init__(self) -> None:
         self.signum: int | None = None
         self._handler: Callable | None = None
+        self._previous: dict[int, Any] = {}
 
     def __bool__(self) -> bool:
         return self.signum is not None
@@ -142,8 +143,17 @@ class Interrupt:
         try:
             yield
         finally:
-            for s in _SIGNALS:
-                signal.signal(s, self._handler)
+            if self._handler is not None:
+                for s in _SIGNALS:
+                    signal.signal(s, self._handler)
+
+    def release(self) -> None:
+        """Give the signals their previous handlers back (for a run that cannot stop
+        gracefully: several processes)."""
+        if self._handler is not None:
+            for s, h in self._previous.items():
+                signal.signal(s, h)
+            self._handler = None
 
 
 _SIGNALS = (signal.SIGINT, signal.SIGTERM)
@@ -153,10 +163,12 @@ _SIGNALS = (signal.SIGINT, signal.SIGTERM)
 def graceful_interrupts() -> Iterator[Interrupt]:
     """Catch SIGINT and SIGTERM while inside, for :func:`run_experiment`'s ``stop``: the first
     asks the run to stop after checkpointing; a second ends the process at once. The previous
-    handlers come back on leaving. Outside the main thread, or under ``jax.distributed`` (the
-    processes could disagree on the step they stop at), nothing is installed."""
+    handlers come back on leaving. Outside the main thread nothing is installed; under
+    ``jax.distributed`` (the processes could disagree on the step they stop at)
+    :func:`run_experiment` gives the handlers back. JAX is not touched here (``experiment.devices``
+    may still have to ask XLA for host devices)."""
     stop = Interrupt()
-    if threading.current_thread() is not threading.main_thread() or jax.process_count() > 1:
+    if threading.current_thread() is not threading.main_thread():
         yield stop
         return
 
@@ -166,12 +178,12 @@ def graceful_interrupts() -> Iterator[Interrupt]:
             os.kill(os.getpid(), signum)
         stop.signum = signum
 
-    previous = {s: signal.signal(s, handler) for s in _SIGNALS}
+    stop._previous = {s: signal.signal(s, handler) for s in _SIGNALS}
     stop._handler = handler
     try:
         yield stop
     finally:
-        for s, h in previous.items():
+        for s, h in stop._previous.items():
             signal.signal(s, h)
 
 
@@ -643,6 +655,9 @@ def run_experiment(
         RunInterrupted: ``stop`` was asked for; the checkpoint and metrics are written.
     """
     started = time.perf_counter() if started is None else started
+    if stop is not None and jax.process_count() > 1:
+        stop.release()  # every process would have to agree on where to stop
+        stop = None
     spec = registry.get(config.task.kind)
     if spec.run is not None:  # a task that trains something other than one vector
         summary = spec.run(config, run_dir, resume)
