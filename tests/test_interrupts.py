@@ -128,6 +128,16 @@ def test_failed_start_removes_what_it_made(tmp_path, capsys):
     assert out.is_dir() and not any(out.iterdir())
 
 
+def test_too_many_devices_is_one_line_and_removes_the_folder(tmp_path, capsys, monkeypatch):
+    monkeypatch.setenv("XLA_FLAGS", os.environ.get("XLA_FLAGS", ""))  # the run asks XLA for more
+    out = tmp_path / "run"
+    args = ["run", str(CONFIG), "--out", str(out), *_sets([*TINY, "experiment.devices=4"])]
+    assert main(args) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "'experiment.devices' is 4: 4 devices asked for" in err[0]
+    assert not out.exists()
+
+
 def test_an_existing_run_is_never_removed(tmp_path, capsys):
     out = tmp_path / "run"
     out.mkdir()

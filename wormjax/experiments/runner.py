@@ -378,7 +378,10 @@ def _sharded_memetic_step(stage: _Stage, state, key, config: ExperimentConfig):
     """``(state, step_fn)`` of a memetic stage on ``experiment.devices`` devices: see
     :func:`compile_memetic_round`."""
     hyper = stage.optimizer.default_hyper
-    mesh = population_mesh(config.experiment.devices)
+    try:
+        mesh = population_mesh(config.experiment.devices)
+    except ValueError as exc:  # more devices asked for than there are
+        raise ConfigError(f"'experiment.devices' is {config.experiment.devices}: {exc}") from None
     state = shard_state(state, mesh)
     if mesh.devices.flat[0].platform == "cpu" and jax.process_count() == 1:
         split = SplitRound(stage.cost_fn, config.memetic.structure(), mesh)
