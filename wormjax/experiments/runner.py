@@ -514,17 +514,27 @@ class _Run:
 
 
 def _finished(tree: Any, stop: Interrupt | None) -> bool:
-    """Wait for the arrays of ``tree`` (a step dispatched asynchronously); False, at once, if a
-    stop is asked for before they are ready (the step is abandoned)."""
+    """Wait for the arrays of ``tree`` (a step dispatched asynchronously); False, within 0.05 s,
+    if a stop is asked for before they are ready (the step is abandoned). A helper thread does
+    the blocking wait, so that this thread's signal handler runs and no step waits longer than
+    it takes."""
     if stop is None:
         return True
     leaves = [x for x in jax.tree_util.tree_leaves(tree) if isinstance(x, jax.Array)]
-    pause = 0.0005
-    while not all(x.is_ready() for x in leaves):
+    if all(x.is_ready() for x in leaves):
+        return True
+    ready = threading.Event()
+
+    def wait() -> None:
+        try:
+            jax.block_until_ready(leaves)
+        finally:  # an error in the step is raised where its values are read
+            ready.set()
+
+    threading.Thread(target=wait, daemon=True).start()
+    while not ready.wait(0.05):
         if stop:
             return False
-        time.sleep(pause)  # a signal's handler runs here
-        pause = min(2 * pause, 0.02)
     return True
 
 
