@@ -529,3 +529,18 @@ def test_evaluate_json_stdout_holds_only_its_output(tmp_path):
     )
     assert r.returncode == 2 and r.stdout == ""
     assert len(r.stderr.strip().splitlines()) == 1 and "none.npy" in r.stderr
+
+
+def test_evaluate_refuses_a_non_finite_vector_and_result(tmp_path):
+    from wormjax.cli.run import _check_finite_result
+
+    params = tmp_path / "p.npy"
+    np.save(params, np.array([0.5, np.nan, 1e39]))
+    args = ["evaluate", str(CONFIG.parent / "cartpole.toml"), "--params", str(params), "--json"]
+    status, out, err = _main(args)
+    _assert_clean(status, err, args)
+    assert status == 2 and out == ""
+    assert f"{params}: parameter 1 of 3 (nan) is not a finite number" in err
+    _check_finite_result({"rate": 0.5, "ci": [np.float32(0.1), 0.9], "none": None}, "x")
+    with pytest.raises(Exception, match=r"x: ci\[1\] is nan \(not finite\)"):
+        _check_finite_result({"rate": 0.5, "ci": [0.1, np.float32("nan")]}, "x")

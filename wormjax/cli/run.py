@@ -200,7 +200,7 @@ def _check_finite_vector(full, source) -> None:
     for i, v in enumerate(values):
         problem = float32_problem(float(v))
         if problem:
-            raise _CliError(f"{source}: parameter {i} of {values.size} ({v!r}) {problem}")
+            raise _CliError(f"{source}: parameter {i} of {values.size} ({float(v)!r}) {problem}")
 
 
 def _check_finite_result(result: dict, what: str) -> None:
@@ -208,8 +208,10 @@ def _check_finite_result(result: dict, what: str) -> None:
     error naming ``what`` and the key (a rollout that overflowed, never a NaN in the JSON)."""
     import math
 
+    import numpy as np
+
     def walk(value, key: str) -> None:
-        if isinstance(value, float) and not math.isfinite(value):
+        if isinstance(value, float | np.floating) and not math.isfinite(float(value)):
             raise _CliError(f"{what}: {key} is {value} (not finite): the rollouts diverged")
         if isinstance(value, dict):
             for k, v in value.items():
