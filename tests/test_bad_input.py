@@ -544,3 +544,19 @@ def test_evaluate_refuses_a_non_finite_vector_and_result(tmp_path):
     _check_finite_result({"rate": 0.5, "ci": [np.float32(0.1), 0.9], "none": None}, "x")
     with pytest.raises(Exception, match=r"x: ci\[1\] is nan \(not finite\)"):
         _check_finite_result({"rate": 0.5, "ci": [0.1, np.float32("nan")]}, "x")
+
+
+def test_run_whose_every_rollout_diverges_is_an_error_naming_the_network(tmp_path):
+    lines = authors_file("opt_1.bnn").read_text().splitlines()
+    big = [" ".join(x.split()[:2] + ["3e38"]) if x.startswith("const ") else x for x in lines]
+    network = tmp_path / "big_const.bnn"  # weights are searched in [0, 2]; the constants stay
+    network.write_text("\n".join(big) + "\n")
+    out = tmp_path / "run"
+    sets = ["memetic.pop_size=4", "memetic.local_steps=1", "memetic.max_rounds=1"]
+    sets += ["output.plots=false", "output.progress=false", f"task.network={network}"]
+    args = ["run", str(CONFIG), "--out", str(out)] + [x for s in sets for x in ("--set", s)]
+    status, _, err = _main(args)
+    _assert_clean(status, err, args)
+    assert status == 2 and f"every rollout of {network} diverged" in err
+    summary = json.loads((out / "summary.json").read_text())  # valid JSON: no Infinity
+    assert summary["best_cost"] is None

@@ -135,10 +135,14 @@ def _report_run(result) -> None:
 
     spec = registry.get(result.kind)
     if result.best_vector is not None and not math.isfinite(result.best_cost):
+        from wormjax.experiments.config import load_run_config
+
+        task = load_run_config(result.run_dir).task
+        network = getattr(task, "network", "") or task.kind
         raise _CliError(
             f"{result.run_dir}: the search found no finite cost in {s['rounds']} round(s) and "
-            f"{s['gradient_steps']} gradient step(s) ({s['nan_costs']} NaN costs): every rollout "
-            "diverged; check the network's constants and the bounds of the weights"
+            f"{s['gradient_steps']} gradient step(s): every rollout of {network} diverged; "
+            "check the network's constants and the bounds of the weights"
         )
     if result.best_vector is None:  # a task with its own run (the RNN baselines)
         for line in spec.report(s) if spec.report else []:
