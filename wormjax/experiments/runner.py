@@ -194,7 +194,7 @@ def remove_unstarted_run(run_dir: Path, created: bool) -> bool:
     ``created`` (it did not exist before). Anything else is left. Returns whether it removed.
     """
     run_dir = Path(run_dir)
-    if not run_dir.is_dir():
+    if not run_dir.is_dir() or not is_writer():  # of several processes, process 0 wrote it
         return False
     for metrics in run_dir.rglob("metrics.jsonl"):
         if metrics.stat().st_size:
