@@ -146,9 +146,7 @@ def main(argv=None) -> dict:
     motor_s = time.perf_counter() - t0
     after = _figures(env, forced, params, held_out)
     print("motor stage", after, flush=True)
-    trig = jax.jit(
-        lambda p: jnp.mean(jax.vmap(lambda s: trigger_loss(forced, env, p, s))(held_out))
-    )
+    trig = jax.jit(lambda p: jnp.mean(jax.vmap(lambda s: trigger_loss(ctl, env, p, s))(held_out)))
     trigger_before = float(trig(params))
     params, _ = train_trigger_stage(
         ctl, env, draw, params=params, steps=args.trigger_steps, batch=args.batch,

@@ -155,13 +155,12 @@ def test_trigger_labels_follow_the_surrogate_state():
 
 @pytest.mark.slow
 def test_the_trigger_stage_lowers_its_loss_and_trains_only_the_triggers():
-    from wormjax.tasks.arm.stages import forced_controller, train_trigger_stage, trigger_loss
+    from wormjax.tasks.arm.stages import train_trigger_stage, trigger_loss
 
     env = E.make_env(ranges=TRAIN_RANGES)
     ctl = make_arm_controller()
     test = draw_scenes(scene_key(1, "train"), 4, TRAIN_RANGES)
-    forced = forced_controller(ctl, env.config)
-    ev = jax.jit(lambda p: jnp.mean(jax.vmap(lambda s: trigger_loss(forced, env, p, s))(test)))
+    ev = jax.jit(lambda p: jnp.mean(jax.vmap(lambda s: trigger_loss(ctl, env, p, s))(test)))
     before = float(ev(ctl.params))
     params, history = train_trigger_stage(
         ctl,
@@ -178,3 +177,26 @@ def test_the_trigger_stage_lowers_its_loss_and_trains_only_the_triggers():
     assert changed.size and {names[int(ctl.structure.syn_post[i])] for i in changed} <= set(
         TRIGGERS
     )
+
+
+def test_the_surrogate_grasps_only_when_closing_on_the_cube():
+    """Closing with the grip at the cube's centre holds it; closing 2 cm beside it does not, and
+    fingers already closed do not pick it up when they come to it."""
+    from wormjax.tasks.arm.kinematics import OPEN_M
+
+    env = _env()
+    scene = jax.tree.map(lambda a: a[0], draw_scenes(scene_key(4, "test"), 1, TEST_RANGES))
+    s = surrogate_reset(env, scene)
+    close = jnp.zeros(E.ACTION_SIZE).at[7].set(-1.0)  # the finger's full closing speed
+
+    def close_at(grip_offset_m, opening_m):
+        q = grip_ik(scene.place_a + jnp.asarray(grip_offset_m, jnp.float32))
+        target = jnp.concatenate([q, jnp.array([opening_m])])
+        state = dataclasses.replace(s, target=target)
+        for _ in range(40):
+            state = surrogate_step(env, state, close)
+        return bool(state.held)
+
+    assert close_at([0.0, 0.0, 0.0], OPEN_M)
+    assert not close_at([0.02, 0.0, 0.0], OPEN_M)
+    assert not close_at([0.0, 0.0, 0.0], 0.0)

@@ -16,11 +16,14 @@ phase ends. Only the synapses into the servo, descent-gate, hold and motor neuro
 cosine schedule), conductances kept >= 0 and slopes in range (:func:`feasible`).
 
 **Trigger stage** (:func:`train_trigger_stage`), "activate when the arm reaches the desired
-positions": the same forced closed loop; each upper interneuron's activation level ((v + 70) / 50,
-clipped to [0, 1]) against when its condition holds (:func:`trigger_labels`: ``t_start`` always,
-``t_at_a`` / ``t_at_b`` the grip within :data:`AT_RADIUS_M` of A / B, ``t_grasped`` the cube held,
-``t_lifted`` held and 5 cm up), scored by :func:`balanced_error`. Only the synapses into the
-triggers train (:func:`trigger_mask`).
+positions": each upper interneuron's activation level ((v + 70) / 50, clipped to [0, 1]) against
+when its condition holds (:func:`trigger_labels`: ``t_start`` always, ``t_at_a`` / ``t_at_b`` the
+grip within :data:`AT_RADIUS_M` of A / B, ``t_grasped`` the cube held, ``t_lifted`` held and 5 cm
+up), scored by :func:`balanced_error`, in the stacked network's own closed loop (nothing forced:
+the triggers then see the command neurons' real, graded potentials and the motion they cause;
+trained in the forced loop instead, the triggers fired ``t_at_b`` at the lift and the stacked
+network dropped the cube midway, 0 of 32 surrogate scenes placed against 12 of 32 in the stacked
+loop, ``docs/mjx_arm.md``). Only the synapses into the triggers train (:func:`trigger_mask`).
 """
 
 from __future__ import annotations
@@ -165,6 +168,8 @@ def motor_mask(controller: CircuitController) -> CircuitParams:
     return stage_mask(controller, names)
 
 
+CLIP_NORM = 10.0
+"""Largest global norm of a stage's gradient (larger ones are scaled down)."""
 SIGMA_RANGE_PER_MV = (0.01, 2.0)
 """The range a trained sigmoid slope is kept in, 1/mV (the operators' default is 0.5): from nearly
 linear across the 50 mV a sensor spans to a step 2 mV wide."""
@@ -218,9 +223,12 @@ def _train(
     seed: int,
     progress: Callable[[int, float], None] | None,
 ) -> tuple[CircuitParams, list[float]]:
-    """Adam (cosine schedule) on the ``mask`` entries of ``base``: ``steps`` steps of the mean
-    ``loss_of`` over ``batch`` scenes drawn anew each step."""
-    opt = optax.adam(optax.cosine_decay_schedule(lr, steps))
+    """Adam (cosine schedule, gradients clipped to :data:`CLIP_NORM`) on the ``mask`` entries of
+    ``base``: ``steps`` steps of the mean ``loss_of`` over ``batch`` scenes drawn anew each step; a
+    step whose loss or gradient is not finite is skipped."""
+    opt = optax.chain(
+        optax.clip_by_global_norm(CLIP_NORM), optax.adam(optax.cosine_decay_schedule(lr, steps))
+    )
 
     def loss(x, scenes):
         p = unravel_trainable(x, base, mask)
@@ -229,8 +237,11 @@ def _train(
     @jax.jit
     def update(x, state, key):
         value, grad = jax.value_and_grad(loss)(x, draw(key, batch))
-        upd, state = opt.update(grad, state, x)
-        return optax.apply_updates(x, upd), state, value
+        finite = jnp.isfinite(value) & jnp.all(jnp.isfinite(grad))
+        upd, new_state = opt.update(jnp.where(finite, grad, 0.0), state, x)
+        keep = lambda new, old: jnp.where(finite, new, old)  # noqa: E731
+        new_x = keep(optax.apply_updates(x, upd), x)
+        return new_x, jax.tree.map(keep, new_state, state), value
 
     x = ravel_trainable(base, mask)
     state = opt.init(x)
@@ -314,14 +325,15 @@ def balanced_error(level: jax.Array, label: jax.Array) -> jax.Array:
 
 
 def trigger_loss(
-    forced: CircuitController, env: E.ArmEnv, params: CircuitParams, scene: ArmScene
+    controller: CircuitController, env: E.ArmEnv, params: CircuitParams, scene: ArmScene
 ) -> jax.Array:
-    """The trigger stage's loss of one scene (module docstring)."""
-    idx = jnp.asarray([forced.structure.names.index(t) for t in TRIGGERS])
+    """The trigger stage's loss of one scene (module docstring) with ``controller`` (the stacked
+    network, or its :func:`forced_controller`) driving the surrogate."""
+    idx = jnp.asarray([controller.structure.names.index(t) for t in TRIGGERS])
     sim = Simulator(reset=None, step=functools.partial(surrogate_step, env))
     out = rollout(
         sim,
-        circuit_policy(forced, feasible(params)),
+        circuit_policy(controller, feasible(params)),
         surrogate_reset(env, scene),
         E.episode_ticks(env),
         record=lambda s, v, obs, action: (v[idx], trigger_labels(s)),
@@ -343,10 +355,10 @@ def train_trigger_stage(
     progress: Callable[[int, float], None] | None = None,
 ) -> tuple[CircuitParams, list[float]]:
     """Train the upper interneurons (module docstring) on top of ``params`` (the motor stage's
-    result): the trained parameters and the loss of every step."""
-    forced = forced_controller(controller, env.config)
+    result) in the stacked network's closed loop: the trained parameters and the loss of every
+    step."""
     return _train(
-        lambda p, scene: trigger_loss(forced, env, p, scene),
+        lambda p, scene: trigger_loss(controller, env, p, scene),
         params,
         trigger_mask(controller),
         draw,

@@ -4,8 +4,9 @@ on small arrays, differentiable, for training the controller's parts on a CPU in
 The joints are their integrated targets (perfect position tracking; the MJX arm's position
 actuators lag them by tens of milliseconds), the grip point their forward kinematics
 (:func:`~wormjax.tasks.arm.kinematics.grip_fk`). The cube stays where it is until the gripper
-closes on it (finger travel below :data:`GRASP_OPENING_M` with the grip point within
-:data:`GRASP_RADIUS_M` of the cube's centre), then moves with the grip point, and drops onto the
+closes on it (the finger travel passing below :data:`GRASP_OPENING_M` with the grip point within
+:data:`GRASP_RADIUS_M` horizontally and :data:`GRASP_HEIGHT_M` vertically of the cube's centre:
+fingers already closed do not pick it up), then moves with the grip point, and drops onto the
 table below the grip point when the gripper opens; its yaw stays the scene's. Observations are the
 environment's (:func:`~wormjax.tasks.arm.env.sensed`: the same bias and noise), so a controller
 sees the same inputs in both; cost and success are the environment's functions.
@@ -26,6 +27,7 @@ from wormjax.tasks.arm.scenes import CUBE_HALF_M, ArmScene
 __all__ = [
     "GRASP_OPENING_M",
     "GRASP_RADIUS_M",
+    "GRASP_HEIGHT_M",
     "SurrogateState",
     "surrogate_reset",
     "surrogate_step",
@@ -34,8 +36,14 @@ __all__ = [
 
 GRASP_OPENING_M = 0.016
 """Finger travel below which the fingers hold a 3 cm cube (the pads touch it at 0.015), m."""
-GRASP_RADIUS_M = 0.02
-"""Largest grip-point distance from the cube's centre at which closing grasps it, m."""
+GRASP_RADIUS_M = 0.008
+"""Largest horizontal distance of the grip point from the cube's centre at which closing grasps
+it, m. The pads must close on the cube's faces: on the C engine a grip 2-3 cm off closed beside
+the cube (with 2 cm here a fine-tuned controller learned to grasp from 2 cm off and placed 32 of 32
+surrogate scenes but 0 of 16 on the C engine)."""
+GRASP_HEIGHT_M = 0.01
+"""Largest vertical distance of the grip point from the cube's centre at which closing grasps it,
+m."""
 
 
 @jax.tree_util.register_dataclass
@@ -89,11 +97,14 @@ def surrogate_reset(env: E.ArmEnv, scene: ArmScene) -> SurrogateState:
 def surrogate_step(env: E.ArmEnv, s: SurrogateState, action: jax.Array) -> SurrogateState:
     """One tick of joint commands (:data:`~wormjax.tasks.arm.env.ACTION_SIZE`,), integrated and
     clipped as :func:`wormjax.tasks.arm.env.control` does."""
+    before = s.target[7]
     s, target = E.control(env, s, action)
     grip = grip_fk(target[:7])
     closed = target[7] < GRASP_OPENING_M
-    near = jnp.linalg.norm(grip - s.obj) < GRASP_RADIUS_M
-    held = jnp.where(s.held, closed, closed & near)
+    closing = closed & (before >= GRASP_OPENING_M)  # the fingers pass the cube's width now
+    off = grip - s.obj
+    near = (jnp.linalg.norm(off[:2]) < GRASP_RADIUS_M) & (jnp.abs(off[2]) < GRASP_HEIGHT_M)
+    held = jnp.where(s.held, closed, closing & near)
     dropped = s.held & ~held
     obj = jnp.where(held, grip, s.obj)
     obj = jnp.where(dropped, jnp.concatenate([grip[:2], jnp.array([CUBE_HALF_M])]), obj)
