@@ -187,3 +187,58 @@ def test_interrupt_of_other_optimisers_resumes_exactly(tmp_path, extra, every):
         assert main(["run", str(CONFIG), "--out", str(out), *_sets(sets)]) == 130
     assert main(["run", "--resume", str(out)]) == 0
     _assert_same_run(full, out)
+
+
+def _wormjax(*args):
+    return subprocess.run(
+        [sys.executable, "-m", "wormjax", *map(str, args)],
+        capture_output=True,
+        text=True,
+        cwd=tempfile.gettempdir(),
+        timeout=600,
+    )
+
+
+@pytest.mark.slow
+def test_interrupt_of_a_run_over_two_devices_resumes_exactly(tmp_path):
+    """Subprocesses (the host devices must be asked for before JAX starts): SIGINT mid-run over
+    ``experiment.devices=2``, then --resume, equals the uninterrupted run over two devices."""
+    sets = [*TINY, "experiment.devices=2"]
+    full, out = tmp_path / "full", tmp_path / "run"
+    r = _wormjax("run", CONFIG, "--out", full, *_sets(sets))
+    assert r.returncode == 0, r.stderr
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "wormjax", "run", str(CONFIG), "--out", str(out), *_sets(sets)],
+        cwd=tempfile.gettempdir(),
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    deadline = time.time() + 300
+    while time.time() < deadline and not (out / "checkpoints" / "3").exists():
+        time.sleep(0.01)
+    proc.send_signal(signal.SIGINT)
+    err = proc.communicate(timeout=120)[1]
+    assert proc.returncode == 130, err
+    assert "resume with: wormjax run --resume" in err.strip().splitlines()[-1]
+    r = _wormjax("run", "--resume", out)
+    assert r.returncode == 0, r.stderr
+    _assert_same_run(full, out)
+
+
+@pytest.mark.slow
+def test_interrupt_of_a_schedule_resumes_exactly(tmp_path):
+    schedule = tmp_path / "schedule.toml"
+    schedule.write_text(
+        CONFIG.read_text()
+        + '\n[[schedule]]\nname = "a"\nset = ["memetic.max_rounds=6"]\n'
+        + '\n[[schedule]]\nname = "b"\nset = ["memetic.max_rounds=6"]\n'
+    )
+    full, out = tmp_path / "full", tmp_path / "run"
+    assert main(["run", str(schedule), "--out", str(full), *_sets(TINY)]) == 0
+    with _signal_when(out / "1-b" / "checkpoints" / "3", signal.SIGTERM):
+        assert main(["run", str(schedule), "--out", str(out), *_sets(TINY)]) == 143
+    assert not (out / "1-b" / "summary.json").exists()
+    assert main(["run", "--resume", str(out)]) == 0
+    for stage in ("0-a", "1-b"):
+        _assert_same_run(full / stage, out / stage)
