@@ -439,7 +439,7 @@ def test_bad_numeric_arguments_are_one_line(args, match, tmp_path, monkeypatch):
         (["experiment.max_seconds=-5"], "'experiment.max_seconds' must be >= 0"),
         (["experiment.max_seconds=nan"], "'experiment.max_seconds' must be a finite number"),
         (["memetic.step_size=inf"], "'memetic.step_size' must be a finite number"),
-        (["memetic.min_step_size=0"], "min_step_size must be in (0, step_size]"),
+        (["memetic.min_step_size=0"], "min_step_size must be > 0"),
         (["checkpoint.keep=0"], "'checkpoint.keep' must be >= 1, got 0"),
         (["experiment.max_rounds=-1"], "'experiment.max_rounds' must be >= 0"),
     ],

@@ -147,7 +147,7 @@ class MemeticConfig:
             (self.local_steps >= 1, "local_steps must be >= 1"),
             (self.max_changed >= 1, "max_changed must be >= 1"),
             (self.step_size > 0, "step_size must be > 0"),
-            (0 < self.min_step_size <= self.step_size, "min_step_size must be in (0, step_size]"),
+            (self.min_step_size > 0, "min_step_size must be > 0"),
             (0 < self.elite_fraction <= 1, "elite_fraction must be in (0, 1]"),
             (self.init_noise >= 0 and self.resample_noise >= 0, "noise must be >= 0"),
             (self.lower < self.upper, "lower must be < upper"),
