@@ -7,9 +7,19 @@ set -uo pipefail
 SEED=${SEED:-20261219}   # the test seed (never used for tuning)
 case "${1:-}" in
   train)
-    timeout 420 python3 -u -m wormjax run experiments/mjx_parking.toml --out runs/mjx_parking \
-      --set experiment.max_seconds=${TRAIN_S:-300} --set output.progress=false 2>&1 | grep -v warp | tail -20
-    cp runs/mjx_parking/best.npy runs/mjx_parking/summary.json runs/mjx_parking/metrics.jsonl "$OUT"/
+    # A carried runs/mjx_parking (untar a previous call's run.tgz) resumes; max_seconds counts the
+    # run's whole search time, so raise TRAIN_S by what the earlier calls spent.
+    if [ -d runs/mjx_parking/checkpoints ]; then
+      timeout 420 python3 -u -m wormjax run --resume runs/mjx_parking \
+        --set experiment.max_seconds=${TRAIN_S:-600} --set output.progress=false 2>&1 | grep -v warp | tail -20
+    else
+      timeout 420 python3 -u -m wormjax run experiments/mjx_parking.toml --out runs/mjx_parking \
+        --set experiment.max_seconds=${TRAIN_S:-240} --set output.progress=false 2>&1 | grep -v warp | tail -20
+    fi
+    # a run the time limit stopped has its checkpoint but no best.npy
+    [ -f runs/mjx_parking/best.npy ] || python3 benchmarks/best_from_checkpoint.py runs/mjx_parking
+    cp runs/mjx_parking/best.npy runs/mjx_parking/metrics.jsonl "$OUT"/
+    cp runs/mjx_parking/summary.json "$OUT"/ 2>/dev/null
     tar czf "$OUT/run.tgz" runs/mjx_parking
     timeout 150 python3 -u benchmarks/rover_controller.py --params runs/mjx_parking --scenes 200 \
       --seed "$SEED" --simulator mjx --per-scene "$OUT/per_scene_mjx_gpu.jsonl" --out "$OUT/eval.jsonl" \

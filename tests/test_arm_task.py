@@ -244,3 +244,14 @@ def test_balanced_error_does_not_reward_staying_off():
     off = float(balanced_error(jnp.zeros((100, 2)), label))
     on = float(balanced_error(jnp.ones((100, 2)), label))
     assert off == pytest.approx(0.25) and on == pytest.approx(0.75)
+
+
+def test_a_stage_cost_traces_again_without_leaking():
+    """The forced controller the motor stage builds on first use is cached on the task: a second
+    trace (the gradient after the cost) must not meet the first trace's values."""
+    task = MjxArmTask.build("motor", scenes=1, seed=3)
+    x = task.initial_vector()
+    with jax.checking_leaks():
+        cost = jax.jit(task.cost)(x)
+        grad = jax.jit(jax.grad(task.cost))(x)
+    assert np.isfinite(float(cost)) and np.all(np.isfinite(np.asarray(grad)))

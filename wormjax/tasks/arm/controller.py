@@ -162,9 +162,8 @@ _TRAIN = frozenset({"w", "mu", "sigma"})
 SENSOR_SIGMA_PER_MV = 0.2
 """Slope of the synapses from the sensors into the servo neurons, 1/mV (the operators' default is
 0.5): a sigmoid about 20 mV wide, 40 % of a sensor's 50 mV range, so one synapse can follow its
-target across the workspace. From 0.5 the motor stage left the grip 1.5-3.5 cm off (32 held-out
-training scenes, 600 steps); from 0.2 it placed the cube in all 32 with the commands forced
-(``docs/mjx_arm.md``)."""
+target across the workspace (``docs/mjx_arm.md``: from 0.5 the motor stage left the grip 2-4 cm
+off its goals)."""
 
 
 def _trainable(c: Circuit) -> Circuit:

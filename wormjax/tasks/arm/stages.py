@@ -22,8 +22,7 @@ grip within :data:`AT_RADIUS_M` of A / B, ``t_grasped`` the cube held, ``t_lifte
 up), scored by :func:`balanced_error`, in the stacked network's own closed loop (nothing forced:
 the triggers then see the command neurons' real, graded potentials and the motion they cause;
 trained in the forced loop instead, the triggers fired ``t_at_b`` at the lift and the stacked
-network dropped the cube midway, 0 of 32 surrogate scenes placed against 12 of 32 in the stacked
-loop, ``docs/mjx_arm.md``). Only the synapses into the triggers train (:func:`trigger_mask`).
+network dropped the cube midway, ``docs/mjx_arm.md``). Only the synapses into the triggers train (:func:`trigger_mask`).
 """
 
 from __future__ import annotations
@@ -123,10 +122,10 @@ def forced_controller(controller: CircuitController, config) -> CircuitControlle
         **INPUT_ENCODING,
         **{p: (n + i, 50.0, -70.0, np.inf) for i, p in enumerate(PRIMITIVES)},
     }
-    table = jnp.asarray(PHASE_PRIMITIVE)
+    table = np.asarray(PHASE_PRIMITIVE)  # a constant: the controller may be built under a trace
 
     def sensors(obs):
-        one_hot = jax.nn.one_hot(table[phase_at(obs[_AT_TIME])], len(PRIMITIVES))
+        one_hot = jax.nn.one_hot(jnp.asarray(table)[phase_at(obs[_AT_TIME])], len(PRIMITIVES))
         return jnp.concatenate([obs, one_hot])
 
     return build_controller(

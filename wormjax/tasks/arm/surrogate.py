@@ -38,9 +38,9 @@ GRASP_OPENING_M = 0.016
 """Finger travel below which the fingers hold a 3 cm cube (the pads touch it at 0.015), m."""
 GRASP_RADIUS_M = 0.008
 """Largest horizontal distance of the grip point from the cube's centre at which closing grasps
-it, m. The pads must close on the cube's faces: on the C engine a grip 2-3 cm off closed beside
-the cube (with 2 cm here a fine-tuned controller learned to grasp from 2 cm off and placed 32 of 32
-surrogate scenes but 0 of 16 on the C engine)."""
+it, m. The pads must close on the cube's faces: on the C engine a grip 2-3 cm off closes beside
+the cube (with a 2 cm radius here, a controller fine-tuned on the surrogate learned to grasp from
+2 cm off, which fails in the physics; ``docs/mjx_arm.md``)."""
 GRASP_HEIGHT_M = 0.01
 """Largest vertical distance of the grip point from the cube's centre at which closing grasps it,
 m."""

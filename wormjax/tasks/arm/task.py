@@ -202,7 +202,9 @@ class MjxArmTask:
 
     @functools.cached_property
     def _forced(self) -> CircuitController:
-        return forced_controller(self.controller, self.env.config)
+        # built outside any trace (its arrays are cached on the task and reused by later traces)
+        with jax.ensure_compile_time_eval():
+            return forced_controller(self.controller, self.env.config)
 
     def _episode_cost(self, metrics: dict[str, jax.Array]) -> jax.Array:
         return metrics["cost"] + PLACE_WEIGHT * metrics["place_error_m"] ** 2
