@@ -1,0 +1,79 @@
+"""The arm controller's held-out figures (issue 19): the untrained design and each trained stage of a
+schedule run, on fresh test scenes of one seed, on the simulators asked for. Appends one JSON line
+(with device, versions and the command) per vector and simulator to ``--out`` and writes the
+untrained design's lines to ``--untrained`` as well.
+
+    python benchmarks/arm_results.py --run runs/arm --seed 20261220 --scenes mujoco=50 surrogate=200
+
+Stage vectors are read from ``RUN/<k>-<stage>/best.npy`` (every stage the run has); the untrained
+vector is the design's (:meth:`wormjax.tasks.arm.task.MjxArmTask.initial_vector`).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+from records import append_record
+
+from wormjax.tasks.arm.task import SIMULATORS, MjxArmTask, evaluate_arm
+from wormjax.tasks.evaluation import run_record
+
+OUT = Path(__file__).resolve().parents[1] / "experiments" / "results" / "mjx_arm"
+
+
+def _counts(items: list[str]) -> list[tuple[str, int]]:
+    out = []
+    for item in items:
+        name, _, n = item.partition("=")
+        if name not in SIMULATORS or not n.isdigit() or int(n) < 1:
+            raise SystemExit(f"--scenes {item!r}: want SIMULATOR=N, SIMULATOR one of {SIMULATORS}")
+        out.append((name, int(n)))
+    return out
+
+
+def main(argv=None) -> list[dict]:
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--run", required=True, help="a schedule's run folder")
+    p.add_argument("--seed", type=int, required=True, help="the test seed (never used for tuning)")
+    p.add_argument("--scenes", nargs="+", default=["mujoco=50", "surrogate=200"])
+    p.add_argument("--workspace-m", type=float, default=None)
+    p.add_argument("--out", default=str(OUT / "results.jsonl"))
+    p.add_argument("--untrained", default=str(OUT / "untrained.json"))
+    args = p.parse_args(argv)
+    counts = _counts(args.scenes)
+    task = MjxArmTask.build("motor", scenes=1)
+    vectors = [("untrained", task.full_vector(task.initial_vector()))]
+    for stage in sorted(Path(args.run).glob("[0-9]-*")):
+        if (stage / "best.npy").is_file():
+            vectors.append((stage.name, np.load(stage / "best.npy")))
+    command = "python benchmarks/arm_results.py " + " ".join(argv or sys.argv[1:])
+    rows = []
+    untrained = []
+    for name, full in vectors:
+        t = MjxArmTask.build("motor", scenes=1, base=full)
+        for simulator, n in counts:
+            t0 = time.perf_counter()
+            r = evaluate_arm(t, t.initial_vector(), n, args.seed, simulator, args.workspace_m)
+            row = {
+                "benchmark": "arm_results",
+                "vector": name,
+                **r,
+                "wall_s": round(time.perf_counter() - t0, 1),
+                "command": command,
+                **run_record(),
+            }
+            print(append_record(args.out, row), flush=True)
+            rows.append(row)
+            if name == "untrained":
+                untrained.append(row)
+    Path(args.untrained).write_text("".join(json.dumps(r) + "\n" for r in untrained))
+    return rows
+
+
+if __name__ == "__main__":
+    main()
