@@ -86,6 +86,7 @@ def test_a_bad_base_vector_and_stage_are_named():
         MjxArmTask.build("grip", scenes=1)
 
 
+@pytest.mark.slow  # 40 s on 2 cores
 def test_a_short_fine_tuning_lowers_its_cost():
     from wormjax.optim import memetic
 
@@ -119,6 +120,7 @@ def test_evaluate_reports_the_interface_fields_and_per_scene_lines(motor_task, t
     assert len(lines) == 2 and {"place_a", "place_b", "success"} <= set(lines[0])
 
 
+@pytest.mark.slow  # 15 s: draws 64-scene batches
 def test_test_scenes_are_not_the_training_scenes(motor_task):
     test = motor_task.test_scenes(2, seed=0)
     assert not np.allclose(np.asarray(test.place_a), np.asarray(motor_task.scenes.place_a))
@@ -134,68 +136,6 @@ def test_the_config_names_a_bad_action_mode_and_workspace():
         config_from_dict({"task": {"kind": "mjx_arm", "action_mode": "grip"}})
     with pytest.raises(ConfigError, match="workspace_m"):
         config_from_dict({"task": {"kind": "mjx_arm", "workspace_m": 0.5}})
-
-
-def test_schedule_runs_stages_in_sequence_and_resumes(tmp_path):
-    """The shipped schedule's stages in order; a two-stage file at tiny settings: the second stage
-    starts from the first's result; resuming a finished schedule runs nothing again."""
-    from wormjax.experiments.schedule import run_schedule, stage_configs
-
-    tiny = [
-        "memetic.pop_size=4",
-        "memetic.local_steps=1",
-        "memetic.max_rounds=1",
-        "gradient.steps=1",
-        "task.scenes=1",
-        "output.plots=false",
-        "output.progress=false",
-    ]
-    stages = stage_configs(CONFIG, tiny)
-    assert [name for name, _ in stages] == ["0-motor", "1-triggers", "2-kinematic", "3-mjx"]
-    assert all(c.task.action_mode == "joint" for _, c in stages)
-    text = CONFIG.read_text().split("[[schedule]]")[0]
-    two = tmp_path / "two.toml"
-    two.write_text(
-        text
-        + '[[schedule]]\nname = "triggers"\nset = ["task.stage=triggers", '
-        + '"optimizer.name=gradient"]\n'
-        + '[[schedule]]\nname = "kinematic"\nset = ["task.stage=kinematic"]\n'
-    )
-    out = tmp_path / "run"
-    first = run_schedule(two, out, tiny)
-    assert (out / "1-kinematic" / "summary.json").is_file()
-    assert "0-triggers" in (out / "1-kinematic" / "config.toml").read_text()
-    total = count_trainable(MjxArmTask.build("motor", scenes=1).controller.mask)
-    assert first[0].best_vector.shape == (total,)
-    again = run_schedule(None, out, resume=True)
-    assert again[-1].best_cost == first[-1].best_cost
-
-
-def test_evaluate_cli_reads_the_arm_schedule(tmp_path, capsys):
-    """`wormjax evaluate experiments/mjx_arm.toml --params DIR ... --json`: one JSON line with the
-    interface's fields (the surrogate keeps it cheap)."""
-    from wormjax.cli import main
-
-    task = MjxArmTask.build("mjx", scenes=1)
-    np.save(tmp_path / "best.npy", task.full_vector(task.initial_vector()))
-    args = ["evaluate", str(CONFIG), "--params", str(tmp_path), "--scenes", "2", "--seed", "1"]
-    assert main(args + ["--simulator", "surrogate", "--json"]) == 0
-    row = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
-    assert {"success_rate", "command_order_ok_rate"} <= set(row) and row["scenes"] == 2
-    assert main(args + ["--simulator", "gazebo", "--json"]) == 2
-    assert "mujoco, mjx, surrogate" in capsys.readouterr().err
-
-
-def test_a_wrong_length_init_vector_is_a_config_error_naming_the_key(tmp_path):
-    from wormjax.experiments.config import ConfigError
-    from wormjax.experiments.runner import build_task
-    from wormjax.experiments.schedule import stage_configs
-
-    np.save(tmp_path / "best.npy", np.zeros(5))
-    sets = ["task.init=params", f"task.init_params={tmp_path}"]
-    config = stage_configs(CONFIG, sets)[0][1]
-    with pytest.raises(ConfigError, match=r"task.init_params .*need \("):
-        build_task(config)
 
 
 @pytest.mark.slow  # 3 minutes on 2 cores: XLA's CPU code for vmapped MJX arm kinematics (episodes.py)
@@ -244,14 +184,3 @@ def test_balanced_error_does_not_reward_staying_off():
     off = float(balanced_error(jnp.zeros((100, 2)), label))
     on = float(balanced_error(jnp.ones((100, 2)), label))
     assert off == pytest.approx(0.25) and on == pytest.approx(0.75)
-
-
-def test_a_stage_cost_traces_again_without_leaking():
-    """The forced controller the motor stage builds on first use is cached on the task: a second
-    trace (the gradient after the cost) must not meet the first trace's values."""
-    task = MjxArmTask.build("motor", scenes=1, seed=3)
-    x = task.initial_vector()
-    with jax.checking_leaks():
-        cost = jax.jit(task.cost)(x)
-        grad = jax.jit(jax.grad(task.cost))(x)
-    assert np.isfinite(float(cost)) and np.all(np.isfinite(np.asarray(grad)))

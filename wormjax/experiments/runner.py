@@ -32,19 +32,13 @@ from __future__ import annotations
 
 import contextlib
 import dataclasses
-import datetime as _dt
 import json
 import math
-import os
-import platform
-import shutil
-import signal
 import sys
 import threading
 import time
-from collections.abc import Callable, Iterator
+from collections.abc import Callable
 from dataclasses import dataclass
-from importlib import metadata
 from pathlib import Path
 from typing import Any
 
@@ -57,9 +51,15 @@ from wormjax.experiments.checkpoint import Checkpoints
 from wormjax.experiments.config import (
     ConfigError,
     ExperimentConfig,
-    config_to_toml,
     load_config,
 )
+from wormjax.experiments.interrupts import (
+    Interrupt,
+    RunInterrupted,
+    graceful_interrupts,
+    remove_unstarted_run,
+)
+from wormjax.experiments.run_dir import default_run_dir, make_run_dir
 from wormjax.optim.base import SUMMARY_COUNTS, Optimizer
 from wormjax.optim.registry import config_section, make_optimizer, stage_names
 from wormjax.optim.sharding import (
@@ -100,185 +100,6 @@ class RunResult:
     best_vector: np.ndarray | None
     summary: dict[str, Any]
     kind: str = "legacy_parking"
-
-
-class RunInterrupted(Exception):
-    """A run stopped by SIGINT or SIGTERM; its checkpoint and metrics are written up to ``steps``.
-
-    Attributes:
-        signum: The signal (``signal.SIGINT`` or ``signal.SIGTERM``).
-        run_dir: The run folder.
-        steps: Rounds and steps of every stage so far (the checkpoint's number).
-    """
-
-    def __init__(self, signum: int, run_dir: Path, steps: int) -> None:
-        self.signum, self.run_dir, self.steps = signum, Path(run_dir), steps
-        super().__init__(
-            f"{run_dir}: interrupted by {signal.Signals(signum).name} after {steps} round(s) or "
-            "step(s); checkpoint and metrics written"
-        )
-
-
-class Interrupt:
-    """Whether (and by which signal) a run was asked to stop: set by the handlers that
-    :func:`graceful_interrupts` installs, read by the run's loop between and during steps."""
-
-    def __init__(self) -> None:
-        self.signum: int | None = None
-        self._handler: Callable | None = None
-        self._previous: dict[int, Any] = {}
-
-    def __bool__(self) -> bool:
-        return self.signum is not None
-
-    @contextlib.contextmanager
-    def at_once(self) -> Iterator[None]:
-        """While inside (a compile, which a Python handler cannot interrupt), SIGINT and SIGTERM
-        end the process at once, with the signal's own status (130 / 143 in a shell)."""
-        if self._handler is None:
-            yield
-            return
-        for s in _SIGNALS:
-            signal.signal(s, signal.SIG_DFL)
-        try:
-            yield
-        finally:
-            if self._handler is not None:
-                for s in _SIGNALS:
-                    signal.signal(s, self._handler)
-
-    def release(self) -> None:
-        """Give the signals their previous handlers back (for a run that cannot stop
-        gracefully: several processes)."""
-        if self._handler is not None:
-            for s, h in self._previous.items():
-                signal.signal(s, h)
-            self._handler = None
-
-
-_SIGNALS = (signal.SIGINT, signal.SIGTERM)
-
-
-@contextlib.contextmanager
-def graceful_interrupts() -> Iterator[Interrupt]:
-    """Catch SIGINT and SIGTERM while inside, for :func:`run_experiment`'s ``stop``: the first
-    asks the run to stop after checkpointing; a second ends the process at once. The previous
-    handlers come back on leaving. Outside the main thread nothing is installed; under
-    ``jax.distributed`` (the processes could disagree on the step they stop at)
-    :func:`run_experiment` gives the handlers back. JAX is not touched here (``experiment.devices``
-    may still have to ask XLA for host devices)."""
-    stop = Interrupt()
-    if threading.current_thread() is not threading.main_thread():
-        yield stop
-        return
-
-    def handler(signum: int, frame: Any) -> None:
-        if stop.signum is not None:  # the second: at once, with the signal's status
-            signal.signal(signum, signal.SIG_DFL)
-            os.kill(os.getpid(), signum)
-        stop.signum = signum
-
-    stop._previous = {s: signal.signal(s, handler) for s in _SIGNALS}
-    stop._handler = handler
-    try:
-        yield stop
-    finally:
-        for s, h in stop._previous.items():
-            signal.signal(s, h)
-
-
-def remove_unstarted_run(run_dir: Path, created: bool) -> bool:
-    """Remove what a run's start wrote in ``run_dir`` if no round ran (no checkpoint, no metrics
-    row): ``config.toml``, ``environment.json``, ``schedule.toml`` and its overrides, empty
-    ``metrics.jsonl`` and ``checkpoints/``, the same in stage folders, and the folder itself if
-    ``created`` (it did not exist before). Anything else is left. Returns whether it removed.
-    """
-    run_dir = Path(run_dir)
-    if not run_dir.is_dir() or not is_writer():  # of several processes, process 0 wrote it
-        return False
-    for metrics in run_dir.rglob("metrics.jsonl"):
-        if metrics.stat().st_size:
-            return False
-    for ckpt in run_dir.rglob("checkpoints"):
-        if ckpt.is_dir() and any(p.name.isdigit() for p in ckpt.iterdir()):
-            return False
-    made = {"config.toml", "environment.json", "metrics.jsonl", "schedule.toml"}
-    made.add("schedule_overrides.txt")
-
-    def clean(folder: Path) -> None:
-        for path in folder.iterdir():
-            if path.is_dir() and path.name == "checkpoints":
-                shutil.rmtree(path, ignore_errors=True)
-            elif path.is_dir():
-                clean(path)
-                if not any(path.iterdir()):
-                    path.rmdir()
-            elif path.name in made:
-                path.unlink()
-
-    clean(run_dir)
-    if created and not any(run_dir.iterdir()):
-        run_dir.rmdir()
-    return True
-
-
-def _versions() -> dict[str, str]:
-    out = {}
-    for name in ("wormjax", "jax", "jaxlib", "numpy", "optax", "orbax-checkpoint", "matplotlib"):
-        try:
-            out[name] = metadata.version(name)
-        except metadata.PackageNotFoundError:
-            out[name] = "not installed"
-    return out
-
-
-def default_run_dir(config: ExperimentConfig) -> Path:
-    """``runs_dir/<name>-s<seed>-<time>``: where a run goes when no folder is given."""
-    stamp = _dt.datetime.now().strftime("%Y%m%d-%H%M%S")
-    return (
-        Path(config.output.runs_dir) / f"{config.experiment.name}-s{config.experiment.seed}-{stamp}"
-    )
-
-
-def make_run_dir(config: ExperimentConfig, out: str | Path | None = None) -> Path:
-    """Create the run folder (:func:`default_run_dir` unless ``out`` is given) and write the
-    resolved config and the environment record. Of several processes (``jax.distributed``) only
-    process 0 writes, and ``out`` is required (the same folder on every process).
-
-    Raises:
-        ConfigError: several processes and no ``out``.
-        FileExistsError: the folder already holds a run.
-    """
-    if out is None and jax.process_count() > 1:
-        raise ConfigError(
-            f"a run over {jax.process_count()} processes needs --out RUN_DIR (the same on each)"
-        )
-    run_dir = Path(out) if out is not None else default_run_dir(config)
-    if not is_writer():
-        return run_dir
-    if (run_dir / "config.toml").exists():
-        raise FileExistsError(
-            f"{run_dir} already holds a run; use --resume {run_dir} to continue it"
-        )
-    run_dir.mkdir(parents=True, exist_ok=True)
-    (run_dir / "config.toml").write_text(config_to_toml(config), encoding="utf-8")
-    device = jax.devices()[0]
-    env = {
-        "versions": _versions(),
-        "python": sys.version.split()[0],
-        "platform": platform.platform(),
-        "machine": platform.machine(),
-        "cpu_count": os.cpu_count(),
-        "device": f"{device.platform}:{getattr(device, 'device_kind', '')}",
-        "device_count": jax.device_count(),
-        "process_count": jax.process_count(),
-        "seed": config.experiment.seed,
-        "command": sys.argv,
-        "xla_flags": os.environ.get("XLA_FLAGS", ""),
-        "started": _dt.datetime.now().isoformat(timespec="seconds"),
-    }
-    (run_dir / "environment.json").write_text(json.dumps(env, indent=1) + "\n", encoding="utf-8")
-    return run_dir
 
 
 def checked_stage_vector(task, full: np.ndarray, source: str) -> jax.Array:

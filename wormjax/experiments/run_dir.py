@@ -1,0 +1,78 @@
+"""The run folder (``wormjax run``): where a run goes (:func:`default_run_dir`) and what its start
+writes (:func:`make_run_dir`: the resolved config and the environment record)."""
+
+from __future__ import annotations
+
+import datetime as _dt
+import json
+import os
+import platform
+import sys
+from importlib import metadata
+from pathlib import Path
+
+import jax
+
+from wormjax.experiments.config import ConfigError, ExperimentConfig, config_to_toml
+from wormjax.optim.sharding import is_writer
+
+__all__ = ["default_run_dir", "make_run_dir"]
+
+
+def _versions() -> dict[str, str]:
+    out = {}
+    for name in ("wormjax", "jax", "jaxlib", "numpy", "optax", "orbax-checkpoint", "matplotlib"):
+        try:
+            out[name] = metadata.version(name)
+        except metadata.PackageNotFoundError:
+            out[name] = "not installed"
+    return out
+
+
+def default_run_dir(config: ExperimentConfig) -> Path:
+    """``runs_dir/<name>-s<seed>-<time>``: where a run goes when no folder is given."""
+    stamp = _dt.datetime.now().strftime("%Y%m%d-%H%M%S")
+    return (
+        Path(config.output.runs_dir) / f"{config.experiment.name}-s{config.experiment.seed}-{stamp}"
+    )
+
+
+def make_run_dir(config: ExperimentConfig, out: str | Path | None = None) -> Path:
+    """Create the run folder (:func:`default_run_dir` unless ``out`` is given) and write the
+    resolved config and the environment record. Of several processes (``jax.distributed``) only
+    process 0 writes, and ``out`` is required (the same folder on every process).
+
+    Raises:
+        ConfigError: several processes and no ``out``.
+        FileExistsError: the folder already holds a run.
+    """
+    if out is None and jax.process_count() > 1:
+        raise ConfigError(
+            f"a run over {jax.process_count()} processes needs --out RUN_DIR (the same on each)"
+        )
+    run_dir = Path(out) if out is not None else default_run_dir(config)
+    if not is_writer():
+        return run_dir
+    if (run_dir / "config.toml").exists():
+        raise FileExistsError(
+            f"{run_dir} already holds a run; use --resume {run_dir} to continue it"
+        )
+    run_dir.mkdir(parents=True, exist_ok=True)
+    (run_dir / "config.toml").write_text(config_to_toml(config), encoding="utf-8")
+    device = jax.devices()[0]
+    env = {
+        "versions": _versions(),
+        "python": sys.version.split()[0],
+        "platform": platform.platform(),
+        "machine": platform.machine(),
+        "cpu_count": os.cpu_count(),
+        "device": f"{device.platform}:{getattr(device, 'device_kind', '')}",
+        "device_count": jax.device_count(),
+        "process_count": jax.process_count(),
+        "seed": config.experiment.seed,
+        "command": sys.argv,
+        "xla_flags": os.environ.get("XLA_FLAGS", ""),
+        "started": _dt.datetime.now().isoformat(timespec="seconds"),
+    }
+    (run_dir / "environment.json").write_text(json.dumps(env, indent=1) + "\n", encoding="utf-8")
+    return run_dir
