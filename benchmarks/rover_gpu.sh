@@ -10,8 +10,9 @@ case "${1:-}" in
     # A carried runs/mjx_parking (untar a previous call's run.tgz) resumes; max_seconds counts the
     # run's whole search time, so raise TRAIN_S by what the earlier calls spent.
     if [ -d runs/mjx_parking/checkpoints ]; then
-      timeout 420 python3 -u -m wormjax run --resume runs/mjx_parking \
-        --set experiment.max_seconds=${TRAIN_S:-600} --set output.progress=false 2>&1 | grep -v warp | tail -20
+      # --resume takes the run's own config: its time budget is raised there
+      sed -i "s/^max_seconds = .*/max_seconds = ${TRAIN_S:-600}.0/" runs/mjx_parking/config.toml
+      timeout 420 python3 -u -m wormjax run --resume runs/mjx_parking 2>&1 | grep -v warp | tail -20
     else
       timeout 420 python3 -u -m wormjax run experiments/mjx_parking.toml --out runs/mjx_parking \
         --set experiment.max_seconds=${TRAIN_S:-240} --set output.progress=false 2>&1 | grep -v warp | tail -20
