@@ -100,6 +100,9 @@ def test_sigint_then_sigterm_then_resume_equals_uninterrupted(uninterrupted, tmp
     steps = max(int(p.name) for p in (out / "checkpoints").iterdir() if p.name.isdigit())
     assert 3 <= steps < 12
     assert [r["round"] for r in _rows(out)] == list(range(1, steps + 1))  # metrics up to it
+    # the best vector so far is not lost with the stop
+    best_so_far = np.load(out / "best.npy")
+    assert best_so_far.shape == np.load(uninterrupted / "best.npy").shape
 
     # a kill after a metrics row but before its checkpoint: the resume must not list it twice
     with open(out / "metrics.jsonl", "a") as f:

@@ -303,6 +303,7 @@ class _Run:
     run_dir: Path
     stop: Interrupt | None = None
     compile_s: float = 0.0
+    task: Task | None = None
 
     @property
     def target(self) -> float:
@@ -327,10 +328,17 @@ class _Run:
         self.ckpt.save(steps, _checkpoint_tree(stage, states, key, self.clock()))
         return steps
 
-    def interrupted(self, steps: int) -> RunInterrupted | None:
-        """The exception to raise if a stop was asked for (the checkpoint ``steps`` written)."""
+    def interrupted(self, steps: int, states: list | None = None) -> RunInterrupted | None:
+        """The exception to raise if a stop was asked for (the checkpoint ``steps`` written); with
+        ``states``, the best vector so far is written as ``best.npy`` too (nothing found is lost
+        to a stop; the resumed run's end overwrites it)."""
         if not self.stop:
             return None
+        if states is not None and self.task is not None and is_writer():
+            found = [(st, s) for st, s in zip(self.stages, states) if s is not None]
+            cost, best = _best([st for st, _ in found], [s for _, s in found])
+            if math.isfinite(cost):
+                np.save(self.run_dir / "best.npy", np.asarray(self.task.full_vector(best)))
         return RunInterrupted(self.stop.signum, self.run_dir, steps)
 
 
@@ -425,9 +433,10 @@ def _run_stage(run: _Run, k: int, states: list, key: jax.Array):
     run.clock.pause()
     if bar is not None:
         bar.close()
-    steps = run.save(k, [*states[:k], state, *states[k + 1 :]], key)
+    states = [*states[:k], state, *states[k + 1 :]]
+    steps = run.save(k, states, key)
     if run.stop:
-        raise run.interrupted(steps)
+        raise run.interrupted(steps, states[: k + 1])
     return state, key
 
 
@@ -516,7 +525,7 @@ def run_experiment(
         if step is not None:
             _cut_rows(run_dir / "metrics.jsonl", step)
     metrics = _Metrics(run_dir / "metrics.jsonl")
-    run = _Run(config, stages, metrics, ckpt, _Clock(elapsed), run_dir, stop)
+    run = _Run(config, stages, metrics, ckpt, _Clock(elapsed), run_dir, stop, task=task)
     try:
         last, states = _search(run, stage, states, key)
     finally:
