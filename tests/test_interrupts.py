@@ -28,7 +28,7 @@ CONFIG = ROOT / "experiments" / "legacy_parking.toml"
 TINY = [
     "memetic.pop_size=16",
     "memetic.local_steps=3",
-    "memetic.max_rounds=12",
+    "memetic.max_rounds=18",
     "checkpoint.every_rounds=3",
     "output.plots=false",
     "output.progress=false",
@@ -98,7 +98,7 @@ def test_sigint_then_sigterm_then_resume_equals_uninterrupted(uninterrupted, tmp
     assert err[0].endswith(f"resume with: wormjax run --resume {out}")
     assert not (out / "summary.json").exists()
     steps = max(int(p.name) for p in (out / "checkpoints").iterdir() if p.name.isdigit())
-    assert 3 <= steps < 12
+    assert 3 <= steps < 15  # how soon the stop is noticed depends on the machine's load
     assert [r["round"] for r in _rows(out)] == list(range(1, steps + 1))  # metrics up to it
     # the best vector so far is not lost with the stop
     best_so_far = np.load(out / "best.npy")
@@ -108,7 +108,8 @@ def test_sigint_then_sigterm_then_resume_equals_uninterrupted(uninterrupted, tmp
     with open(out / "metrics.jsonl", "a") as f:
         f.write(json.dumps({"round": 999}) + "\n" + '{"round": 1000, "trunc')
 
-    with _signal_when(out / "checkpoints" / str(steps + 3), signal.SIGTERM) as stray:
+    periodic = (steps // 3 + 1) * 3  # the resumed run's next periodic checkpoint, before round 18
+    with _signal_when(out / "checkpoints" / str(periodic), signal.SIGTERM) as stray:
         status = main(["run", "--resume", str(out)])
     assert status == 143 and not stray
     err = capsys.readouterr().err.strip().splitlines()
@@ -116,7 +117,7 @@ def test_sigint_then_sigterm_then_resume_equals_uninterrupted(uninterrupted, tmp
 
     assert main(["run", "--resume", str(out)]) == 0
     _assert_same_run(uninterrupted, out)
-    assert [r["round"] for r in _rows(out)] == list(range(1, 13))
+    assert [r["round"] for r in _rows(out)] == list(range(1, 19))
 
 
 def test_failed_start_removes_what_it_made(tmp_path, capsys):
