@@ -38,6 +38,12 @@ TINY = [
 TIMING = {"elapsed_s", "evals_per_s"}
 
 
+def _start_run(out: Path, sets: list[str], **pipes) -> subprocess.Popen:
+    """``wormjax run`` of the legacy config into ``out`` as a subprocess (text pipes ``pipes``)."""
+    command = [sys.executable, "-m", "wormjax", "run", str(CONFIG), "--out", str(out)]
+    return subprocess.Popen([*command, *_sets(sets)], cwd=tempfile.gettempdir(), text=True, **pipes)
+
+
 def _sets(items):
     return [x for item in items for x in ("--set", item)]
 
@@ -156,13 +162,7 @@ def test_signal_during_compile_ends_at_once_and_resume_starts_over(uninterrupted
     """A subprocess: during a compile the signal ends the process at once (status -SIGTERM);
     the folder has no round checkpointed, and --resume runs the whole search from the start."""
     out = tmp_path / "run"
-    proc = subprocess.Popen(
-        [sys.executable, "-m", "wormjax", "run", str(CONFIG), "--out", str(out), *_sets(TINY)],
-        cwd=tempfile.gettempdir(),
-        stdout=subprocess.PIPE,
-        stderr=subprocess.DEVNULL,
-        text=True,
-    )
+    proc = _start_run(out, TINY, stdout=subprocess.PIPE, stderr=subprocess.DEVNULL)
     assert proc.stdout.readline().startswith("run folder:")
     time.sleep(1.0)  # building the task is quick; compiling the round takes seconds
     proc.send_signal(signal.SIGTERM)
@@ -211,13 +211,7 @@ def test_interrupt_of_a_run_over_two_devices_resumes_exactly(tmp_path):
     full, out = tmp_path / "full", tmp_path / "run"
     r = _wormjax("run", CONFIG, "--out", full, *_sets(sets))
     assert r.returncode == 0, r.stderr
-    proc = subprocess.Popen(
-        [sys.executable, "-m", "wormjax", "run", str(CONFIG), "--out", str(out), *_sets(sets)],
-        cwd=tempfile.gettempdir(),
-        stdout=subprocess.DEVNULL,
-        stderr=subprocess.PIPE,
-        text=True,
-    )
+    proc = _start_run(out, sets, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
     deadline = time.time() + 300
     while time.time() < deadline and not (out / "checkpoints" / "3").exists():
         time.sleep(0.01)
