@@ -23,6 +23,8 @@ from wormjax.io import (
 from wormjax.io import bnn as bnn_module
 from wormjax.io import native as native_module
 from wormjax.io.errors import atomic_write_text
+from wormjax.io.mutate import SUITE_BASES, SUITE_SEED
+from wormjax.io.mutate import mutants as mutated_files
 from wormjax.io.tables import write_csv_table
 
 # --- .bnn reader -------------------------------------------------------------------------------
@@ -209,64 +211,11 @@ def test_shipped_networks_still_load_strictly():
 
 # --- fuzz: mutated copies of the shipped networks through the reader and the command line ------
 
-_TOKENS = [
-    "nan", "inf", "-inf", "1e38", "3e38", "1e39", "-1e39", "-1", "0", "1e-46", "abc", "1e12",
-    "2000000000", "10000000", "0x10", "1_0", "\u0663", "1.5", "99999", "-0", "1e308", "3.4e38",
-]  # fmt: skip
-_KEYWORDS = ["size", "cm", "const", "ex", "inh", "gj", "def", "sizee", "#", "EX", "\ufeffsize"]
-_BASES = ["opt_1", "npark", "npark_opt", "noopt", "modelred1", "narm_release_8"]
 
-
-def _mutate(rng, data: bytes) -> bytes:
-    """One random mutation of a file's bytes (of the kinds issue 21's reporter tried)."""
-    lines = data.split(b"\n")
-    kind = rng.randrange(12)
-    i = rng.randrange(len(lines))
-    if kind == 0:  # delete a line
-        del lines[i]
-    elif kind == 1:  # duplicate a line
-        lines.insert(i, lines[i])
-    elif kind == 2:  # truncate anywhere
-        return data[: rng.randrange(len(data) + 1)]
-    elif kind == 3:  # flip a byte
-        b = bytearray(data)
-        b[rng.randrange(len(b))] = rng.randrange(256)
-        return bytes(b)
-    elif kind in (4, 5, 6):  # a number token replaced
-        tokens = lines[i].split(b" ")
-        j = rng.randrange(len(tokens))
-        tokens[j] = rng.choice(_TOKENS).encode()
-        lines[i] = b" ".join(tokens)
-    elif kind == 7:  # a keyword swapped
-        tokens = lines[i].split(b" ")
-        tokens[0] = rng.choice(_KEYWORDS).encode()
-        lines[i] = b" ".join(tokens)
-    elif kind == 8:  # a huge or odd size
-        size = rng.choice(["10000000", "2000000000", "1e12", "0", "-3", "1.5", "100001", "29"])
-        lines = [b"size " + size.encode() if x.startswith(b"size") else x for x in lines]
-    elif kind == 9:  # byte-order mark, CRLF
-        return b"\xef\xbb\xbf" + data.replace(b"\n", b"\r\n")
-    elif kind == 10:  # a very long line
-        lines.insert(i, b"ex 0 1 " + b"7" * rng.choice([10, 100_000]))
-    else:  # every weight set to one value
-        w = rng.choice([b"1e38", b"3e38", b"1e39", b"0", b"1e30"])
-        lines = [
-            b" ".join(x.split(b" ")[:3] + [w]) if x.split(b" ")[0] in (b"ex", b"inh", b"gj") else x
-            for x in lines
-        ]
-    return b"\n".join(lines)
-
-
-def _mutants(n: int, seed: int = 21) -> list[bytes]:
-    rng = __import__("random").Random(seed)
-    bases = [authors_file(f"{b}.bnn").read_bytes() for b in _BASES]
-    out = []
-    for _ in range(n):
-        data = rng.choice(bases)
-        for _ in range(rng.choice([1, 1, 2, 3])):
-            data = _mutate(rng, data)
-        out.append(data)
-    return out
+def _mutants(n: int) -> list[bytes]:
+    """The fuzz's own cases (``benchmarks/bad_input.py`` draws a fresh set without them)."""
+    bases = [authors_file(f"{b}.bnn").read_bytes() for b in SUITE_BASES]
+    return mutated_files(n, bases, SUITE_SEED)
 
 
 def _main(args: list[str]) -> tuple[int, str, str]:
