@@ -11,7 +11,8 @@ path, in a temporary folder. Every file goes through ``bnn info FILE`` and a ran
 ``--park`` of them through ``bnn park FILE --out CSV``, ``--jobs`` commands at a time, each killed
 after ``--timeout`` seconds. For each run: exit status, wall time, non-empty stderr lines, whether
 stdout or stderr holds ``Traceback``, whether an exit-0 run printed a non-finite number (``nan`` /
-``inf`` in its output or its cost, or in the park CSV) and peak memory (``/usr/bin/time -v``'s
+``inf`` in its output or its cost, or in the park CSV beyond the reset row's NaN inputs that
+the authors' format has) and peak memory (``/usr/bin/time -v``'s
 maximum resident set size where that exists, else ``os.wait4``'s ``ru_maxrss``).
 
 Outcomes: ``hang`` (timed out), ``traceback``, ``exit0_non_finite``, ``load`` (exit 0, a finite
@@ -170,6 +171,23 @@ def _wait(proc: subprocess.Popen, timeout: float) -> tuple[int | None, float]:
     return (None if killed else proc.returncode), usage.ru_maxrss / 1024.0
 
 
+def _csv_non_finite(path: Path) -> bool:
+    """Whether a ``bnn park`` CSV holds a cell that is not a finite number, the reset row's forced
+    inputs (``in_*`` columns of row 0) aside: the authors' format has NaN there (no input is
+    computed at reset; ``legacy_parking.loop``'s table)."""
+    lines = path.read_text().splitlines()
+    reset_inputs = {k for k, name in enumerate(lines[0].split(",")) if name.startswith("in_")}
+    for row, line in enumerate(lines[1:]):
+        for k, cell in enumerate(line.split(",")):
+            try:
+                finite = math.isfinite(float(cell))
+            except ValueError:
+                return True
+            if not finite and not (row == 0 and k in reset_inputs):
+                return True
+    return False
+
+
 def run_one(command: str, path: Path, scratch: Path, timeout: float) -> Run:
     """``wormjax bnn COMMAND PATH`` as a subprocess, measured."""
     args = [sys.executable, "-m", "wormjax", "bnn", command, str(path)]
@@ -214,7 +232,7 @@ def run_one(command: str, path: Path, scratch: Path, timeout: float) -> Run:
             non_finite |= not math.isfinite(cost)
         finite_result = math.isfinite(cost)
         if csv.exists():
-            non_finite |= bool(NON_FINITE.search(csv.read_bytes()))
+            non_finite |= _csv_non_finite(csv)
     csv.unlink(missing_ok=True)
     return Run(
         command=command,
