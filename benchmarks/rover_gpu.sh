@@ -4,25 +4,27 @@
 #   source benchmarks/device_setup.sh && bash benchmarks/rover_gpu.sh more    # arm physics, noise, speed, scripted
 # Everything it returns lies under $OUT (at most 8 files).
 set -uo pipefail
-SEED=${SEED:-20261219}   # the test seed (never used for tuning)
+SEED=${SEED:-20261219}   # the seed of the 200 scenes evaluated after training (test split)
+RUN=${RUN:-runs/mjx_parking}   # the run folder (carry it to resume)
+SETS=${SETS:-}           # extra "--set key=value" arguments of a fresh run
 case "${1:-}" in
   train)
-    # A carried runs/mjx_parking (untar a previous call's run.tgz) resumes; max_seconds counts the
+    # A carried $RUN (untar a previous call's run.tgz) resumes; max_seconds counts the
     # run's whole search time, so raise TRAIN_S by what the earlier calls spent.
-    if [ -d runs/mjx_parking/checkpoints ]; then
+    if [ -d "$RUN"/checkpoints ]; then
       # --resume takes the run's own config: its time budget is raised there
-      sed -i "s/^max_seconds = .*/max_seconds = ${TRAIN_S:-600}.0/" runs/mjx_parking/config.toml
-      timeout 420 python3 -u -m wormjax run --resume runs/mjx_parking 2>&1 | grep -v warp | tail -20
+      sed -i "s/^max_seconds = .*/max_seconds = ${TRAIN_S:-600}.0/" "$RUN"/config.toml
+      timeout 420 python3 -u -m wormjax run --resume "$RUN" 2>&1 | grep -v warp | tail -20
     else
-      timeout 420 python3 -u -m wormjax run experiments/mjx_parking.toml --out runs/mjx_parking \
-        --set experiment.max_seconds=${TRAIN_S:-240} --set output.progress=false 2>&1 | grep -v warp | tail -20
+      timeout 420 python3 -u -m wormjax run experiments/mjx_parking.toml --out "$RUN" \
+        --set experiment.max_seconds=${TRAIN_S:-240} --set output.progress=false $SETS 2>&1 | grep -v warp | tail -20
     fi
     # a run the time limit stopped has its checkpoint but no best.npy
-    [ -f runs/mjx_parking/best.npy ] || python3 benchmarks/best_from_checkpoint.py runs/mjx_parking
-    cp runs/mjx_parking/best.npy runs/mjx_parking/metrics.jsonl "$OUT"/
-    cp runs/mjx_parking/summary.json "$OUT"/ 2>/dev/null
-    tar czf "$OUT/run.tgz" runs/mjx_parking
-    timeout 150 python3 -u benchmarks/rover_controller.py --params runs/mjx_parking --scenes 200 \
+    [ -f "$RUN"/best.npy ] || python3 benchmarks/best_from_checkpoint.py "$RUN"
+    cp "$RUN"/best.npy "$RUN"/metrics.jsonl "$OUT"/
+    cp "$RUN"/summary.json "$OUT"/ 2>/dev/null
+    tar czf "$OUT/run.tgz" "$RUN"
+    timeout 150 python3 -u benchmarks/rover_controller.py --params "$RUN" --scenes 200 \
       --seed "$SEED" --simulator mjx --per-scene "$OUT/per_scene_mjx_gpu.jsonl" --out "$OUT/eval.jsonl" \
       2>&1 | grep -v warp | tail -1 | cut -c1-400
     ;;

@@ -184,3 +184,18 @@ def test_balanced_error_does_not_reward_staying_off():
     off = float(balanced_error(jnp.zeros((100, 2)), label))
     on = float(balanced_error(jnp.ones((100, 2)), label))
     assert off == pytest.approx(0.25) and on == pytest.approx(0.75)
+
+
+def test_margin_error_is_zero_only_past_the_command_threshold_with_a_margin():
+    """A trigger just under its command's -40 mV threshold while it must fire costs, as does one
+    just over it while it must stay off; -30 / -50 mV and beyond cost nothing."""
+    from wormjax.tasks.arm.stages import TRIGGER_OFF_MV, TRIGGER_ON_MV, margin_error
+
+    label = jnp.zeros((100, 1)).at[:50, 0].set(1.0)
+    right = jnp.where(label > 0.5, TRIGGER_ON_MV, TRIGGER_OFF_MV)
+    assert float(margin_error(right, label)) == 0.0
+    assert float(margin_error(right + jnp.where(label > 0.5, 5.0, -5.0), label)) == 0.0
+    near_on = jnp.where(label > 0.5, -40.5, -70.0)  # what the level error let through
+    assert float(margin_error(near_on, label)) == pytest.approx(0.5 * 1.05**2)
+    near_off = jnp.where(label > 0.5, -20.0, -39.5)
+    assert float(margin_error(near_off, label)) == pytest.approx(0.5 * 1.05**2)

@@ -16,13 +16,12 @@ phase ends. Only the synapses into the servo, descent-gate, hold and motor neuro
 cosine schedule), conductances kept >= 0 and slopes in range (:func:`feasible`).
 
 **Trigger stage** (:func:`train_trigger_stage`), "activate when the arm reaches the desired
-positions": each upper interneuron's activation level ((v + 70) / 50, clipped to [0, 1]) against
-when its condition holds (:func:`trigger_labels`: ``t_start`` always, ``t_at_a`` / ``t_at_b`` the
-grip within :data:`AT_RADIUS_M` of A / B, ``t_grasped`` the cube held, ``t_lifted`` held and 5 cm
-up), scored by :func:`balanced_error`, in the stacked network's own closed loop (nothing forced:
-the triggers then see the command neurons' real, graded potentials and the motion they cause;
-trained in the forced loop instead, the triggers fired ``t_at_b`` at the lift and the stacked
-network dropped the cube midway, ``docs/mjx_arm.md``). Only the synapses into the triggers train (:func:`trigger_mask`).
+positions": each upper interneuron's potential against when its condition holds
+(:func:`trigger_labels`: ``t_start`` always, ``t_at_a`` / ``t_at_b`` the grip within
+:data:`AT_RADIUS_M` of A / B, ``t_grasped`` the cube held, ``t_lifted`` held and 5 cm up), scored
+by :func:`margin_error` (on the right side of its command's threshold, with a margin), in both the
+forced and the stacked loop (:func:`trigger_stage_loss`). Only the synapses into the triggers train
+(:func:`trigger_mask`).
 """
 
 from __future__ import annotations
@@ -72,6 +71,11 @@ __all__ = [
     "trigger_loss",
     "train_trigger_stage",
     "balanced_error",
+    "balanced_mean",
+    "margin_error",
+    "trigger_stage_loss",
+    "TRIGGER_ON_MV",
+    "TRIGGER_OFF_MV",
     "AT_RADIUS_M",
     "SIGMA_RANGE_PER_MV",
     "feasible",
@@ -307,12 +311,11 @@ def trigger_labels(s) -> jax.Array:
     return jnp.stack([jnp.ones_like(at_a), at_a, s.held, lifted, at_b]).astype(jnp.float32)
 
 
-def balanced_error(level: jax.Array, label: jax.Array) -> jax.Array:
-    """Squared error of activation levels (ticks, neurons) in [0, 1] against 0/1 labels, averaged
-    separately over each neuron's active and inactive ticks (then over both and the neurons), so a
-    neuron that is rarely meant to be active cannot score well by staying off."""
+def balanced_mean(err: jax.Array, label: jax.Array) -> jax.Array:
+    """Per-tick errors (ticks, neurons) averaged separately over each neuron's active and inactive
+    ticks of the 0/1 ``label`` (then over both and the neurons), so a neuron that is rarely meant
+    to be active cannot score well by staying off."""
     on = label > 0.5
-    err = (level - label) ** 2
 
     def part(mask):
         n = jnp.sum(mask, axis=0)
@@ -323,11 +326,35 @@ def balanced_error(level: jax.Array, label: jax.Array) -> jax.Array:
     return jnp.mean((e_on + e_off) / jnp.maximum(has_on.astype(err.dtype) + has_off, 1.0))
 
 
+def balanced_error(level: jax.Array, label: jax.Array) -> jax.Array:
+    """Squared error of activation levels (ticks, neurons) in [0, 1] against 0/1 labels,
+    :func:`balanced_mean`."""
+    return balanced_mean((level - label) ** 2, label)
+
+
+TRIGGER_ON_MV = -30.0
+"""Potential an active trigger must reach, mV: 10 mV above the -40 mV threshold of the synapse
+that starts its command neuron (:func:`wormjax.design.latched_sequence`, the operators' default)."""
+TRIGGER_OFF_MV = -50.0
+"""Potential an inactive trigger must stay below, mV (10 mV under that threshold)."""
+
+
+def margin_error(v_mv: jax.Array, label: jax.Array) -> jax.Array:
+    """How far the triggers' potentials (ticks, neurons) are on the wrong side of
+    :data:`TRIGGER_ON_MV` (label 1) or :data:`TRIGGER_OFF_MV` (label 0), squared in units of 10
+    mV, :func:`balanced_mean`. A level error ((v + 70) / 50 against the label) let a trigger sit
+    at -40.5 mV, just under its command's threshold, at a small cost and no command ever started
+    (``docs/mjx_arm.md``); this one is zero only on the right side of the threshold, with a
+    margin."""
+    short = jnp.where(label > 0.5, TRIGGER_ON_MV - v_mv, v_mv - TRIGGER_OFF_MV)
+    return balanced_mean((jnp.maximum(short, 0.0) / 10.0) ** 2, label)
+
+
 def trigger_loss(
     controller: CircuitController, env: E.ArmEnv, params: CircuitParams, scene: ArmScene
 ) -> jax.Array:
-    """The trigger stage's loss of one scene (module docstring) with ``controller`` (the stacked
-    network, or its :func:`forced_controller`) driving the surrogate."""
+    """:func:`margin_error` of the triggers in one scene with ``controller`` (the stacked network,
+    or its :func:`forced_controller`) driving the surrogate."""
     idx = jnp.asarray([controller.structure.names.index(t) for t in TRIGGERS])
     sim = Simulator(reset=None, step=functools.partial(surrogate_step, env))
     out = rollout(
@@ -338,7 +365,26 @@ def trigger_loss(
         record=lambda s, v, obs, action: (v[idx], trigger_labels(s)),
     )
     v, labels = out.record
-    return balanced_error(jnp.clip((v + 70.0) / 50.0, 0.0, 1.0), labels)
+    return margin_error(v, labels)
+
+
+def trigger_stage_loss(
+    controller: CircuitController,
+    forced: CircuitController,
+    env: E.ArmEnv,
+    params: CircuitParams,
+    scene: ArmScene,
+) -> jax.Array:
+    """The trigger stage's loss of one scene: the mean of :func:`trigger_loss` in the forced loop
+    (``forced``: the scripted phases drive the arm through every condition, so every trigger has
+    ticks when it must fire) and in the stacked network's own loop (``controller``: the inputs the
+    triggers see when they drive the commands themselves). Either alone fails: trained in the
+    stacked loop only, a trigger whose condition the arm never reaches scores perfectly by staying
+    off; in the forced loop only, ``t_at_b`` fired at the lift in the stacked network
+    (``docs/mjx_arm.md``)."""
+    return 0.5 * (
+        trigger_loss(forced, env, params, scene) + trigger_loss(controller, env, params, scene)
+    )
 
 
 def train_trigger_stage(
@@ -354,10 +400,10 @@ def train_trigger_stage(
     progress: Callable[[int, float], None] | None = None,
 ) -> tuple[CircuitParams, list[float]]:
     """Train the upper interneurons (module docstring) on top of ``params`` (the motor stage's
-    result) in the stacked network's closed loop: the trained parameters and the loss of every
-    step."""
+    result) on :func:`trigger_stage_loss`: the trained parameters and the loss of every step."""
+    forced = forced_controller(controller, env.config)
     return _train(
-        lambda p, scene: trigger_loss(controller, env, p, scene),
+        lambda p, scene: trigger_stage_loss(controller, forced, env, p, scene),
         params,
         trigger_mask(controller),
         draw,

@@ -13,8 +13,8 @@ stage's result through ``task.init_params``, or the design's operator defaults):
   descent-gate, hold and motor neurons (``w``, ``mu``, ``sigma``). For ``optimizer.name =
   "gradient"`` (back-propagation through the closed loop).
 * ``"triggers"``: the sensory-to-upper-interneuron circuit, "activate when the arm reaches the
-  desired positions": the stacked network's own closed loop on the surrogate,
-  :func:`~wormjax.tasks.arm.stages.trigger_loss`; the synapses into the triggers. Gradient too.
+  desired positions": the forced and the stacked loop on the surrogate,
+  :func:`~wormjax.tasks.arm.stages.trigger_stage_loss`; the synapses into the triggers. Gradient too.
 * ``"kinematic"`` and ``"mjx"``: the stacked network, nothing forced, fine-tuned by the memetic
   search (Algorithm 2) on every synaptic weight (``w``; thresholds and slopes stay the supervised
   stages'), on the surrogate (a CPU's stage) or in MJX: the episode's trajectory cost
@@ -61,8 +61,8 @@ from wormjax.tasks.arm.stages import (
     forced_controller,
     motor_loss,
     motor_mask,
-    trigger_loss,
     trigger_mask,
+    trigger_stage_loss,
 )
 from wormjax.tasks.arm.surrogate import surrogate_metrics, surrogate_reset, surrogate_step
 from wormjax.tasks.base import EvalOptions, finite_cost
@@ -235,9 +235,9 @@ class MjxArmTask:
         if self.stage == "motor":
             per = jax.vmap(lambda s: motor_loss(self._forced, self.env, params, s))(self.scenes)
         elif self.stage == "triggers":
-            per = jax.vmap(lambda s: trigger_loss(self.controller, self.env, params, s))(
-                self.scenes
-            )
+            per = jax.vmap(
+                lambda s: trigger_stage_loss(self.controller, self._forced, self.env, params, s)
+            )(self.scenes)
         elif self.stage == "kinematic":
 
             def one(scene):
