@@ -26,7 +26,6 @@ from wormjax.controllers.base import circuit_policy
 from wormjax.rollout import Simulator, rollout
 from wormjax.tasks.arm import env as E
 from wormjax.tasks.arm.controller import make_arm_controller
-from wormjax.tasks.arm.episodes import run_episodes
 from wormjax.tasks.arm.kinematics import TIMELINE, grip_fk
 from wormjax.tasks.arm.scenes import TRAIN_RANGES, draw_scenes, scene_key
 from wormjax.tasks.arm.stages import (
@@ -40,7 +39,7 @@ from wormjax.tasks.arm.stages import (
     trigger_mask,
 )
 from wormjax.tasks.arm.surrogate import surrogate_metrics, surrogate_reset, surrogate_step
-from wormjax.tasks.arm.task import command_order_ok
+from wormjax.tasks.arm.task import MjxArmTask, command_order_ok
 from wormjax.tasks.evaluation import run_record
 
 OUT = Path(__file__).resolve().parents[1] / "experiments" / "results" / "arm_joint"
@@ -77,30 +76,17 @@ def _figures(env, forced, params, scenes) -> dict:
     }
 
 
-def _stacked(env, ctl, params, scenes, simulator: str) -> dict:
-    """The whole network, nothing forced, on the surrogate or a simulator."""
-    if simulator == "surrogate":
-        sim = Simulator(reset=None, step=functools.partial(surrogate_step, env))
-
-        def one(scene):
-            out = rollout(
-                sim,
-                circuit_policy(ctl, params),
-                surrogate_reset(env, scene),
-                E.episode_ticks(env),
-                record=lambda s, c, o, a: c,
-            )
-            return surrogate_metrics(env, out.state), out.record
-
-        m, v = jax.jit(jax.vmap(one))(scenes)
-        m, v = {k: np.asarray(x) for k, x in m.items()}, np.asarray(v)
-    else:
-        m, rec = run_episodes(env, circuit_policy(ctl, params), scenes, simulator, record=True)
-        v = rec["policy"]
-    order = np.array([command_order_ok(ctl, v[i]) for i in range(v.shape[0])])
+def _stacked(ctl, params, scenes, simulator: str) -> dict:
+    """The whole network, nothing forced, on the surrogate or a simulator
+    (:meth:`~wormjax.tasks.arm.task.MjxArmTask.episodes`)."""
+    task = MjxArmTask.build(
+        "kinematic", scenes=1, base=np.asarray(ravel_trainable(params, ctl.mask))
+    )
+    m, rec = task.episodes(task.initial_vector(), scenes, simulator, record=True)
+    order = np.array([command_order_ok(task.controller, v) for v in rec["v_mv"]])
     return {
         "simulator": simulator,
-        "scenes": int(v.shape[0]),
+        "scenes": int(order.shape[0]),
         "success_rate": float(np.mean(m["success"])),
         "command_order_ok_rate": float(np.mean(order)),
         "mean_place_error_m": float(np.mean(m["place_error_m"])),
@@ -157,9 +143,9 @@ def main(argv=None) -> dict:
     print(f"trigger stage: loss {trigger_before:.4f} -> {trigger_after:.4f}", flush=True)
     dev_c = draw_scenes(scene_key(args.seed + 2000, "train"), args.c_scenes, TRAIN_RANGES)
     stacked = {
-        "untrained_surrogate": _stacked(env, ctl, ctl.params, held_out, "surrogate"),
-        "surrogate": _stacked(env, ctl, params, held_out, "surrogate"),
-        "mujoco": _stacked(env, ctl, params, dev_c, "mujoco"),
+        "untrained_surrogate": _stacked(ctl, ctl.params, held_out, "surrogate"),
+        "surrogate": _stacked(ctl, params, held_out, "surrogate"),
+        "mujoco": _stacked(ctl, params, dev_c, "mujoco"),
     }
     print("stacked", stacked, flush=True)
     Path(args.save).parent.mkdir(parents=True, exist_ok=True)

@@ -180,8 +180,9 @@ def test_the_trigger_stage_lowers_its_loss_and_trains_only_the_triggers():
 
 
 def test_the_surrogate_grasps_only_when_closing_on_the_cube():
-    """Closing with the grip at the cube's centre holds it; closing 2 cm beside it does not, and
-    fingers already closed do not pick it up when they come to it."""
+    """Closing with the grip at the cube's centre holds it; closing 2 cm beside it (or 9 mm across
+    the fingers' axis) does not, and fingers already closed do not pick it up when they come to
+    it."""
     from wormjax.tasks.arm.kinematics import OPEN_M
 
     env = _env()
@@ -200,3 +201,10 @@ def test_the_surrogate_grasps_only_when_closing_on_the_cube():
     assert close_at([0.0, 0.0, 0.0], OPEN_M)
     assert not close_at([0.02, 0.0, 0.0], OPEN_M)
     assert not close_at([0.0, 0.0, 0.0], 0.0)
+    # the measured region (GRASP_ALONG_M, GRASP_ACROSS_M): 9 mm off along the cube's folded x axis
+    # grasps, 9 mm off across it does not
+    yaw = float(E.fold_yaw(scene.yaw))
+    along = np.array([np.cos(yaw), np.sin(yaw), 0.0])
+    across = np.array([-np.sin(yaw), np.cos(yaw), 0.0])
+    assert close_at(0.009 * along, OPEN_M)
+    assert not close_at(0.009 * across, OPEN_M)

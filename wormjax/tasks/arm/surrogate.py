@@ -5,8 +5,9 @@ The joints are their integrated targets (perfect position tracking; the MJX arm'
 actuators lag them by tens of milliseconds), the grip point their forward kinematics
 (:func:`~wormjax.tasks.arm.kinematics.grip_fk`). The cube stays where it is until the gripper
 closes on it (the finger travel passing below :data:`GRASP_OPENING_M` with the grip point within
-:data:`GRASP_RADIUS_M` horizontally and :data:`GRASP_HEIGHT_M` vertically of the cube's centre:
-fingers already closed do not pick it up), then moves with the grip point, and drops onto the
+:data:`GRASP_ALONG_M` / :data:`GRASP_ACROSS_M` of the cube's centre along / across the cube's axis
+the fingers close on, and :data:`GRASP_HEIGHT_M` vertically: fingers already closed do not pick it
+up), then moves with the grip point, and drops onto the
 table below the grip point when the gripper opens; its yaw stays the scene's. Observations are the
 environment's (:func:`~wormjax.tasks.arm.env.sensed`: the same bias and noise), so a controller
 sees the same inputs in both; cost and success are the environment's functions.
@@ -26,7 +27,8 @@ from wormjax.tasks.arm.scenes import CUBE_HALF_M, ArmScene
 
 __all__ = [
     "GRASP_OPENING_M",
-    "GRASP_RADIUS_M",
+    "GRASP_ALONG_M",
+    "GRASP_ACROSS_M",
     "GRASP_HEIGHT_M",
     "SurrogateState",
     "surrogate_reset",
@@ -36,11 +38,17 @@ __all__ = [
 
 GRASP_OPENING_M = 0.016
 """Finger travel below which the fingers hold a 3 cm cube (the pads touch it at 0.015), m."""
-GRASP_RADIUS_M = 0.008
-"""Largest horizontal distance of the grip point from the cube's centre at which closing grasps
-it, m. The pads must close on the cube's faces: on the C engine a grip 2-3 cm off closes beside
-the cube (with a 2 cm radius here, a controller fine-tuned on the surrogate learned to grasp from
-2 cm off, which fails in the physics; ``docs/mjx_arm.md``)."""
+GRASP_ALONG_M = 0.012
+"""Largest distance of the grip point from the cube's centre along the cube's x axis (its yaw
+folded to +-45 degrees, the axis the aligned fingers close along) at which closing grasps it, m.
+Measured on MuJoCo's C engine: the scripted pick-and-place aimed 12 mm off along it placed 8 of 8
+scenes, 15 mm off 7 of 8, 20 mm off 3 of 8 (``benchmarks/arm_grasp_tolerance.py``,
+``experiments/results/mjx_arm/grasp_tolerance.jsonl``)."""
+GRASP_ACROSS_M = 0.005
+"""The same across that axis, m: aimed 5 mm off across it the scripted pick-and-place placed 8 of 8,
+8 mm off 4 of 8, 12 mm off 2 of 8 (the same record). The earlier round 8 mm radius let a grip
+that fails on the C engine half the time count as a grasp, and a 2 cm one taught the fine-tuning
+to grasp from 2 cm off (``docs/mjx_arm.md``)."""
 GRASP_HEIGHT_M = 0.01
 """Largest vertical distance of the grip point from the cube's centre at which closing grasps it,
 m."""
@@ -103,7 +111,14 @@ def surrogate_step(env: E.ArmEnv, s: SurrogateState, action: jax.Array) -> Surro
     closed = target[7] < GRASP_OPENING_M
     closing = closed & (before >= GRASP_OPENING_M)  # the fingers pass the cube's width now
     off = grip - s.obj
-    near = (jnp.linalg.norm(off[:2]) < GRASP_RADIUS_M) & (jnp.abs(off[2]) < GRASP_HEIGHT_M)
+    yaw = E.fold_yaw(s.scene.yaw)
+    along = jnp.cos(yaw) * off[0] + jnp.sin(yaw) * off[1]
+    across = -jnp.sin(yaw) * off[0] + jnp.cos(yaw) * off[1]
+    near = (
+        (jnp.abs(along) < GRASP_ALONG_M)
+        & (jnp.abs(across) < GRASP_ACROSS_M)
+        & (jnp.abs(off[2]) < GRASP_HEIGHT_M)
+    )
     held = jnp.where(s.held, closed, closing & near)
     dropped = s.held & ~held
     obj = jnp.where(held, grip, s.obj)
