@@ -1,7 +1,8 @@
 """How far off the cube the arm's gripper may close and still pick it up, on MuJoCo's C engine: the
 scripted pick-and-place (:mod:`wormjax.tasks.arm.scripted`) aimed at a point ``d`` from the cube's
 centre, along the fingers' closing axis and across it (the cube's frame: the scripted wrist roll
-turns the fingers to the cube's yaw), on training-distribution scenes of ``--seed``. A placement
+turns the fingers to the cube's yaw), on training-distribution scenes of ``--seed`` sensed exactly
+(no bias or noise on the camera's readings, so the offset is the grip's from the true centre). A placement
 counts (the environment's ``success``). This measures the tolerance the kinematic surrogate's grasp
 region (:data:`wormjax.tasks.arm.surrogate.GRASP_ALONG_M`, ``GRASP_ACROSS_M``) stands for. Appends one JSON line to
 ``--out``.
@@ -12,6 +13,7 @@ region (:data:`wormjax.tasks.arm.surrogate.GRASP_ALONG_M`, ``GRASP_ACROSS_M``) s
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import sys
 import time
 from pathlib import Path
@@ -54,8 +56,11 @@ def main(argv=None) -> dict:
     p.add_argument("--axes", nargs="+", choices=tuple(AXES), default=["along", "across"])
     p.add_argument("--out", default=str(OUT / "grasp_tolerance.jsonl"))
     args = p.parse_args(argv)
-    env = E.make_env(ranges=TRAIN_RANGES)
-    scenes = draw_scenes(scene_key(args.seed, "train"), args.scenes, TRAIN_RANGES)
+    exact = dataclasses.replace(
+        TRAIN_RANGES, position_bias_m=0.0, position_noise_m=0.0, yaw_bias_rad=0.0, yaw_noise_rad=0.0
+    )
+    env = E.make_env(ranges=exact)
+    scenes = draw_scenes(scene_key(args.seed, "train"), args.scenes, exact)
     t0 = time.perf_counter()
     table = {}
     for axis in args.axes:
@@ -69,6 +74,7 @@ def main(argv=None) -> dict:
         "benchmark": "arm_grasp_tolerance",
         "simulator": "mujoco",
         "scenes": args.scenes,
+        "sensing": "exact (no bias, no noise)",
         "scene_key": f"scene_key({args.seed}, 'train')",
         "success_rate_by_offset_mm": table,
         "seconds": round(time.perf_counter() - t0, 1),

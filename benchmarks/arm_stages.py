@@ -11,7 +11,6 @@ line (with device, versions, seed) to ``--out``.
 from __future__ import annotations
 
 import argparse
-import functools
 import sys
 import time
 from pathlib import Path
@@ -23,7 +22,6 @@ from records import append_record, positive_int
 
 from wormjax.circuit.compiled import count_trainable, ravel_trainable
 from wormjax.controllers.base import circuit_policy
-from wormjax.rollout import Simulator, rollout
 from wormjax.tasks.arm import env as E
 from wormjax.tasks.arm.controller import make_arm_controller
 from wormjax.tasks.arm.kinematics import TIMELINE, grip_fk
@@ -38,7 +36,7 @@ from wormjax.tasks.arm.stages import (
     trigger_loss,
     trigger_mask,
 )
-from wormjax.tasks.arm.surrogate import surrogate_metrics, surrogate_reset, surrogate_step
+from wormjax.tasks.arm.surrogate import surrogate_episode, surrogate_metrics
 from wormjax.tasks.arm.task import MjxArmTask, command_order_ok
 from wormjax.tasks.evaluation import run_record
 
@@ -46,17 +44,11 @@ OUT = Path(__file__).resolve().parents[1] / "experiments" / "results" / "arm_joi
 
 
 def _figures(env, forced, params, scenes) -> dict:
-    sim = Simulator(reset=None, step=functools.partial(surrogate_step, env))
     ends = [round(t / env.config.ctrl_dt_s) for _, t, _, _ in TIMELINE]
 
     def one(scene):
-        out = rollout(
-            sim,
-            circuit_policy(forced, params),
-            surrogate_reset(env, scene),
-            E.episode_ticks(env),
-            record=lambda s, c, o, a: s.grip,
-        )
+        record = lambda s, c, o, a: s.grip  # noqa: E731
+        out = surrogate_episode(env, circuit_policy(forced, params), scene, record=record)
         goals = jax.vmap(lambda g: grip_fk(g[:7]))(phase_goals(env, scene))
         loss = motor_loss(forced, env, params, scene)
         return surrogate_metrics(env, out.state), out.record, goals, loss

@@ -14,7 +14,6 @@ import pytest
 
 from wormjax.circuit.circuit import Role, SynapseType
 from wormjax.controllers.base import controller_init, controller_step
-from wormjax.rollout import Simulator, rollout
 from wormjax.tasks.arm import env as E
 from wormjax.tasks.arm.controller import (
     MOTORS,
@@ -28,7 +27,12 @@ from wormjax.tasks.arm.controller import (
 from wormjax.tasks.arm.kinematics import grip_fk, grip_ik
 from wormjax.tasks.arm.scenes import TEST_RANGES, TRAIN_RANGES, draw_scenes, scene_key
 from wormjax.tasks.arm.scripted import scripted_policy
-from wormjax.tasks.arm.surrogate import surrogate_metrics, surrogate_reset, surrogate_step
+from wormjax.tasks.arm.surrogate import (
+    surrogate_episode,
+    surrogate_metrics,
+    surrogate_reset,
+    surrogate_step,
+)
 
 
 @functools.lru_cache(maxsize=1)
@@ -102,12 +106,10 @@ def test_controller_reads_the_observations_by_name():
 
 def test_the_scripted_manoeuvre_places_the_cube_in_the_surrogate():
     env = _env()
-    sim = Simulator(reset=None, step=functools.partial(surrogate_step, env))
     scenes = draw_scenes(scene_key(4, "test"), 16, TEST_RANGES)
 
     def one(scene):
-        out = rollout(sim, scripted_policy(), surrogate_reset(env, scene), E.episode_ticks(env))
-        return surrogate_metrics(env, out.state)
+        return surrogate_metrics(env, surrogate_episode(env, scripted_policy(), scene).state)
 
     m = jax.jit(jax.vmap(one))(scenes)
     assert np.asarray(m["success"]).all()
@@ -180,7 +182,7 @@ def test_the_trigger_stage_lowers_its_loss_and_trains_only_the_triggers():
 
 
 def test_the_surrogate_grasps_only_when_closing_on_the_cube():
-    """Closing with the grip at the cube's centre holds it; closing 2 cm beside it (or 9 mm across
+    """Closing with the grip at the cube's centre holds it; closing 2 cm beside it (or 12 mm across
     the fingers' axis) does not, and fingers already closed do not pick it up when they come to
     it."""
     from wormjax.tasks.arm.kinematics import OPEN_M
@@ -201,10 +203,10 @@ def test_the_surrogate_grasps_only_when_closing_on_the_cube():
     assert close_at([0.0, 0.0, 0.0], OPEN_M)
     assert not close_at([0.02, 0.0, 0.0], OPEN_M)
     assert not close_at([0.0, 0.0, 0.0], 0.0)
-    # the measured region (GRASP_ALONG_M, GRASP_ACROSS_M): 9 mm off along the cube's folded x axis
-    # grasps, 9 mm off across it does not
+    # the measured region (GRASP_ALONG_M, GRASP_ACROSS_M): 12 mm off along the cube's folded x axis
+    # grasps, 12 mm off across it does not
     yaw = float(E.fold_yaw(scene.yaw))
     along = np.array([np.cos(yaw), np.sin(yaw), 0.0])
     across = np.array([-np.sin(yaw), np.cos(yaw), 0.0])
-    assert close_at(0.009 * along, OPEN_M)
-    assert not close_at(0.009 * across, OPEN_M)
+    assert close_at(0.012 * along, OPEN_M)
+    assert not close_at(0.012 * across, OPEN_M)

@@ -27,7 +27,6 @@ forced and the stacked loop (:func:`trigger_stage_loss`). Only the synapses into
 from __future__ import annotations
 
 import dataclasses
-import functools
 from collections.abc import Callable
 
 import jax
@@ -43,7 +42,6 @@ from wormjax.circuit.compiled import (
     unravel_trainable,
 )
 from wormjax.controllers.base import CircuitController, build_controller, circuit_policy
-from wormjax.rollout import Simulator, rollout
 from wormjax.tasks.arm import env as E
 from wormjax.tasks.arm.controller import (
     HOLD_JOINTS,
@@ -56,7 +54,7 @@ from wormjax.tasks.arm.controller import (
 )
 from wormjax.tasks.arm.kinematics import TIMELINE, grip_ik, phase_at
 from wormjax.tasks.arm.scenes import ArmScene
-from wormjax.tasks.arm.surrogate import surrogate_reset, surrogate_step
+from wormjax.tasks.arm.surrogate import surrogate_episode
 
 __all__ = [
     "PHASE_PRIMITIVE",
@@ -206,12 +204,10 @@ def motor_loss(
         err = jnp.sum(weight * (s.target - goals[k]) ** 2)
         return jnp.where(scored, err, 0.0)
 
-    sim = Simulator(reset=None, step=functools.partial(surrogate_step, env))
     ticks = int(round(TIMELINE[-1][1] / dt))
-    out = rollout(
-        sim, circuit_policy(forced, feasible(params)), surrogate_reset(env, scene), ticks,
-        score=score,
-    )  # fmt: skip
+    out = surrogate_episode(
+        env, circuit_policy(forced, feasible(params)), scene, ticks, score=score
+    )
     return out.score / (len(TIMELINE) * round(SCORED_S / dt))
 
 
@@ -356,12 +352,10 @@ def trigger_loss(
     """:func:`margin_error` of the triggers in one scene with ``controller`` (the stacked network,
     or its :func:`forced_controller`) driving the surrogate."""
     idx = jnp.asarray([controller.structure.names.index(t) for t in TRIGGERS])
-    sim = Simulator(reset=None, step=functools.partial(surrogate_step, env))
-    out = rollout(
-        sim,
+    out = surrogate_episode(
+        env,
         circuit_policy(controller, feasible(params)),
-        surrogate_reset(env, scene),
-        E.episode_ticks(env),
+        scene,
         record=lambda s, v, obs, action: (v[idx], trigger_labels(s)),
     )
     v, labels = out.record

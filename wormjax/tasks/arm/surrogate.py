@@ -16,11 +16,13 @@ sees the same inputs in both; cost and success are the environment's functions.
 from __future__ import annotations
 
 import dataclasses
+import functools
 from dataclasses import dataclass
 
 import jax
 import jax.numpy as jnp
 
+from wormjax.rollout import Policy, Rollout, Simulator, rollout
 from wormjax.tasks.arm import env as E
 from wormjax.tasks.arm.kinematics import OPEN_M, grip_fk, place_metrics, trajectory_cost_term
 from wormjax.tasks.arm.scenes import CUBE_HALF_M, ArmScene
@@ -34,21 +36,21 @@ __all__ = [
     "surrogate_reset",
     "surrogate_step",
     "surrogate_metrics",
+    "surrogate_episode",
 ]
 
 GRASP_OPENING_M = 0.016
 """Finger travel below which the fingers hold a 3 cm cube (the pads touch it at 0.015), m."""
-GRASP_ALONG_M = 0.012
+GRASP_ALONG_M = 0.015
 """Largest distance of the grip point from the cube's centre along the cube's x axis (its yaw
 folded to +-45 degrees, the axis the aligned fingers close along) at which closing grasps it, m.
-Measured on MuJoCo's C engine: the scripted pick-and-place aimed 12 mm off along it placed 8 of 8
-scenes, 15 mm off 7 of 8, 20 mm off 3 of 8 (``benchmarks/arm_grasp_tolerance.py``,
+Measured on MuJoCo's C engine: the scripted pick-and-place, sensing exactly, aimed 15 mm off along
+it placed 8 of 8 scenes, 20 mm off 0 of 8 (``benchmarks/arm_grasp_tolerance.py``, the second line of
 ``experiments/results/mjx_arm/grasp_tolerance.jsonl``)."""
-GRASP_ACROSS_M = 0.005
-"""The same across that axis, m: aimed 5 mm off across it the scripted pick-and-place placed 8 of 8,
-8 mm off 4 of 8, 12 mm off 2 of 8 (the same record). The earlier round 8 mm radius let a grip
-that fails on the C engine half the time count as a grasp, and a 2 cm one taught the fine-tuning
-to grasp from 2 cm off (``docs/mjx_arm.md``)."""
+GRASP_ACROSS_M = 0.008
+"""The same across that axis, m: aimed 8 mm off across it the scripted pick-and-place placed 8 of 8,
+10 mm off 2 of 8, 12 mm off 0 of 8 (the same record). A 2 cm radius taught the fine-tuning to grasp
+from 2 cm off, which fails on the C engine (``docs/mjx_arm.md``)."""
 GRASP_HEIGHT_M = 0.01
 """Largest vertical distance of the grip point from the cube's centre at which closing grasps it,
 m."""
@@ -133,3 +135,14 @@ def surrogate_step(env: E.ArmEnv, s: SurrogateState, action: jax.Array) -> Surro
 def surrogate_metrics(env: E.ArmEnv, s: SurrogateState) -> dict[str, jax.Array]:
     """As :func:`wormjax.tasks.arm.env.episode_metrics`."""
     return place_metrics(env.config, s.obj, s.scene.place_b, s.held, s.cost)
+
+
+def surrogate_episode(
+    env: E.ArmEnv, policy: Policy, scene: ArmScene, ticks: int | None = None, **kwargs
+) -> Rollout:
+    """``policy`` driving the surrogate from the start of ``scene`` for ``ticks`` ticks (default
+    the episode, :func:`~wormjax.tasks.arm.env.episode_ticks`); ``kwargs`` (``score``,
+    ``record``) go to :func:`wormjax.rollout.rollout`."""
+    sim = Simulator(reset=None, step=functools.partial(surrogate_step, env))
+    ticks = E.episode_ticks(env) if ticks is None else ticks
+    return rollout(sim, policy, surrogate_reset(env, scene), ticks, **kwargs)

@@ -64,7 +64,7 @@ from wormjax.tasks.arm.stages import (
     trigger_mask,
     trigger_stage_loss,
 )
-from wormjax.tasks.arm.surrogate import surrogate_metrics, surrogate_reset, surrogate_step
+from wormjax.tasks.arm.surrogate import surrogate_episode, surrogate_metrics
 from wormjax.tasks.base import EvalOptions, finite_cost
 
 __all__ = [
@@ -210,13 +210,8 @@ class MjxArmTask:
         return metrics["cost"] + PLACE_WEIGHT * metrics["place_error_m"] ** 2
 
     def _surrogate_episode(self, params: CircuitParams, scene: ArmScene, record=None):
-        sim = Simulator(reset=None, step=functools.partial(surrogate_step, self.env))
-        return rollout(
-            sim,
-            circuit_policy(self.controller, params),
-            surrogate_reset(self.env, scene),
-            E.episode_ticks(self.env),
-            record=record,
+        return surrogate_episode(
+            self.env, circuit_policy(self.controller, params), scene, record=record
         )
 
     def _mjx_episode(self, params: CircuitParams, scene: ArmScene):
