@@ -197,3 +197,22 @@ def test_per_neuron_sigmoid_is_bit_identical_when_mu_and_sigma_are_shared():
 def test_solver_rejects_an_unknown_sigmoid():
     with pytest.raises(ValueError, match="sigmoid"):
         Solver(sigmoid="per_axon")
+
+
+def test_sigmoid_conductance_gradient_is_finite_where_exp_overflows():
+    """A slope of 2 /mV 60 mV under the threshold makes exp(-x) overflow float32: the value is the
+    formula's (0), and the derivative g (1 - g) is 0, not inf / inf = NaN (which poisoned whole
+    back-propagated arm episodes)."""
+    from wormjax.dynamics.ltc import sigmoid_conductance
+
+    v = jnp.array([-70.0, -45.0, -40.0, 10.0], jnp.float32)
+    mu, sigma = jnp.float32(-10.0), jnp.float32(2.0)
+    g = sigmoid_conductance(v, mu, sigma)
+    np.testing.assert_array_equal(
+        np.asarray(g), np.asarray(1.0 / (1.0 + jnp.exp(-sigma * (v - mu))))
+    )
+    grad = jax.grad(lambda v: jnp.sum(sigmoid_conductance(v, mu, sigma)))(v)
+    assert np.all(np.isfinite(np.asarray(grad)))
+    assert float(grad[0]) == 0.0
+    expected = sigma * g * (1.0 - g)
+    np.testing.assert_allclose(np.asarray(grad), np.asarray(expected), rtol=1e-6)

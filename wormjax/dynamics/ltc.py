@@ -146,11 +146,27 @@ def _ell_slots(incoming: tuple[tuple[int, ...], ...], n_edges: int) -> tuple[tup
     )
 
 
+@jax.custom_jvp
+def _logistic(x: jax.Array) -> jax.Array:
+    return 1.0 / (1.0 + jnp.exp(-x))
+
+
+@_logistic.defjvp
+def _logistic_jvp(primals, tangents):
+    # d/dx = g (1 - g): finite everywhere, where the formula's own derivative exp(-x) / (1 +
+    # exp(-x))^2 is inf / inf = NaN once exp(-x) overflows float32 (x < -88, e.g. a slope of 2 /mV
+    # 45 mV under the threshold), and a NaN gradient then poisons a whole back-propagated episode
+    (x,), (dx,) = primals, tangents
+    g = _logistic(x)
+    return g, g * (1.0 - g) * dx
+
+
 def sigmoid_conductance(
     v_pre_mv: jax.Array, mu_mv: jax.Array, sigma_per_mv: jax.Array
 ) -> jax.Array:
-    """Synaptic activation g = 1 / (1 + exp(-sigma (V_pre - mu))), in [0, 1]."""
-    return 1.0 / (1.0 + jnp.exp(-sigma_per_mv * (v_pre_mv - mu_mv)))
+    """Synaptic activation g = 1 / (1 + exp(-sigma (V_pre - mu))), in [0, 1]. Its values are that
+    formula's, bit for bit; its derivative is g (1 - g), finite where ``exp`` overflows."""
+    return _logistic(sigma_per_mv * (v_pre_mv - mu_mv))
 
 
 @functools.lru_cache(maxsize=256)

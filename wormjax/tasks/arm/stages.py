@@ -10,15 +10,15 @@ command neuron is active": the command neurons are forced (pulse inputs) by the 
 (:mod:`wormjax.tasks.arm.surrogate`), and the loss is the squared error of the joint angles and the
 gripper target to the phase's goal (:func:`phase_goals`: the offline closed-form inverse kinematics
 of the phase's end waypoint, the wrist roll turned to the cube's yaw, the shoulder and wrist yaw
-0), averaged over the last :data:`SCORED_S` of every phase: the arm must have arrived when the
-phase ends. Only the synapses into the servo, descent-gate, hold and motor neurons train
+0) plus :data:`GRIP_WEIGHT_PER_M2` x the grip point's squared distance from the goal's, averaged
+over the last :data:`SCORED_S` of every phase: the arm must have arrived when the phase ends. Only the synapses into the servo, descent-gate, hold and motor neurons train
 (:func:`motor_mask`); the gradient flows through the whole closed loop (BPTT, optax Adam with a
 cosine schedule), conductances kept >= 0 and slopes in range (:func:`feasible`).
 
 **Trigger stage** (:func:`train_trigger_stage`), "activate when the arm reaches the desired
 positions": each upper interneuron's potential against when its condition holds
-(:func:`trigger_labels`: ``t_start`` always, ``t_at_a`` / ``t_at_b`` the grip within
-:data:`AT_RADIUS_M` of A / B, ``t_grasped`` the cube held, ``t_lifted`` held and 5 cm up), scored
+(:func:`trigger_labels`: ``t_start`` always, ``t_at_a`` closing would grasp the cube at A,
+``t_at_b`` the grip within :data:`AT_RADIUS_M` of B, ``t_grasped`` the cube held, ``t_lifted`` held and 5 cm up), scored
 by :func:`margin_error` (on the right side of its command's threshold, with a margin), in both the
 forced and the stacked loop (:func:`trigger_stage_loss`). Only the synapses into the triggers train
 (:func:`trigger_mask`).
@@ -52,14 +52,15 @@ from wormjax.tasks.arm.controller import (
     SERVO_JOINTS,
     TRIGGERS,
 )
-from wormjax.tasks.arm.kinematics import TIMELINE, grip_ik, phase_at
+from wormjax.tasks.arm.kinematics import TIMELINE, grip_fk, grip_ik, phase_at
 from wormjax.tasks.arm.scenes import ArmScene
-from wormjax.tasks.arm.surrogate import surrogate_episode
+from wormjax.tasks.arm.surrogate import in_grasp_region, surrogate_episode
 
 __all__ = [
     "PHASE_PRIMITIVE",
     "SCORED_S",
     "GRIPPER_WEIGHT",
+    "GRIP_WEIGHT_PER_M2",
     "phase_goals",
     "forced_controller",
     "motor_mask",
@@ -90,6 +91,11 @@ SCORED_S = 0.3
 GRIPPER_WEIGHT = 400.0
 """Weight of the gripper target's squared error (m^2) against the joints' (rad^2): 1 cm off
 counts as 0.2 rad."""
+GRIP_WEIGHT_PER_M2 = 2000.0
+"""Weight of the grip point's squared distance (m^2) from the phase goal's in the motor loss: 5 mm
+off counts as 0.22 rad off. The grasp needs the grip within 8 mm of the cube's centre across the
+fingers (:data:`~wormjax.tasks.arm.surrogate.GRASP_ACROSS_M`, measured on the C engine), and joint
+errors alone let 8-13 mm through (``docs/mjx_arm.md``)."""
 _AT_TIME = E.obs_index("time")
 
 
@@ -196,12 +202,14 @@ def motor_loss(
     ends = jnp.array([p[1] for p in TIMELINE])
     dt = env.config.ctrl_dt_s
     weight = jnp.array([1.0] * 7 + [GRIPPER_WEIGHT])
+    grip_goals = jax.vmap(lambda g: grip_fk(g[:7]))(goals)
 
     def score(s, tick):
         time_s = s.t * dt
         k = phase_at(time_s - dt)  # the phase the tick was in
         scored = (time_s > ends[k] - SCORED_S) & (time_s <= ends[k])
         err = jnp.sum(weight * (s.target - goals[k]) ** 2)
+        err = err + GRIP_WEIGHT_PER_M2 * jnp.sum((s.grip - grip_goals[k]) ** 2)
         return jnp.where(scored, err, 0.0)
 
     ticks = int(round(TIMELINE[-1][1] / dt))
@@ -287,7 +295,8 @@ def train_motor_stage(
 
 # ---- the trigger stage --------------------------------------------------------------------------
 AT_RADIUS_M = 0.015
-"""Grip-point distance from A (B) within which the arm counts as arrived, m."""
+"""Grip-point distance from B within which the arm counts as arrived there, m (at A, arrived means
+closing now would grasp: :func:`~wormjax.tasks.arm.surrogate.in_grasp_region`)."""
 LIFTED_M = 0.05
 """Height of the held cube's centre above the table at which it counts as lifted, m."""
 
@@ -301,7 +310,7 @@ def trigger_labels(s) -> jax.Array:
     """When each trigger (:data:`~wormjax.tasks.arm.controller.TRIGGERS`) should be active in the
     surrogate state ``s``, shape (5,) of 0/1 (module docstring)."""
     sc = s.scene
-    at_a = jnp.linalg.norm(s.grip - sc.place_a) < AT_RADIUS_M
+    at_a = in_grasp_region(s.grip, sc.place_a, sc.yaw)
     at_b = jnp.linalg.norm(s.grip - sc.place_b) < AT_RADIUS_M
     lifted = s.held & (s.obj[2] > sc.place_a[2] + LIFTED_M)
     return jnp.stack([jnp.ones_like(at_a), at_a, s.held, lifted, at_b]).astype(jnp.float32)

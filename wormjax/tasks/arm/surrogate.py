@@ -37,6 +37,7 @@ __all__ = [
     "surrogate_step",
     "surrogate_metrics",
     "surrogate_episode",
+    "in_grasp_region",
 ]
 
 GRASP_OPENING_M = 0.016
@@ -104,6 +105,21 @@ def surrogate_reset(env: E.ArmEnv, scene: ArmScene) -> SurrogateState:
     return dataclasses.replace(s, obs=_observe(env, s))
 
 
+def in_grasp_region(grip: jax.Array, obj: jax.Array, yaw: jax.Array) -> jax.Array:
+    """Whether fingers closing with the grip point at ``grip`` (3,) m pick up the cube at ``obj``
+    (3,) m of yaw ``yaw`` rad: within :data:`GRASP_ALONG_M` / :data:`GRASP_ACROSS_M` along / across
+    its folded x axis and :data:`GRASP_HEIGHT_M` vertically."""
+    off = grip - obj
+    yaw = E.fold_yaw(yaw)
+    along = jnp.cos(yaw) * off[0] + jnp.sin(yaw) * off[1]
+    across = -jnp.sin(yaw) * off[0] + jnp.cos(yaw) * off[1]
+    return (
+        (jnp.abs(along) < GRASP_ALONG_M)
+        & (jnp.abs(across) < GRASP_ACROSS_M)
+        & (jnp.abs(off[2]) < GRASP_HEIGHT_M)
+    )
+
+
 def surrogate_step(env: E.ArmEnv, s: SurrogateState, action: jax.Array) -> SurrogateState:
     """One tick of joint commands (:data:`~wormjax.tasks.arm.env.ACTION_SIZE`,), integrated and
     clipped as :func:`wormjax.tasks.arm.env.control` does."""
@@ -112,15 +128,7 @@ def surrogate_step(env: E.ArmEnv, s: SurrogateState, action: jax.Array) -> Surro
     grip = grip_fk(target[:7])
     closed = target[7] < GRASP_OPENING_M
     closing = closed & (before >= GRASP_OPENING_M)  # the fingers pass the cube's width now
-    off = grip - s.obj
-    yaw = E.fold_yaw(s.scene.yaw)
-    along = jnp.cos(yaw) * off[0] + jnp.sin(yaw) * off[1]
-    across = -jnp.sin(yaw) * off[0] + jnp.cos(yaw) * off[1]
-    near = (
-        (jnp.abs(along) < GRASP_ALONG_M)
-        & (jnp.abs(across) < GRASP_ACROSS_M)
-        & (jnp.abs(off[2]) < GRASP_HEIGHT_M)
-    )
+    near = in_grasp_region(grip, s.obj, s.scene.yaw)
     held = jnp.where(s.held, closed, closing & near)
     dropped = s.held & ~held
     obj = jnp.where(held, grip, s.obj)
