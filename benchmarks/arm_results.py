@@ -36,33 +36,72 @@ def _counts(items: list[str]) -> list[tuple[str, int]]:
     return out
 
 
+def weights_of(full: np.ndarray) -> np.ndarray:
+    """1 where an entry of a whole arm vector is a synaptic weight ``w``, else 0."""
+    t = MjxArmTask.build("kinematic", scenes=1)
+    ones = t.full_vector(np.ones(t.dim)) - t.full_vector(np.zeros(t.dim))
+    return (np.abs(ones) > 0.5).astype(full.dtype)
+
+
 def main(argv=None) -> list[dict]:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--run", required=True, help="a schedule's run folder")
     p.add_argument("--seed", type=int, required=True, help="the test seed (never used for tuning)")
     p.add_argument("--scenes", nargs="+", default=["mujoco=50", "surrogate=200"])
     p.add_argument("--workspace-m", type=float, default=None)
+    p.add_argument(
+        "--stages", nargs="+", default=None, help="only these vectors (e.g. 2-kinematic)"
+    )
+    p.add_argument(
+        "--noise-std",
+        type=float,
+        default=0.0,
+        help="Gaussian noise, added to the entries --noise-on names",
+    )
+    p.add_argument(
+        "--noise-on",
+        choices=("weights", "all"),
+        default="weights",
+        help="the synaptic weights w only, or every trained entry (w, mu mV, sigma /mV)",
+    )
+    p.add_argument("--noise-draws", type=int, default=1, help="perturbed copies of each vector")
     p.add_argument("--out", default=str(OUT / "results.jsonl"))
     p.add_argument("--untrained", default=str(OUT / "untrained.json"))
     args = p.parse_args(argv)
     counts = _counts(args.scenes)
+    if args.noise_std < 0 or args.noise_draws < 1:
+        raise SystemExit("--noise-std must be >= 0 and --noise-draws >= 1")
     task = MjxArmTask.build("motor", scenes=1)
     vectors = [("untrained", task.full_vector(task.initial_vector()))]
     for stage in sorted(Path(args.run).glob("[0-9]-*")):
         if (stage / "best.npy").is_file():
             vectors.append((stage.name, np.load(stage / "best.npy")))
     command = "python benchmarks/arm_results.py " + " ".join(argv or sys.argv[1:])
+    if args.stages:
+        vectors = [(n, v) for n, v in vectors if n in args.stages]
     rows = []
     untrained = []
     for name, full in vectors:
-        t = MjxArmTask.build("motor", scenes=1, base=full)
         for simulator, n in counts:
             t0 = time.perf_counter()
-            r = evaluate_arm(t, t.initial_vector(), n, args.seed, simulator, args.workspace_m)
+            draws = []
+            for d in range(args.noise_draws if args.noise_std > 0 else 1):
+                noise = np.random.default_rng(d).normal(0.0, args.noise_std, full.shape)
+                if args.noise_on == "weights":  # the w entries of the whole vector only
+                    noise = noise * weights_of(full)
+                t = MjxArmTask.build("motor", scenes=1, base=(full + noise).astype(full.dtype))
+                x = t.initial_vector()
+                draws.append(evaluate_arm(t, x, n, args.seed, simulator, args.workspace_m))
+            r = {k: (float(np.mean([d[k] for d in draws])) if k.endswith(("rate", "_m")) and
+                     not k.startswith("workspace") else v) for k, v in draws[0].items()}  # fmt: skip
             row = {
                 "benchmark": "arm_results",
                 "vector": name,
                 **r,
+                "noise_std": args.noise_std,
+                "noise_on": args.noise_on,
+                "noise_draws": len(draws),
+                "success_rate_per_draw": [d["success_rate"] for d in draws],
                 "wall_s": round(time.perf_counter() - t0, 1),
                 "command": command,
                 **run_record(),
@@ -71,7 +110,8 @@ def main(argv=None) -> list[dict]:
             rows.append(row)
             if name == "untrained":
                 untrained.append(row)
-    Path(args.untrained).write_text("".join(json.dumps(r) + "\n" for r in untrained))
+    if untrained and args.noise_std == 0:
+        Path(args.untrained).write_text("".join(json.dumps(r) + "\n" for r in untrained))
     return rows
 
 
