@@ -31,8 +31,11 @@ def test_schedule_runs_stages_in_sequence_and_resumes(tmp_path):
         "output.progress=false",
     ]
     stages = stage_configs(CONFIG, tiny)
-    assert [name for name, _ in stages] == ["0-motor", "1-triggers", "2-kinematic", "3-mjx"]
+    names = [name for name, _ in stages]
+    assert names == ["0-motor", "1-triggers", "2-kinematic", "3-robust", "4-mjx"]
     assert all(c.task.action_mode == "joint" for _, c in stages)
+    robust = dict(stages)["3-robust"].task
+    assert (robust.stage, robust.weight_noise_std, robust.noise_draws) == ("kinematic", 0.02, 4)
     text = CONFIG.read_text().split("[[schedule]]")[0]
     two = tmp_path / "two.toml"
     two.write_text(
@@ -66,6 +69,23 @@ def test_evaluate_cli_reads_the_arm_schedule(tmp_path, capsys):
     assert "mujoco, mjx, surrogate" in capsys.readouterr().err
 
 
+def test_evaluate_cli_tries_the_whole_trained_vector(tmp_path):
+    """The schedule's last stage trains only the weights; `evaluate` / `render` must still run
+    the trained thresholds and slopes (they once came from the design: a controller that placed
+    half the cubes on the C engine placed none through the CLI)."""
+    from wormjax.cli.run import _task_and_vector
+
+    design = MjxArmTask.build("motor", scenes=1)
+    raw = design.full_vector(design.initial_vector())
+    raw = raw + np.random.default_rng(0).uniform(0.0, 0.3, raw.shape).astype(raw.dtype)
+    moved = MjxArmTask.build("motor", scenes=1, base=raw)
+    full = moved.full_vector(moved.initial_vector())  # made feasible, as every stage leaves it
+    np.save(tmp_path / "best.npy", full)
+    _, task, x = _task_and_vector(CONFIG, str(tmp_path))
+    assert task.stage == "mjx"
+    np.testing.assert_allclose(task.full_vector(x), full, rtol=0, atol=1e-6)
+
+
 def test_a_wrong_length_init_vector_is_a_config_error_naming_the_key(tmp_path):
     from wormjax.experiments.config import ConfigError
     from wormjax.experiments.runner import build_task
@@ -87,3 +107,37 @@ def test_a_stage_cost_traces_again_without_leaking():
         cost = jax.jit(task.cost)(x)
         grad = jax.jit(jax.grad(task.cost))(x)
     assert np.isfinite(float(cost)) and np.all(np.isfinite(np.asarray(grad)))
+
+
+def test_the_robust_cost_averages_the_weights_and_fixed_perturbations_of_them():
+    """``weight_noise_std`` / ``noise_draws``: the first copy is the vector itself, the others
+    fixed perturbations of its weights (the same on every call, drawn from the seed); the cost is
+    their mean. A supervised stage with noise is refused, naming the stage."""
+    import jax.numpy as jnp
+
+    plain = MjxArmTask.build("kinematic", scenes=1, seed=3)
+    noisy = MjxArmTask.build("kinematic", scenes=1, seed=3, weight_noise_std=0.05, noise_draws=3)
+    assert noisy.weight_noise.shape == (3, plain.dim)
+    np.testing.assert_array_equal(np.asarray(noisy.weight_noise[0]), 0.0)
+    again = MjxArmTask.build("kinematic", scenes=1, seed=3, weight_noise_std=0.05, noise_draws=3)
+    np.testing.assert_array_equal(np.asarray(noisy.weight_noise), np.asarray(again.weight_noise))
+    x = plain.initial_vector()
+    copies = [float(plain.cost(x + n)) for n in noisy.weight_noise]
+    assert float(noisy.cost(x)) == pytest.approx(np.mean(copies), rel=1e-5)
+    assert float(jnp.std(noisy.weight_noise[1:])) == pytest.approx(0.05, rel=0.1)
+    with pytest.raises(ValueError, match="not 'motor'"):
+        MjxArmTask.build("motor", scenes=1, weight_noise_std=0.05, noise_draws=3)
+
+
+def test_weight_noise_config_errors_name_the_key():
+    from wormjax.tasks.arm.config import ArmTaskConfig
+
+    keys = [k for k, _ in ArmTaskConfig(stage="motor", weight_noise_std=0.1).problems()]
+    assert "weight_noise_std" in keys
+    keys = [
+        k
+        for k, _ in ArmTaskConfig(
+            stage="kinematic", weight_noise_std=-1.0, noise_draws=0
+        ).problems()
+    ]
+    assert {"weight_noise_std", "noise_draws"} <= set(keys)

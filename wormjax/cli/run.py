@@ -4,6 +4,7 @@ trained controller on scenes."""
 from __future__ import annotations
 
 import argparse
+import dataclasses
 
 from wormjax.cli._common import MAX_STEPS, _CliError, _int_arg, _seed_arg
 
@@ -163,9 +164,10 @@ def _report_run(result) -> None:
 
 
 def _task_and_vector(config_path, params):
-    """``(config, task, vector)``: the task of a config (a schedule: its last stage, which trains
-    the whole controller) that ``evaluate`` / ``render`` can try on scenes, and the trained vector
-    in ``params`` (a ``.npy`` or a folder with ``best.npy``)."""
+    """``(config, task, vector)``: the task of a config (a schedule: its last stage) that
+    ``evaluate`` / ``render`` can try on scenes, built on the trained vector in ``params`` (a
+    ``.npy`` or a folder with ``best.npy``: ``task.init = "params"``), and that vector's entries
+    of the task's stage."""
     from wormjax import registry
     from wormjax.experiments.config import ConfigError, load_config
     from wormjax.experiments.runner import build_task, checked_stage_vector
@@ -186,6 +188,11 @@ def _task_and_vector(config_path, params):
             )
         full = load_params_vector(params)
         _check_finite_vector(full, params)
+        # the task built on the trained vector itself: a stage that trains only part of it (the
+        # arm's last stage, its weights) keeps the rest from there, not from the design
+        config = dataclasses.replace(
+            config, task=dataclasses.replace(config.task, init="params", init_params=str(params))
+        )
         task = build_task(config)
         if not isinstance(task, Evaluates):  # pragma: no cover - a spec that says it evaluates
             raise _CliError(f"{config_path}: task {spec.name!r} does not implement evaluate")

@@ -17,13 +17,19 @@ class ArmTaskConfig(StagedTaskConfig):
     ``action_mode``: what the motor neurons command, ``"joint"`` (the 7 joints' and the finger's
     velocities, the paper's interface; the only mode); ``workspace_m``: the side of the squares A
     and B are drawn from, m (0.1 to 0.3). A stage starts from ``init_params`` (``init = "params"``:
-    the previous stage's folder) and keeps the entries it does not train."""
+    the previous stage's folder) and keeps the entries it does not train. ``weight_noise_std`` and
+    ``noise_draws`` (the memetic stages, ``kinematic`` and ``mjx``): a vector's cost is the mean
+    over ``noise_draws`` copies of its synaptic weights, the first as they are, the others with
+    Gaussian noise of that standard deviation (fixed draws from the seed, the same for every
+    particle and round), so the search prefers weights that keep working when perturbed."""
 
     kind: str = "mjx_arm"
     stage: str = "motor"
     scenes: int = 32
     action_mode: str = "joint"
     workspace_m: float = 0.1
+    weight_noise_std: float = 0.0
+    noise_draws: int = 1
 
     STAGES: ClassVar[tuple[str, ...]] = ("motor", "triggers", "kinematic", "mjx")
     ACTION_MODES: ClassVar[tuple[str, ...]] = ("joint",)
@@ -37,6 +43,14 @@ class ArmTaskConfig(StagedTaskConfig):
                     f"is {self.action_mode!r}; the arm's motor neurons command the joints: "
                     f"{', '.join(self.ACTION_MODES)}",
                 )
+            )
+        if self.weight_noise_std < 0.0:
+            out.append(("weight_noise_std", f"must be >= 0, got {self.weight_noise_std}"))
+        if self.noise_draws < 1:
+            out.append(("noise_draws", f"must be >= 1, got {self.noise_draws}"))
+        if self.weight_noise_std > 0.0 and self.stage not in ("kinematic", "mjx"):
+            out.append(
+                ("weight_noise_std", f"applies to the kinematic and mjx stages, not {self.stage!r}")
             )
         if not 0.0 < self.workspace_m <= 0.3:
             out.append(("workspace_m", f"must be in (0, 0.3] m, got {self.workspace_m}"))

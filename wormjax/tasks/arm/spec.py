@@ -25,6 +25,8 @@ def build(config: ArmTaskConfig, seed: int):
             seed=seed,
             base=base,
             workspace_m=config.workspace_m,
+            weight_noise_std=config.weight_noise_std,
+            noise_draws=config.noise_draws,
         )
     except ValueError as exc:
         raise ValueError(f"task.init_params {config.init_params}: {exc}") from None

@@ -128,6 +128,8 @@ class MjxArmTask:
         scenes: The training scenes (batched :class:`~wormjax.tasks.arm.scenes.ArmScene`).
         base: The parameters the stage starts from (its untrained entries stay).
         stage_mask: Which entries this stage trains.
+        weight_noise: Perturbations of the stage vector (draws, dim) a cost averages over (the
+            first row zeros), or None (:class:`~wormjax.tasks.arm.config.ArmTaskConfig`).
     """
 
     controller: CircuitController
@@ -136,6 +138,7 @@ class MjxArmTask:
     scenes: ArmScene
     base: CircuitParams
     stage_mask: CircuitParams
+    weight_noise: jax.Array | None = None
 
     @classmethod
     def build(
@@ -145,9 +148,12 @@ class MjxArmTask:
         seed: int = 0,
         base: Any = None,
         workspace_m: float = 0.1,
+        weight_noise_std: float = 0.0,
+        noise_draws: int = 1,
     ) -> MjxArmTask:
         """The task of ``stage``; ``base``: a whole parameter vector to start from (default: the
-        design's operator defaults).
+        design's operator defaults); ``weight_noise_std`` / ``noise_draws``: the memetic stages'
+        cost over perturbed copies of the weights (:attr:`weight_noise`; drawn from ``seed``).
 
         Raises:
             ValueError: an unknown stage, or a base vector of the wrong length.
@@ -170,7 +176,17 @@ class MjxArmTask:
             "mjx": weight_mask,
         }
         train = draw_scenes(scene_key(seed, "train"), scenes, env.ranges)
-        return cls(controller, stage, env, train, params, masks[stage](controller))
+        mask = masks[stage](controller)
+        noise = None
+        if weight_noise_std > 0 and noise_draws > 1:
+            if stage not in ("kinematic", "mjx"):
+                raise ValueError(
+                    f"weight noise applies to the kinematic and mjx stages, not {stage!r}"
+                )
+            key = jax.random.fold_in(scene_key(seed, "train"), 0x5EED)
+            draws = jax.random.normal(key, (noise_draws - 1, count_trainable(mask)), params.w.dtype)
+            noise = jnp.concatenate([jnp.zeros_like(draws[:1]), weight_noise_std * draws])
+        return cls(controller, stage, env, train, params, mask, noise)
 
     # ---- the optimiser's view (wormjax.tasks.base.Task) ----------------------------------------
     @property
@@ -225,7 +241,13 @@ class MjxArmTask:
         return E.episode_metrics(self.env, out.state)
 
     def cost(self, x: jax.Array) -> jax.Array:
-        """This stage's cost of one vector, the mean over the training scenes."""
+        """This stage's cost of one vector, the mean over the training scenes (and over
+        :attr:`weight_noise`'s perturbed copies, if any)."""
+        if self.weight_noise is not None:
+            return jnp.mean(jax.vmap(lambda n: self._cost(x + n))(self.weight_noise))
+        return self._cost(x)
+
+    def _cost(self, x: jax.Array) -> jax.Array:
         params = self.params_of(x)
         if self.stage == "motor":
             per = jax.vmap(lambda s: motor_loss(self._forced, self.env, params, s))(self.scenes)
