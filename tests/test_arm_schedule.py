@@ -31,11 +31,8 @@ def test_schedule_runs_stages_in_sequence_and_resumes(tmp_path):
         "output.progress=false",
     ]
     stages = stage_configs(CONFIG, tiny)
-    names = [name for name, _ in stages]
-    assert names == ["0-motor", "1-triggers", "2-kinematic", "3-robust", "4-mjx"]
+    assert [name for name, _ in stages] == ["0-motor", "1-triggers", "2-kinematic", "3-mjx"]
     assert all(c.task.action_mode == "joint" for _, c in stages)
-    robust = dict(stages)["3-robust"].task
-    assert (robust.stage, robust.weight_noise_std, robust.noise_draws) == ("kinematic", 0.02, 4)
     text = CONFIG.read_text().split("[[schedule]]")[0]
     two = tmp_path / "two.toml"
     two.write_text(
