@@ -20,7 +20,8 @@ from pathlib import Path
 import numpy as np
 from records import append_record
 
-from wormjax.tasks.arm.task import SIMULATORS, MjxArmTask, evaluate_arm
+from wormjax.circuit.compiled import ravel_trainable
+from wormjax.tasks.arm.task import SIMULATORS, MjxArmTask, evaluate_arm, weight_mask
 from wormjax.tasks.evaluation import run_record
 
 OUT = Path(__file__).resolve().parents[1] / "experiments" / "results" / "mjx_arm"
@@ -34,13 +35,6 @@ def _counts(items: list[str]) -> list[tuple[str, int]]:
             raise SystemExit(f"--scenes {item!r}: want SIMULATOR=N, SIMULATOR one of {SIMULATORS}")
         out.append((name, int(n)))
     return out
-
-
-def weights_of(full: np.ndarray) -> np.ndarray:
-    """1 where an entry of a whole arm vector is a synaptic weight ``w``, else 0."""
-    t = MjxArmTask.build("kinematic", scenes=1)
-    ones = t.full_vector(np.ones(t.dim)) - t.full_vector(np.zeros(t.dim))
-    return (np.abs(ones) > 0.5).astype(full.dtype)
 
 
 def main(argv=None) -> list[dict]:
@@ -73,6 +67,8 @@ def main(argv=None) -> list[dict]:
         raise SystemExit("--noise-std must be >= 0 and --noise-draws >= 1")
     task = MjxArmTask.build("motor", scenes=1)
     vectors = [("untrained", task.full_vector(task.initial_vector()))]
+    ctl = task.controller  # 1 where an entry of a whole vector is a synaptic weight w, else 0
+    is_weight = np.asarray(ravel_trainable(weight_mask(ctl), ctl.mask), np.float32)
     for stage in sorted(Path(args.run).glob("[0-9]-*")):
         if (stage / "best.npy").is_file():
             vectors.append((stage.name, np.load(stage / "best.npy")))
@@ -88,7 +84,7 @@ def main(argv=None) -> list[dict]:
             for d in range(args.noise_draws if args.noise_std > 0 else 1):
                 noise = np.random.default_rng(d).normal(0.0, args.noise_std, full.shape)
                 if args.noise_on == "weights":  # the w entries of the whole vector only
-                    noise = noise * weights_of(full)
+                    noise = noise * is_weight
                 t = MjxArmTask.build("motor", scenes=1, base=(full + noise).astype(full.dtype))
                 x = t.initial_vector()
                 draws.append(evaluate_arm(t, x, n, args.seed, simulator, args.workspace_m))

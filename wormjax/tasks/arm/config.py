@@ -33,6 +33,8 @@ class ArmTaskConfig(StagedTaskConfig):
 
     STAGES: ClassVar[tuple[str, ...]] = ("motor", "triggers", "kinematic", "mjx")
     ACTION_MODES: ClassVar[tuple[str, ...]] = ("joint",)
+    NOISY_STAGES: ClassVar[tuple[str, ...]] = ("kinematic", "mjx")
+    """The stages ``weight_noise_std`` applies to (the memetic ones)."""
 
     def problems(self) -> list[tuple[str, str]]:
         out = super().problems()
@@ -48,7 +50,7 @@ class ArmTaskConfig(StagedTaskConfig):
             out.append(("weight_noise_std", f"must be >= 0, got {self.weight_noise_std}"))
         if self.noise_draws < 1:
             out.append(("noise_draws", f"must be >= 1, got {self.noise_draws}"))
-        if self.weight_noise_std > 0.0 and self.stage not in ("kinematic", "mjx"):
+        if self.weight_noise_std > 0.0 and self.stage not in self.NOISY_STAGES:
             out.append(
                 ("weight_noise_std", f"applies to the kinematic and mjx stages, not {self.stage!r}")
             )

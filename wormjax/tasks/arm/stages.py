@@ -11,17 +11,18 @@ command neuron is active": the command neurons are forced (pulse inputs) by the 
 gripper target to the phase's goal (:func:`phase_goals`: the offline closed-form inverse kinematics
 of the phase's end waypoint, the wrist roll turned to the cube's yaw, the shoulder and wrist yaw
 0) plus :data:`GRIP_WEIGHT_PER_M2` x the grip point's squared distance from the goal's, averaged
-over the last :data:`SCORED_S` of every phase: the arm must have arrived when the phase ends. Only the synapses into the servo, descent-gate, hold and motor neurons train
-(:func:`motor_mask`); the gradient flows through the whole closed loop (BPTT, optax Adam with a
-cosine schedule), conductances kept >= 0 and slopes in range (:func:`feasible`).
+over the last :data:`SCORED_S` of every phase: the arm must have arrived when the phase ends. Only
+the synapses into the servo, descent-gate, hold and motor neurons train (:func:`motor_mask`); the
+gradient flows through the whole closed loop (BPTT, optax Adam with a cosine schedule),
+conductances kept >= 0 and slopes in range (:func:`feasible`).
 
 **Trigger stage** (:func:`train_trigger_stage`), "activate when the arm reaches the desired
 positions": each upper interneuron's potential against when its condition holds
 (:func:`trigger_labels`: ``t_start`` always, ``t_at_a`` closing would grasp the cube at A,
-``t_at_b`` the grip within :data:`AT_RADIUS_M` of B, ``t_grasped`` the cube held, ``t_lifted`` held and 5 cm up), scored
-by :func:`margin_error` (on the right side of its command's threshold, with a margin), in both the
-forced and the stacked loop (:func:`trigger_stage_loss`). Only the synapses into the triggers train
-(:func:`trigger_mask`).
+``t_at_b`` the grip within :data:`AT_RADIUS_M` of B, ``t_grasped`` the cube held, ``t_lifted``
+held and 5 cm up), scored by :func:`margin_error` (on the right side of its command's threshold,
+with a margin), in both the forced and the stacked loop (:func:`trigger_stage_loss`). Only the
+synapses into the triggers train (:func:`trigger_mask`).
 """
 
 from __future__ import annotations

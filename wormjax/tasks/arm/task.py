@@ -53,6 +53,7 @@ from wormjax.circuit.compiled import (
 from wormjax.controllers.base import CircuitController, circuit_policy
 from wormjax.rollout import Simulator, rollout
 from wormjax.tasks.arm import env as E
+from wormjax.tasks.arm.config import ArmTaskConfig
 from wormjax.tasks.arm.controller import PRIMITIVES, make_arm_controller
 from wormjax.tasks.arm.episodes import run_episodes, scene_batch
 from wormjax.tasks.arm.scenes import TEST_RANGES, TRAIN_RANGES, ArmScene, draw_scenes, scene_key
@@ -179,7 +180,7 @@ class MjxArmTask:
         mask = masks[stage](controller)
         noise = None
         if weight_noise_std > 0 and noise_draws > 1:
-            if stage not in ("kinematic", "mjx"):
+            if stage not in ArmTaskConfig.NOISY_STAGES:
                 raise ValueError(
                     f"weight noise applies to the kinematic and mjx stages, not {stage!r}"
                 )
