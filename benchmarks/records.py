@@ -5,8 +5,12 @@ from __future__ import annotations
 
 import argparse
 import json
+import subprocess
+import sys
 from pathlib import Path
 from typing import Any
+
+ROOT = Path(__file__).parent.parent
 
 
 def positive_int(text: str) -> int:
@@ -42,3 +46,46 @@ def append_record(path: str | Path, record: dict[str, Any]) -> str:
     with path.open("a") as f:
         f.write(line + "\n")
     return line
+
+
+def git_commit() -> str:
+    """The checkout's commit, with ``-dirty`` where tracked files differ from it (``unknown`` where
+    git cannot tell)."""
+    try:
+        head = subprocess.run(
+            ["git", "rev-parse", "HEAD"], cwd=ROOT, capture_output=True, text=True, check=True
+        ).stdout.strip()
+        dirty = subprocess.run(
+            ["git", "status", "--porcelain", "--untracked-files=no"],
+            cwd=ROOT,
+            capture_output=True,
+            text=True,
+            check=True,
+        ).stdout.strip()
+    except (OSError, subprocess.CalledProcessError):
+        return "unknown"
+    return head + ("-dirty" if dirty else "")
+
+
+def provenance(packages: tuple[str, ...] = ("jax", "jaxlib", "numpy")) -> dict[str, Any]:
+    """What a record needs to be rerun: ``device`` (platform and kind of JAX's first device),
+    ``device_count``, ``versions`` of ``packages`` (those installed), ``command`` (this process's
+    command line) and ``commit`` (:func:`git_commit`). Imports JAX."""
+    from importlib.metadata import PackageNotFoundError, version
+
+    import jax
+
+    device = jax.devices()[0]
+    versions = {}
+    for name in packages:
+        try:
+            versions[name] = version(name)
+        except PackageNotFoundError:
+            pass
+    return {
+        "device": f"{device.platform}:{getattr(device, 'device_kind', '')}",
+        "device_count": jax.device_count(),
+        "versions": versions,
+        "command": " ".join([Path(sys.executable).name, *sys.argv]),
+        "commit": git_commit(),
+    }
