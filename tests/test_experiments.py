@@ -110,6 +110,7 @@ def test_run_folder_contents(uninterrupted):
     assert {"best_cost", "mean_cost", "evals_per_s", "nan_costs"} <= set(rows[0])
     env = json.loads((uninterrupted / "environment.json").read_text())
     assert env["seed"] == 0 and env["versions"]["jax"] and env["device"].startswith("cpu")
+    assert env["rollout"] == "xla" and "cpu" in env["rollout_reason"]  # auto: XLA off a GPU
     summary = json.loads((uninterrupted / "summary.json").read_text())
     best = read_bnn(uninterrupted / "best.bnn")
     assert best.n_neurons == 28 and summary["best_cost"] == rows[-1]["best_cost"]

@@ -31,39 +31,134 @@ import jax.numpy as jnp
 import numpy as np
 
 from wormjax.circuit.compiled import CircuitParams, CircuitStructure
-from wormjax.dynamics.ltc import Solver, _sigmoid_sources, sigmoid_conductance
+from wormjax.dynamics.ltc import Solver, _divide, _sigmoid_sources, sigmoid_conductance
 
-__all__ = ["fused_simulate"]
+__all__ = ["fused_simulate", "kernel_constants", "network_tick", "particle_rows", "check_block"]
 
 
 def _pow2(n: int) -> int:
     return 1 << max(0, int(n - 1).bit_length())
 
 
-def _constants(structure: CircuitStructure, params: CircuitParams, inputs_mv, dt: float, solver):
-    """The kernel's compile-time constants as float32 NumPy values."""
+def kernel_constants(
+    structure: CircuitStructure, params: CircuitParams, dt: float, solver: Solver, who: str
+) -> tuple[dict[str, np.ndarray], np.float32]:
+    """The network's compile-time constants as float32 NumPy values, and the sub-step h, s.
+
+    Args:
+        structure, params: The circuit; every leaf of ``params`` but ``w`` and ``gap_w`` shared
+            (shape (items,)) and concrete.
+        dt: Tick length, s.
+        solver: Its ``unfolds`` give h = dt / unfolds (in float32, as :func:`ltc_step` forms it).
+        who: The calling function's name, for the error messages.
+
+    Raises:
+        ValueError: a shared leaf is traced or batched, or the solver is not semi-implicit.
+    """
+    if solver.method != "semi_implicit":
+        raise ValueError(f"{who} supports the semi_implicit solver, not {solver.method!r}")
 
     def f32(x):
         try:
             return np.asarray(x, np.float32)
         except jax.errors.TracerArrayConversionError:
             raise ValueError(
-                "fused_simulate: every parameter but w and gap_w must be concrete (it is compiled "
+                f"{who}: every parameter but w and gap_w must be concrete (it is compiled "
                 "into the kernel); pass them as arrays, not traced values."
             ) from None
 
-    c = {k: f32(getattr(params, k)) for k in ("cm", "gleak", "vleak_mv", "mu_mv", "sigma_per_mv")}
-    c["erev_mv"], c["clamp_mv"] = f32(params.erev_mv), f32(params.clamp_mv)
+    keys = ("cm", "gleak", "vleak_mv", "mu_mv", "sigma_per_mv", "erev_mv", "clamp_mv")
+    c = {k: f32(getattr(params, k)) for k in keys}
     for k, x in c.items():
         if x.ndim != 1:
-            raise ValueError(
-                f"fused_simulate: params.{k} must be shared, shape (items,); got {x.shape}"
-            )
-    u = f32(np.zeros(0) if inputs_mv is None else inputs_mv)
-    if u.shape not in ((0,), (structure.n_inputs,)):
-        raise ValueError(f"fused_simulate: inputs_mv must have shape ({structure.n_inputs},)")
-    h = np.float32(dt) / np.float32(solver.unfolds)
-    return c, u, h
+            raise ValueError(f"{who}: params.{k} must be shared, shape (items,); got {x.shape}")
+    return c, np.float32(dt) / np.float32(solver.unfolds)
+
+
+def particle_rows(x, count: int, batch: int, padded: int) -> jax.Array:
+    """A per-particle (or shared, then broadcast) leaf as float32 rows for the kernels: shape
+    (power of 2 >= count, padded), zero padding below and to the right."""
+    x = jnp.broadcast_to(jnp.asarray(x, jnp.float32).reshape(count, -1), (count, batch))
+    return jnp.pad(x, ((0, _pow2(max(count, 1)) - count), (0, padded - batch)))
+
+
+def check_block(block: int) -> None:
+    """Particles per kernel program must be a power of 2."""
+    if block < 1 or block & (block - 1):
+        raise ValueError(f"block must be a power of 2, got {block}")
+
+
+def network_tick(
+    structure: CircuitStructure,
+    consts: dict[str, np.ndarray],
+    h: np.float32,
+    solver: Solver,
+    w: list[jax.Array],
+    gap_w: list[jax.Array],
+):
+    """One tick of the semi-implicit solver on a block of particles, inside a kernel.
+
+    Every neuron's potential is a (block,) row; the edge lists are unrolled at trace time and each
+    neuron's terms added in ``structure.incoming`` order, as :func:`~wormjax.dynamics.ltc_step`'s
+    ``"ordered"`` aggregation does.
+
+    Args:
+        structure: Static wiring.
+        consts: From :func:`kernel_constants`.
+        h: Sub-step, s.
+        solver: ``unfolds`` and ``sigmoid`` are honoured.
+        w, gap_w: The block's weights, one (block,) row per synapse / gap junction.
+
+    Returns:
+        ``tick(v, forced) -> v``: ``v`` a list of (block,) rows, mV; ``forced`` maps input neurons
+        to the (block,) potentials, mV, set before the tick (as :func:`force_inputs`).
+    """
+    n, n_syn, n_gap = structure.n_neurons, structure.n_synapses, structure.n_gap_junctions
+    f = np.float32
+    pre, erev = structure.syn_pre, consts["erev_mv"]
+    mu, sigma = consts["mu_mv"], consts["sigma_per_mv"]
+    cm, gleak, vleak = consts["cm"], consts["gleak"], consts["vleak_mv"]
+    cm_h = [f(cm[i]) / h for i in range(n)]
+    leak_drive = [f(gleak[i] * vleak[i]) for i in range(n)]
+    clamped = dict(zip(structure.clamped, consts["clamp_mv"], strict=True))
+    if solver.sigmoid == "per_neuron":
+        sources, first, _ = _sigmoid_sources(structure.syn_pre)
+        shape = {int(j): (f(mu[k]), f(sigma[k])) for j, k in zip(sources, first, strict=True)}
+    else:
+        shape = None
+
+    def substep(v):
+        if shape is not None:
+            g_of = {j: sigmoid_conductance(v[j], *ms) for j, ms in shape.items()}
+            g = [g_of[pre[k]] for k in range(n_syn)]
+        else:
+            g = [sigmoid_conductance(v[pre[k]], f(mu[k]), f(sigma[k])) for k in range(n_syn)]
+        wg = [w[k] * g[k] for k in range(n_syn)]
+        cond = wg + gap_w + gap_w
+        drive = [wg[k] * f(erev[k]) for k in range(n_syn)]
+        drive += [gap_w[k] * v[structure.gap_a[k]] for k in range(n_gap)]
+        drive += [gap_w[k] * v[structure.gap_b[k]] for k in range(n_gap)]
+        new = []
+        for i in range(n):
+            if i in clamped:
+                new.append(jnp.full_like(v[i], f(clamped[i])))
+                continue
+            lhs = jnp.full_like(v[i], cm_h[i] + f(gleak[i]))
+            # a true division by h, as ltc_step's (XLA would multiply by 1/h: an ulp off)
+            rhs = _divide(v[i] * f(cm[i]), h) + leak_drive[i]
+            for e in structure.incoming[i]:
+                lhs = lhs + cond[e]
+                rhs = rhs + drive[e]
+            new.append(rhs / lhs)
+        return new
+
+    def tick(v, forced):
+        v = [forced[i] if i in forced else v[i] for i in range(n)]
+        for _ in range(solver.unfolds):
+            v = substep(v)
+        return v
+
+    return tick
 
 
 def fused_simulate(
@@ -95,24 +190,18 @@ def fused_simulate(
     Returns:
         Potentials, mV, shape (neurons, batch), float32.
     """
-    if solver.method != "semi_implicit":
-        raise ValueError(f"fused_simulate supports the semi_implicit solver, not {solver.method!r}")
     if v0.ndim != 2 or v0.shape[0] != structure.n_neurons:
         raise ValueError(f"v0 has shape {v0.shape}; expected ({structure.n_neurons}, batch)")
-    if block < 1 or block & (block - 1):
-        raise ValueError(f"block must be a power of 2, got {block}")
-    consts, u, h = _constants(structure, params, inputs_mv, dt, solver)
+    check_block(block)
+    consts, h = kernel_constants(structure, params, dt, solver, "fused_simulate")
+    u = np.asarray(np.zeros(0) if inputs_mv is None else inputs_mv, np.float32)
+    if u.shape not in ((0,), (structure.n_inputs,)):
+        raise ValueError(f"fused_simulate: inputs_mv must have shape ({structure.n_inputs},)")
     n, batch = v0.shape
-    n_syn, n_gap = structure.n_synapses, structure.n_gap_junctions
     padded = -(-batch // block) * block
-
-    def rows(x, count):  # (count, batch) -> (pow2 >= count, padded), zero padding
-        x = jnp.broadcast_to(jnp.asarray(x, jnp.float32).reshape(count, -1), (count, batch))
-        return jnp.pad(x, ((0, _pow2(max(count, 1)) - count), (0, padded - batch)))
-
-    w = rows(params.w, n_syn)
-    gap_w = rows(params.gap_w, n_gap)
-    v = rows(v0, n)
+    w = particle_rows(params.w, structure.n_synapses, batch, padded)
+    gap_w = particle_rows(params.gap_w, structure.n_gap_junctions, batch, padded)
+    v = particle_rows(v0, n, batch, padded)
     kernel = functools.partial(
         _kernel, structure=structure, consts=consts, u=u, h=h, n_ticks=n_ticks, solver=solver
     )
@@ -132,53 +221,17 @@ def fused_simulate(
 
 def _kernel(w_ref, gap_w_ref, v_ref, out_ref, *, structure, consts, u, h, n_ticks, solver):
     """One block of particles: every row a (block,) vector, the edge lists unrolled."""
-    n, n_syn, n_gap = structure.n_neurons, structure.n_synapses, structure.n_gap_junctions
-    f = np.float32
-    w = [w_ref[k, :] for k in range(n_syn)]
-    gap_w = [gap_w_ref[k, :] for k in range(n_gap)]
-    pre, erev = structure.syn_pre, consts["erev_mv"]
-    mu, sigma = consts["mu_mv"], consts["sigma_per_mv"]
-    cm, gleak, vleak = consts["cm"], consts["gleak"], consts["vleak_mv"]
-    cm_h = [f(cm[i]) / h for i in range(n)]
-    leak_drive = [f(gleak[i] * vleak[i]) for i in range(n)]
-    clamped = dict(zip(structure.clamped, consts["clamp_mv"], strict=True))
+    n = structure.n_neurons
+    w = [w_ref[k, :] for k in range(structure.n_synapses)]
+    gap_w = [gap_w_ref[k, :] for k in range(structure.n_gap_junctions)]
+    step = network_tick(structure, consts, h, solver, w, gap_w)
+    v0 = [v_ref[i, :] for i in range(n)]
     forced = dict(zip(structure.inputs, u, strict=False)) if len(u) else {}
-    if solver.sigmoid == "per_neuron":
-        sources, first, _ = _sigmoid_sources(structure.syn_pre)
-        shape = {int(j): (f(mu[k]), f(sigma[k])) for j, k in zip(sources, first, strict=True)}
-    else:
-        shape = None
-
-    def substep(v):
-        if shape is not None:
-            g_of = {j: sigmoid_conductance(v[j], *ms) for j, ms in shape.items()}
-            g = [g_of[pre[k]] for k in range(n_syn)]
-        else:
-            g = [sigmoid_conductance(v[pre[k]], f(mu[k]), f(sigma[k])) for k in range(n_syn)]
-        wg = [w[k] * g[k] for k in range(n_syn)]
-        cond = wg + gap_w + gap_w
-        drive = [wg[k] * f(erev[k]) for k in range(n_syn)]
-        drive += [gap_w[k] * v[structure.gap_a[k]] for k in range(n_gap)]
-        drive += [gap_w[k] * v[structure.gap_b[k]] for k in range(n_gap)]
-        new = []
-        for i in range(n):
-            if i in clamped:
-                new.append(jnp.full_like(v[i], f(clamped[i])))
-                continue
-            lhs = jnp.full_like(v[i], cm_h[i] + f(gleak[i]))
-            rhs = v[i] * f(cm[i]) / h + leak_drive[i]
-            for e in structure.incoming[i]:
-                lhs = lhs + cond[e]
-                rhs = rhs + drive[e]
-            new.append(rhs / lhs)
-        return new
+    held = {i: jnp.full_like(v0[0], np.float32(x)) for i, x in forced.items()}
 
     def tick(_, v):
-        v = [jnp.full_like(v[i], f(forced[i])) if i in forced else v[i] for i in range(n)]
-        for _ in range(solver.unfolds):
-            v = substep(v)
-        return tuple(v)
+        return tuple(step(list(v), held))
 
-    v = jax.lax.fori_loop(0, n_ticks, tick, tuple(v_ref[i, :] for i in range(n)))
+    v = jax.lax.fori_loop(0, n_ticks, tick, tuple(v0))
     for i in range(n):
         out_ref[i, :] = v[i]

@@ -19,7 +19,14 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-__all__ = ["SensorMap", "MotorChannel", "MotorMap", "encode_sensors", "decode_motors"]
+__all__ = [
+    "SensorMap",
+    "MotorChannel",
+    "MotorMap",
+    "encode_sensors",
+    "decode_motors",
+    "motor_actions",
+]
 
 
 @dataclass(frozen=True)
@@ -124,8 +131,14 @@ class MotorMap:
 
 def decode_motors(motor_map: MotorMap, v: jax.Array) -> jax.Array:
     """Potentials of all neurons (mV, shape (neurons, *batch)) -> actions, (n_actions, *batch)."""
-    actions = [jnp.zeros((), v.dtype)] * motor_map.n_actions
+    return jnp.stack(motor_actions(motor_map, v, v.dtype))
+
+
+def motor_actions(motor_map: MotorMap, v, dtype) -> list[jax.Array]:
+    """:func:`decode_motors` as a list of the ``n_actions`` actions, each shape (*batch,); ``v``
+    is anything indexed by neuron (an array (neurons, *batch), or a list of rows inside a kernel)."""
+    actions = [jnp.zeros((), dtype)] * motor_map.n_actions
     for c in motor_map.channels:
         out = jnp.clip(c.gain * v[c.neuron] + c.offset, c.low, c.high)
         actions[c.action] = actions[c.action] + out if c.sign > 0 else actions[c.action] - out
-    return jnp.stack(actions)
+    return actions

@@ -16,7 +16,7 @@ import jax
 from wormjax.experiments.config import ConfigError, ExperimentConfig, config_to_toml
 from wormjax.optim.sharding import is_writer
 
-__all__ = ["default_run_dir", "make_run_dir"]
+__all__ = ["default_run_dir", "make_run_dir", "record_environment"]
 
 
 def _versions() -> dict[str, str]:
@@ -76,3 +76,13 @@ def make_run_dir(config: ExperimentConfig, out: str | Path | None = None) -> Pat
     }
     (run_dir / "environment.json").write_text(json.dumps(env, indent=1) + "\n", encoding="utf-8")
     return run_dir
+
+
+def record_environment(run_dir: str | Path, **fields) -> None:
+    """Add ``fields`` to the run folder's ``environment.json`` (what is known only once the task
+    is built, e.g. ``rollout``); process 0 of several writes, and only where the file exists."""
+    path = Path(run_dir) / "environment.json"
+    if not is_writer() or not path.exists():
+        return
+    env = {**json.loads(path.read_text(encoding="utf-8")), **fields}
+    path.write_text(json.dumps(env, indent=1) + "\n", encoding="utf-8")

@@ -59,7 +59,7 @@ from wormjax.experiments.interrupts import (
     graceful_interrupts,
     remove_unstarted_run,
 )
-from wormjax.experiments.run_dir import default_run_dir, make_run_dir
+from wormjax.experiments.run_dir import default_run_dir, make_run_dir, record_environment
 from wormjax.optim.base import SUMMARY_COUNTS, Optimizer
 from wormjax.optim.registry import config_section, make_optimizer, stage_names
 from wormjax.optim.sharding import (
@@ -126,6 +126,25 @@ def build_task(config: ExperimentConfig) -> Task:
         return registry.load(config.task, config.experiment.seed)
     except (ValueError, TypeError) as exc:
         raise ConfigError(str(exc)) from None
+
+
+def _placed_rollout(task: Task, config: ExperimentConfig) -> Task:
+    """``task`` with a rollout that suits ``experiment.devices``: a task whose population cost is
+    a fused kernel (``task.rollout = "pallas_fused"``, e.g. the legacy parking task's) runs it on one
+    device (XLA does not split a kernel's batch over devices), so ``"auto"`` falls back to its XLA
+    rollout on several.
+
+    Raises:
+        ConfigError: ``task.rollout = "pallas_fused"`` asked for with ``experiment.devices`` != 1.
+    """
+    if getattr(task, "rollout", None) != "pallas_fused" or config.experiment.devices == 1:
+        return task
+    if getattr(config.task, "rollout", "auto") == "pallas_fused":
+        raise ConfigError(
+            f"'task.rollout' is 'pallas_fused', which runs on one device; 'experiment.devices' "
+            f"is {config.experiment.devices} (set it to 1, or task.rollout to 'auto' or 'xla')"
+        )
+    return task.with_rollout("xla", f"auto: experiment.devices = {config.experiment.devices}")
 
 
 @dataclass(frozen=True)
@@ -505,7 +524,12 @@ def run_experiment(
     if spec.run is not None:  # a task that trains something other than one vector
         summary = spec.run(config, run_dir, resume)
         return RunResult(run_dir, summary.get("best_cost"), None, summary, spec.name)
-    task = build_task(config)
+    task = _placed_rollout(build_task(config), config)
+    record_environment(
+        run_dir,
+        rollout=getattr(task, "rollout", "xla"),
+        rollout_reason=getattr(task, "rollout_reason", "the task's own (XLA)"),
+    )
     stages = _stages(task, config)
     key_start, key = _root_keys(config)
     first = _start_state(stages[0].optimizer, task, config, key_start)

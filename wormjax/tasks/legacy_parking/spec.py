@@ -10,10 +10,10 @@ __all__ = ["SPEC"]
 
 def build(config: LegacyParkingConfig, seed: int):
     """The :class:`~wormjax.tasks.legacy_parking.task.LegacyParkingTask` of ``config`` (the seed
-    draws nothing: the task is deterministic)."""
+    draws nothing: the task is deterministic); ``task.rollout`` resolved for the default device."""
     from wormjax.tasks.legacy_parking.task import load_legacy_task
 
-    return load_legacy_task(config.network, config.trace)
+    return load_legacy_task(config.network, config.trace, config.rollout, config.ticks)
 
 
 SPEC = TaskSpec(
