@@ -1,6 +1,6 @@
 """How far off the cube the arm's gripper may close and still pick it up, on MuJoCo's C engine: the
 scripted pick-and-place (:mod:`wormjax.tasks.arm.scripted`) aimed at a point ``d`` from the cube's
-centre, along the fingers' closing axis and across it (the cube's frame: the scripted wrist roll
+centre, along the fingers' closing axis and across it, or above or below it (``height``; the cube's frame: the scripted wrist roll
 turns the fingers to the cube's yaw), on training-distribution scenes of ``--seed`` sensed exactly
 (no bias or noise on the camera's readings, so the offset is the grip's from the true centre). A placement
 counts (the environment's ``success``). This measures the tolerance the kinematic surrogate's grasp
@@ -33,7 +33,10 @@ OUT = Path(__file__).resolve().parents[1] / "experiments" / "results" / "mjx_arm
 _AT_OBJECT = E.obs_index(("object_x", "object_y"))
 _AT_YAW = E.obs_index("object_yaw")
 AXES = {"along": 0.0, "across": np.pi / 2, "diagonal": np.pi / 4}
-"""Offset directions in the cube's frame, rad from its x axis."""
+"""Horizontal offset directions in the cube's frame, rad from its x axis."""
+HEIGHT = "height"
+"""The vertical axis: the grip point at A raised by the offset above the cube's centre (negative:
+below it)."""
 
 
 def aimed_off(policy: Policy, offset_m: float, angle_rad: float) -> Policy:
@@ -53,7 +56,7 @@ def main(argv=None) -> dict:
     p.add_argument("--scenes", type=positive_int, default=8)
     p.add_argument("--seed", type=int, default=3000, help="a training-stream key, not a test seed")
     p.add_argument("--offsets-mm", type=float, nargs="+", default=[0, 5, 8, 10, 12, 15, 20])
-    p.add_argument("--axes", nargs="+", choices=tuple(AXES), default=["along", "across"])
+    p.add_argument("--axes", nargs="+", choices=(*AXES, HEIGHT), default=["along", "across"])
     p.add_argument("--out", default=str(OUT / "grasp_tolerance.jsonl"))
     args = p.parse_args(argv)
     exact = dataclasses.replace(
@@ -65,7 +68,10 @@ def main(argv=None) -> dict:
     table = {}
     for axis in args.axes:
         for d in args.offsets_mm:
-            policy = aimed_off(scripted_policy(env.config), d / 1000.0, AXES[axis])
+            if axis == HEIGHT:
+                policy = scripted_policy(env.config, grasp_height_m=d / 1000.0)
+            else:
+                policy = aimed_off(scripted_policy(env.config), d / 1000.0, AXES[axis])
             m, _ = run_episodes(env, policy, scenes, "mujoco")
             table.setdefault(axis, {})[f"{d:g}"] = round(float(np.mean(m["success"])), 4)
             print(f"{axis:>8} {d:5.1f} mm: placed {int(np.sum(m['success']))}/{args.scenes}",
@@ -75,6 +81,7 @@ def main(argv=None) -> dict:
         "simulator": "mujoco",
         "scenes": args.scenes,
         "sensing": "exact (no bias, no noise)",
+        "reference_grasp_below_m": env.config.grasp_below_m,
         "scene_key": f"scene_key({args.seed}, 'train')",
         "success_rate_by_offset_mm": table,
         "seconds": round(time.perf_counter() - t0, 1),

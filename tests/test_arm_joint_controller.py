@@ -210,3 +210,6 @@ def test_the_surrogate_grasps_only_when_closing_on_the_cube():
     across = np.array([-np.sin(yaw), np.cos(yaw), 0.0])
     assert close_at(0.012 * along, OPEN_M)
     assert not close_at(0.012 * across, OPEN_M)
+    # vertically (GRASP_BELOW_M, GRASP_ABOVE_M): 6 mm below the centre grasps, 5 mm above does not
+    assert close_at([0.0, 0.0, -0.006], OPEN_M)
+    assert not close_at([0.0, 0.0, 0.005], OPEN_M)

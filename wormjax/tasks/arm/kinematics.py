@@ -38,6 +38,7 @@ __all__ = [
     "reference_object",
     "phase_at",
     "trajectory_cost_term",
+    "waypoints",
     "place_metrics",
     "action_limits",
     "grip_fk",
@@ -51,6 +52,11 @@ class ArmConfig:
     Attributes:
         ctrl_dt_s: Control period, s (a multiple of the model's 5 ms timestep).
         hover_m: Height of the grip point above the cube's centre when approaching, m.
+        grasp_below_m: How far below the cube's centre the reference closes the fingers (and
+            carries and sets the cube down), m: inside the grasp window measured on MuJoCo's C
+            engine, 12 mm below to 3 mm above the centre
+            (:data:`wormjax.tasks.arm.surrogate.GRASP_BELOW_M`, ``GRASP_ABOVE_M``), where the pads
+            pinch the cube's middle rather than its top edge.
         home_m: Grip point at rest (x, y, z), m.
         max_joint_speed_radps: Joint velocity command limit, rad/s.
         max_gripper_speed_mps: Finger velocity command limit, m/s.
@@ -61,6 +67,7 @@ class ArmConfig:
 
     ctrl_dt_s: float = 0.01
     hover_m: float = 0.08
+    grasp_below_m: float = 0.004
     home_m: tuple = (0.2, 0.0, 0.2)
     max_joint_speed_radps: float = 1.5
     max_gripper_speed_mps: float = 0.06
@@ -118,12 +125,24 @@ def grip_ik(grip_m: jax.Array) -> jax.Array:
 
 
 # ---- the reference manoeuvre --------------------------------------------------------------------
+def waypoints(config: ArmConfig, place_a, place_b) -> dict[str, jax.Array]:
+    """The reference's grip-point waypoints (3,) m by name (:data:`_WAYPOINTS`): ``above_*``
+    ``hover_m`` over the cube's centre at A / B, ``at_*`` ``grasp_below_m`` under it."""
+    up = jnp.array([0.0, 0.0, config.hover_m])
+    down = jnp.array([0.0, 0.0, config.grasp_below_m])
+    return {
+        "home": jnp.asarray(config.home_m, jnp.float32),
+        "above_a": place_a + up,
+        "at_a": place_a - down,
+        "above_b": place_b + up,
+        "at_b": place_b - down,
+    }
+
+
 def _waypoints(config: ArmConfig, place_a, place_b) -> jax.Array:
     """Grip-point waypoints, shape (5, 3) in :data:`_WAYPOINTS` order."""
-    up = jnp.array([0.0, 0.0, config.hover_m])
-    return jnp.stack(
-        [jnp.asarray(config.home_m, jnp.float32), place_a + up, place_a, place_b + up, place_b]
-    )
+    points = waypoints(config, place_a, place_b)
+    return jnp.stack([points[n] for n in _WAYPOINTS])
 
 
 def phase_at(time_s: jax.Array) -> jax.Array:
@@ -155,12 +174,13 @@ def reference_grip(config: ArmConfig, place_a, place_b, time_s) -> jax.Array:
 
 def reference_object(config: ArmConfig, place_a, place_b, time_s) -> jax.Array:
     """Where the reference has the cube's centre at ``time_s`` (3,), m: at A until the lift, then
-    with the grip point (the cube's centre is the grip point), at B from the release on."""
+    with the grip point (``grasp_below_m`` above it), at B from the release on."""
     grip = reference_grip(config, place_a, place_b, time_s)
     lift = TIMELINE[2][1]
     release = TIMELINE[5][1]
     carried = (time_s >= lift) & (time_s < release)
-    return jnp.where(time_s < lift, place_a, jnp.where(carried, grip, place_b))
+    held = grip + jnp.array([0.0, 0.0, config.grasp_below_m])
+    return jnp.where(time_s < lift, place_a, jnp.where(carried, held, place_b))
 
 
 # ---- scenes and scoring -------------------------------------------------------------------------

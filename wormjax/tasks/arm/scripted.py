@@ -35,19 +35,23 @@ _AT_B = obs_index(("b_x", "b_y"))
 _AT_TIME = obs_index("time")
 
 
-def scripted_policy(config: ArmConfig | None = None) -> Policy:
+def scripted_policy(config: ArmConfig | None = None, grasp_height_m: float | None = None) -> Policy:
     """The scripted manoeuvre (module docstring) as a :class:`~wormjax.rollout.Policy`; its state
-    is ``(started, A (3,), yaw)``."""
+    is ``(started, A (3,), yaw)``. ``grasp_height_m`` puts the grip point at A that far above the
+    cube's centre (negative: below it) in place of the reference's ``-config.grasp_below_m``, m:
+    the grasp tolerance benchmark's vertical offset."""
     cfg = ArmConfig() if config is None else config
     opening = jnp.array([p[3] for p in TIMELINE])
     z = jnp.array([CUBE_HALF_M], jnp.float32)
+    lift = 0.0 if grasp_height_m is None else grasp_height_m + cfg.grasp_below_m
+    z_a = jnp.array([CUBE_HALF_M + lift], jnp.float32)
 
     def init():
         return (jnp.zeros((), bool), jnp.zeros((3,), jnp.float32), jnp.zeros((), jnp.float32))
 
     def step(c, obs):
         started, a, yaw = c
-        a = jnp.where(started, a, jnp.concatenate([obs[_AT_OBJECT], z]))
+        a = jnp.where(started, a, jnp.concatenate([obs[_AT_OBJECT], z_a]))
         yaw = jnp.where(started, yaw, obs[_AT_YAW])
         b = jnp.concatenate([obs[_AT_B], z])
         time_s = obs[_AT_TIME]

@@ -53,7 +53,7 @@ from wormjax.tasks.arm.controller import (
     SERVO_JOINTS,
     TRIGGERS,
 )
-from wormjax.tasks.arm.kinematics import TIMELINE, grip_fk, grip_ik, phase_at
+from wormjax.tasks.arm.kinematics import TIMELINE, grip_fk, grip_ik, phase_at, waypoints
 from wormjax.tasks.arm.scenes import ArmScene
 from wormjax.tasks.arm.surrogate import in_grasp_region, surrogate_episode
 
@@ -102,14 +102,7 @@ _AT_TIME = E.obs_index("time")
 
 def phase_goals(env: E.ArmEnv, scene: ArmScene) -> jax.Array:
     """The goal of each phase: joint angles (7,) and gripper target, shape (phases, 8)."""
-    cfg = env.config
-    up = jnp.array([0.0, 0.0, cfg.hover_m])
-    points = {
-        "above_a": scene.place_a + up,
-        "at_a": scene.place_a,
-        "above_b": scene.place_b + up,
-        "at_b": scene.place_b,
-    }
+    points = waypoints(env.config, scene.place_a, scene.place_b)
     yaw = E.fold_yaw(scene.yaw)
     rows = []
     for _, _, waypoint, gripper in TIMELINE:

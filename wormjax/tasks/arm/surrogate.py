@@ -1,16 +1,17 @@
-"""A kinematic surrogate of the joint-space pick-and-place (:mod:`wormjax.tasks.arm.env`): pure JAX
-on small arrays, differentiable, for training the controller's parts on a CPU in minutes.
+"""A kinematic surrogate of the joint-space pick-and-place (:mod:`wormjax.tasks.arm.env`): pure JAX on
+small arrays, differentiable, for training the controller's parts on a CPU in minutes.
 
-The joints are their integrated targets (perfect position tracking; the MJX arm's position
-actuators lag them by tens of milliseconds), the grip point their forward kinematics
-(:func:`~wormjax.tasks.arm.kinematics.grip_fk`). The cube stays where it is until the gripper
-closes on it (the finger travel passing below :data:`GRASP_OPENING_M` with the grip point within
+The joints are their integrated targets (perfect position tracking; the MJX arm's position actuators
+lag them by tens of milliseconds), the grip point their forward kinematics
+(:func:`~wormjax.tasks.arm.kinematics.grip_fk`). The cube stays where it is until the gripper closes
+on it (the finger travel passing below :data:`GRASP_OPENING_M` with the grip point within
 :data:`GRASP_ALONG_M` / :data:`GRASP_ACROSS_M` of the cube's centre along / across the cube's axis
-the fingers close on, and :data:`GRASP_HEIGHT_M` vertically: fingers already closed do not pick it
-up), then moves with the grip point, and drops onto the
-table below the grip point when the gripper opens; its yaw stays the scene's. Observations are the
-environment's (:func:`~wormjax.tasks.arm.env.sensed`: the same bias and noise), so a controller
-sees the same inputs in both; cost and success are the environment's functions.
+the fingers close on, and from :data:`GRASP_BELOW_M` below its centre to :data:`GRASP_ABOVE_M` above
+it vertically: fingers already closed do not pick it up), then moves with the grip point (keeping
+its offset from it), and drops onto the table below the grip point when the gripper opens; its yaw
+stays the scene's. Observations are the environment's (:func:`~wormjax.tasks.arm.env.sensed`: the
+same bias and noise), so a controller sees the same inputs in both; cost and success are the
+environment's functions.
 """
 
 from __future__ import annotations
@@ -31,7 +32,8 @@ __all__ = [
     "GRASP_OPENING_M",
     "GRASP_ALONG_M",
     "GRASP_ACROSS_M",
-    "GRASP_HEIGHT_M",
+    "GRASP_ABOVE_M",
+    "GRASP_BELOW_M",
     "SurrogateState",
     "surrogate_reset",
     "surrogate_step",
@@ -47,14 +49,24 @@ GRASP_ALONG_M = 0.015
 folded to +-45 degrees, the axis the aligned fingers close along) at which closing grasps it, m.
 Measured on MuJoCo's C engine: the scripted pick-and-place, sensing exactly, aimed 15 mm off along
 it placed 8 of 8 scenes, 20 mm off 0 of 8 (``benchmarks/arm_grasp_tolerance.py``, the second line of
-``experiments/results/mjx_arm/grasp_tolerance.jsonl``)."""
+``experiments/results/mjx_arm/grasp_tolerance.jsonl``, closing at the cube's centre; the same with
+the reference's grasp 4 mm below it, the fourth line)."""
 GRASP_ACROSS_M = 0.008
 """The same across that axis, m: aimed 8 mm off across it the scripted pick-and-place placed 8 of 8,
 10 mm off 2 of 8, 12 mm off 0 of 8 (the same record). A 2 cm radius taught the fine-tuning to grasp
 from 2 cm off, which fails on the C engine (``docs/mjx_arm.md``)."""
-GRASP_HEIGHT_M = 0.01
-"""Largest vertical distance of the grip point from the cube's centre at which closing grasps it,
-m."""
+GRASP_ABOVE_M = 0.003
+"""Highest the grip point may be above the cube's centre when the fingers close and still grasp it,
+m. Measured on MuJoCo's C engine: the scripted pick-and-place, sensing exactly, closing 3 mm above
+the centre placed 8 of 8 scenes, 5 mm above 3 of 8, 8 mm above 1 of 8 (the pads, 2 and 14 mm above
+the finger tips, then pinch the cube near its top edge; it creeps down and out of the grip in the
+carry) (``benchmarks/arm_grasp_tolerance.py --axes height``, the third line of
+``experiments/results/mjx_arm/grasp_tolerance.jsonl``). A symmetric 10 mm let the fine-tuning learn
+grasps 8-15 mm above the centre, which dropped the cube in a third of the C engine's episodes."""
+GRASP_BELOW_M = 0.012
+"""Lowest the grip point may be below the cube's centre when the fingers close and still grasp it,
+m (the same record: 8 of 8 placed at every offset from 12 mm below, 3 mm above the table, to 3 mm
+above the centre)."""
 
 
 @jax.tree_util.register_dataclass
@@ -66,6 +78,7 @@ class SurrogateState:
         scene: The scene.
         target: Joint and gripper targets, which the joints follow exactly (8,).
         obj: The cube's centre (3,), m. held: Whether the gripper holds it.
+        offset: The cube's centre from the grip point while held (3,), m (as it was grasped).
         grip: The grip point (3,), m.
         obs: Observations (:data:`wormjax.tasks.arm.env.OBS_NAMES`).
         cost: Trajectory cost so far (m^2). t: Ticks.
@@ -75,6 +88,7 @@ class SurrogateState:
     target: jax.Array
     obj: jax.Array
     held: jax.Array
+    offset: jax.Array
     grip: jax.Array
     obs: jax.Array
     cost: jax.Array
@@ -97,6 +111,7 @@ def surrogate_reset(env: E.ArmEnv, scene: ArmScene) -> SurrogateState:
         target=target,
         obj=scene.place_a.astype(jnp.float32),
         held=jnp.zeros((), bool),
+        offset=jnp.zeros((3,), jnp.float32),
         grip=grip_fk(target[:7]),
         obs=jnp.zeros((E.OBS_SIZE,), jnp.float32),
         cost=jnp.zeros((), jnp.float32),
@@ -107,8 +122,9 @@ def surrogate_reset(env: E.ArmEnv, scene: ArmScene) -> SurrogateState:
 
 def in_grasp_region(grip: jax.Array, obj: jax.Array, yaw: jax.Array) -> jax.Array:
     """Whether fingers closing with the grip point at ``grip`` (3,) m pick up the cube at ``obj``
-    (3,) m of yaw ``yaw`` rad: within :data:`GRASP_ALONG_M` / :data:`GRASP_ACROSS_M` along / across
-    its folded x axis and :data:`GRASP_HEIGHT_M` vertically."""
+        (3,) m of yaw ``yaw`` rad: within :data:`GRASP_ALONG_M` / :data:`GRASP_ACROSS_M` along / across
+        its folded x axis, and from :data:`GRASP_BELOW_M` below its centre to :data:`GRASP_ABOVE_M`
+    above it."""
     off = grip - obj
     yaw = E.fold_yaw(yaw)
     along = jnp.cos(yaw) * off[0] + jnp.sin(yaw) * off[1]
@@ -116,7 +132,8 @@ def in_grasp_region(grip: jax.Array, obj: jax.Array, yaw: jax.Array) -> jax.Arra
     return (
         (jnp.abs(along) < GRASP_ALONG_M)
         & (jnp.abs(across) < GRASP_ACROSS_M)
-        & (jnp.abs(off[2]) < GRASP_HEIGHT_M)
+        & (off[2] > -GRASP_BELOW_M)
+        & (off[2] < GRASP_ABOVE_M)
     )
 
 
@@ -129,14 +146,16 @@ def surrogate_step(env: E.ArmEnv, s: SurrogateState, action: jax.Array) -> Surro
     closed = target[7] < GRASP_OPENING_M
     closing = closed & (before >= GRASP_OPENING_M)  # the fingers pass the cube's width now
     near = in_grasp_region(grip, s.obj, s.scene.yaw)
-    held = jnp.where(s.held, closed, closing & near)
+    grasped = closing & near & ~s.held
+    held = jnp.where(s.held, closed, grasped)
     dropped = s.held & ~held
-    obj = jnp.where(held, grip, s.obj)
+    offset = jnp.where(grasped, s.obj - grip, s.offset)
+    obj = jnp.where(held, grip + offset, s.obj)
     obj = jnp.where(dropped, jnp.concatenate([grip[:2], jnp.array([CUBE_HALF_M])]), obj)
     t = s.t + 1
     sc = s.scene
     term = trajectory_cost_term(env.config, sc.place_a, sc.place_b, t, grip, obj)
-    s = dataclasses.replace(s, target=target, obj=obj, held=held, grip=grip, t=t)
+    s = dataclasses.replace(s, target=target, obj=obj, held=held, offset=offset, grip=grip, t=t)
     return dataclasses.replace(s, obs=_observe(env, s), cost=(s.cost + term).astype(jnp.float32))
 
 
