@@ -50,18 +50,26 @@ def random_weights(structure, params, batch, seed=0):
     return w, g
 
 
+_COMPILED = {}
+
+
 def both_costs(structure, params, w, g, schedule, solver=Solver(), block=32):
     """(XLA costs, fused costs) of the weights ``w``, ``g`` (traced; the rest constants)."""
+    key = (structure, id(schedule), solver, block, w.shape)
+    if key not in _COMPILED:
 
-    def q(w, g):
-        return type(params)(**{**params.__dict__, "w": w, "gap_w": g})
+        def q(w, g):
+            return type(params)(**{**params.__dict__, "w": w, "gap_w": g})
 
-    xla = jax.jit(lambda w, g: park_rollout(structure, q(w, g), schedule, solver=solver)[0])
-    fused = jax.jit(
-        lambda w, g: park_fused_costs(
-            structure, q(w, g), schedule, solver=solver, block=block, interpret=True
+        _COMPILED[key] = (
+            jax.jit(lambda w, g: park_rollout(structure, q(w, g), schedule, solver=solver)[0]),
+            jax.jit(
+                lambda w, g: park_fused_costs(
+                    structure, q(w, g), schedule, solver=solver, block=block, interpret=True
+                )
+            ),
         )
-    )
+    xla, fused = _COMPILED[key]
     return np.asarray(xla(w, g), np.float64), np.asarray(fused(w, g), np.float64)
 
 
@@ -88,13 +96,13 @@ def test_fused_loop_unfolds_and_per_neuron_sigmoids(short):
     assert rel_diff(fused, xla).max() <= LIMIT
 
 
-def test_fused_loop_can_fail():
-    """A wrong kernel input must show: other weights give other costs than the XLA path's."""
+def test_fused_loop_can_fail(short):
+    """A wrong kernel input must show: 1 % other weights give other costs than the XLA path's."""
     st, p = network("opt_1")
-    w, g = random_weights(st, p, 8, seed=3)
-    schedule = park_schedule(read_trace(robot_trace_path()), 120)
-    xla, _ = both_costs(st, p, w, g, schedule)
-    _, shifted = both_costs(st, p, w * 1.01, g, schedule)
+    w, g = random_weights(st, p, BATCH, seed=1)
+    w, g = w.at[:, 0].set(p.w), g.at[:, 0].set(p.gap_w)
+    xla, _ = both_costs(st, p, w, g, short)  # the compiled functions of the test above, cached
+    _, shifted = both_costs(st, p, w * 1.01, g, short)
     assert rel_diff(shifted, xla).max() > 1e-3
 
 

@@ -14,8 +14,11 @@ every particle and every tick, and are compiled into the kernel as constants, so
 concrete (not traced). The solver is ``"semi_implicit"``, with any number of unfolds and either
 sigmoid mode; the sums follow ``structure.incoming``, the order of the ``"ordered"`` aggregation.
 That is the LTC step benchmark's workload (a free-running population under constant input), and the
-response of a population to a held input; closed loops with an environment still go through
-:func:`~wormjax.dynamics.ltc_step`.
+response of a population to a held input. One closed loop has a kernel of its own built from the
+same pieces (:func:`network_tick`, :func:`kernel_constants`, :func:`particle_rows`): the authors'
+legacy parking loop, :func:`wormjax.tasks.legacy_parking.fused.park_fused_costs` (network, maps,
+command queues, rover and cost in registers for all ticks); every other closed loop still goes
+through :func:`~wormjax.dynamics.ltc_step`.
 
 It agrees with :func:`~wormjax.dynamics.ltc_step` to float32 rounding (the exponential of the kernel
 compiler may differ from XLA's in the last bit). ``interpret=True`` runs the kernel through Pallas'
