@@ -17,6 +17,7 @@ from dataclasses import dataclass
 
 import jax
 import jax.numpy as jnp
+import numpy as np
 
 __all__ = [
     "ACCEL_V_MPS2",
@@ -88,6 +89,8 @@ def rover_step(state: RoverState, dt: float | jax.Array) -> RoverState:
     x = state.x_m + dt * jnp.cos(state.theta_rad) * v
     y = state.y_m + dt * jnp.sin(state.theta_rad) * v
     theta = state.theta_rad + dt * w
-    pi = jnp.asarray(math.pi, dtype)
-    theta = jnp.where(theta > pi / 2, theta - pi, jnp.where(theta < -pi / 2, theta + pi, theta))
+    # NumPy constants of the state's dtype (the same values; a kernel compiler gets them folded)
+    pi = np.asarray(math.pi, dtype)
+    half_pi = pi / np.asarray(2, dtype)
+    theta = jnp.where(theta > half_pi, theta - pi, jnp.where(theta < -half_pi, theta + pi, theta))
     return RoverState(x, y, theta, v, w, state.v_want_mps, state.w_want_radps)
