@@ -19,7 +19,8 @@ Variants, each measured in the same run:
 * ``rollout``: ``xla`` (the scan above) or ``pallas_fused``
   (:func:`wormjax.tasks.legacy_parking.fused.park_fused_costs`: all 2,200 ticks of a block of
   particles in one Pallas kernel, the state in registers; one device, whole batch, so no chunks or
-  device splits). Every XLA variant must give the same costs bit for bit; the fused variant's
+  device splits); ``pallas_fused_fast_div`` the kernel with Triton's own division (within 2 ulp)
+  instead of the IEEE division XLA performs. Every XLA variant must give the same costs bit for bit; the fused variant's
   largest relative difference from them is recorded (``max_rel_diff_vs_xla``). Default: both on a
   GPU, ``xla`` elsewhere; ``--interpret`` runs the fused variant through Pallas' interpreter (any
   backend, slow: for checking this script on a CPU at a small batch).
@@ -63,6 +64,8 @@ from wormjax.optim.sharding import (
 from wormjax.tasks.legacy_parking import bind_park, park_rollout, park_schedule, read_trace
 from wormjax.tasks.legacy_parking.fused import park_fused_costs
 
+ROLLOUTS = ("xla", "pallas_fused", "pallas_fused_fast_div")
+
 
 def rollout_fn(structure, params, schedule, solver: Solver, chunk: int, devices: int):
     """Jitted ``w (synapses, batch) -> costs (batch,)``, and the input sharding (or None)."""
@@ -78,12 +81,14 @@ def rollout_fn(structure, params, schedule, solver: Solver, chunk: int, devices:
     return fn, NamedSharding(mesh, PartitionSpec(None, PARTICLES))
 
 
-def fused_fn(structure, params, schedule, solver: Solver, interpret: bool):
+def fused_fn(structure, params, schedule, solver: Solver, interpret: bool, ieee: bool = True):
     """Jitted ``w (synapses, batch) -> costs (batch,)`` of the fused kernel (one device)."""
 
     def costs(w):
         q = type(params)(**{**params.__dict__, "w": w})
-        return park_fused_costs(structure, q, schedule, solver=solver, interpret=interpret)
+        return park_fused_costs(
+            structure, q, schedule, solver=solver, interpret=interpret, ieee_division=ieee
+        )
 
     return jax.jit(costs)
 
@@ -97,7 +102,7 @@ def max_rel_diff(a, b) -> float:
 def variants(rollout: str, batch: int, chunks, device_counts):
     """The (chunk, devices) pairs measured for ``rollout`` at ``batch`` (the fused kernel: the
     whole batch on one device)."""
-    if rollout == "pallas_fused":
+    if rollout != "xla":
         return [(0, 1)]
     return [
         (chunk, devices)
@@ -119,7 +124,7 @@ def main() -> None:
     )
     parser.add_argument("--devices", type=int, nargs="+", default=None,
                         help="device counts to compare (default: 1 and all)")  # fmt: skip
-    parser.add_argument("--rollout", nargs="+", default=None, choices=("xla", "pallas_fused"),
+    parser.add_argument("--rollout", nargs="+", default=None, choices=ROLLOUTS,
                         help="default: both on a GPU, xla elsewhere")  # fmt: skip
     parser.add_argument("--interpret", action="store_true",
                         help="the fused variant through Pallas' interpreter (a CPU check)")  # fmt: skip
@@ -144,7 +149,7 @@ def main() -> None:
     if not args.json:
         print(f"legacy closed loop, opt_1, {ticks} ticks an evaluation; {device}, "
               f"{jax.device_count()} device(s), jax {jax.__version__}")  # fmt: skip
-        print(f"{'batch':>6} {'rollout':>12} {'sigmoid':>12} {'chunk':>6} {'devices':>7} "
+        print(f"{'batch':>6} {'rollout':>21} {'sigmoid':>12} {'chunk':>6} {'devices':>7} "
               f"{'particle-steps/s':>17} {'max rel diff':>12}")  # fmt: skip
     records = []
     for batch in args.batch:
@@ -161,10 +166,9 @@ def main() -> None:
                             structure, params, schedule, solver, chunk, devices
                         )
                     else:
-                        fn, sharding = (
-                            fused_fn(structure, params, schedule, solver, args.interpret),
-                            None,
-                        )
+                        ieee = rollout == "pallas_fused"
+                        fn = fused_fn(structure, params, schedule, solver, args.interpret, ieee)
+                        sharding = None
                     x = w if sharding is None else jax.device_put(w, sharding)
                     run = lambda f=fn, a=x: jax.block_until_ready(f(a))  # noqa: E731
                     cost, _, best = best_of(run, args.repeats)
@@ -181,12 +185,12 @@ def main() -> None:
                          "rollout": rollout, "sigmoid": sigmoid, "chunk": chunk,
                          "devices": devices, "ticks": ticks, "seconds": best,
                          "particle_steps_per_s": rate, "max_rel_diff_vs_xla": diff,
-                         "interpret": rollout == "pallas_fused" and args.interpret,
+                         "interpret": rollout != "xla" and args.interpret,
                          "device": device, "jax": jax.__version__}
                     )  # fmt: skip
                     if not args.json:
                         shown = "-" if diff is None else f"{diff:.3g}"
-                        print(f"{batch:>6} {rollout:>12} {sigmoid:>12} {chunk:>6} {devices:>7} "
+                        print(f"{batch:>6} {rollout:>21} {sigmoid:>12} {chunk:>6} {devices:>7} "
                               f"{rate:>17.4g} {shown:>12}", flush=True)  # fmt: skip
     with open(args.out, "a", encoding="utf-8") as f:
         for r in records:

@@ -12,7 +12,8 @@ On a GPU both run compiled; elsewhere the kernel runs through Pallas' interprete
 forces it on a GPU too). On the CPU, run it as the tests do (``XLA_FLAGS=--xla_cpu_max_isa=AVX``,
 no fused multiply-add) to compare like with like; with FMA, XLA fuses the two paths differently.
 
-Usage: python benchmarks/legacy_fused_agreement.py [--batch 4096] [--ticks T] [--interpret] [--json]
+Usage: python benchmarks/legacy_fused_agreement.py [--batch 4096] [--ticks T] [--interpret]
+       [--fast-division] [--json]
 """
 
 from __future__ import annotations
@@ -35,7 +36,7 @@ from wormjax.tasks.legacy_parking.fused import park_fused_costs
 LIMIT = 1e-5
 
 
-def compare(structure, params, schedule, interpret: bool | None) -> dict:
+def compare(structure, params, schedule, interpret: bool | None, ieee: bool = True) -> dict:
     """Both paths' costs of ``params`` (one particle or a population) and how they differ."""
 
     def with_weights(w, gap_w):  # the weights traced, every other leaf a constant of the kernel
@@ -43,7 +44,9 @@ def compare(structure, params, schedule, interpret: bool | None) -> dict:
 
     xla = jax.jit(lambda w, g: park_rollout(structure, with_weights(w, g), schedule)[0])
     fused = jax.jit(
-        lambda w, g: park_fused_costs(structure, with_weights(w, g), schedule, interpret=interpret)
+        lambda w, g: park_fused_costs(
+            structure, with_weights(w, g), schedule, interpret=interpret, ieee_division=ieee
+        )
     )
     t0 = time.perf_counter()
     a = np.atleast_1d(np.asarray(xla(params.w, params.gap_w), np.float64))
@@ -70,27 +73,31 @@ def main() -> None:
     parser.add_argument("--ticks", type=int, default=0, help="default: the whole trace (2,200)")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--interpret", action="store_true")
+    parser.add_argument("--fast-division", action="store_true",
+                        help="the kernel with Triton's own division (GPU), not IEEE's")  # fmt: skip
     parser.add_argument("--json", action="store_true")
     parser.add_argument("--out", default=str(Path(__file__).with_name("results.jsonl")))
     args = parser.parse_args()
     interpret = True if args.interpret else None
+    ieee = not args.fast_division
     schedule = park_schedule(read_trace(robot_trace_path()), args.ticks or None)
     dev = jax.devices()[0]
     device = f"{dev.platform}:{getattr(dev, 'device_kind', '')} ({os.cpu_count()} cores)"
     records = []
     for name in ("opt_1", "npark"):
         structure, params = compile_circuit(bind_park(read_bnn(authors_file(f"{name}.bnn"))))
-        records.append({"case": name, **compare(structure, params, schedule, interpret)})
+        records.append({"case": name, **compare(structure, params, schedule, interpret, ieee)})
         if name == "opt_1":
             k_w, k_g = jax.random.split(jax.random.key(args.seed))
             w = jax.random.uniform(k_w, (structure.n_synapses, args.batch), maxval=2.0)
             g = jax.random.uniform(k_g, (structure.n_gap_junctions, args.batch), maxval=2.0)
             q = type(params)(**{**params.__dict__, "w": w, "gap_w": g})
-            random = compare(structure, q, schedule, interpret)
+            random = compare(structure, q, schedule, interpret, ieee)
     records.append({"case": f"random_{args.batch}", **random})
     flags = os.environ.get("XLA_FLAGS", "")
     for r in records:
         r.update(benchmark="legacy_fused_agreement", ticks=schedule.n_steps, seed=args.seed,
+                 ieee_division=ieee,
                  interpret=bool(args.interpret or dev.platform != "gpu"), device=device,
                  xla_flags=flags, jax=jax.__version__)  # fmt: skip
         if args.json:

@@ -52,3 +52,21 @@ def test_fused_kernel_rejects_what_it_cannot_compile(population):
     )
     with pytest.raises(ValueError, match="concrete"):
         traced_cm(q.cm)
+
+
+def test_network_tick_with_its_own_division_is_the_same_tick(population):
+    """network_tick's ``divide`` (the GPU kernels' IEEE division) computes the same numbers as its
+    default where the division is XLA's (here: plain JAX on the CPU, no kernel)."""
+    from wormjax.dynamics.fused import kernel_constants, network_tick
+
+    st, q, v0, u = population
+    solver = Solver(unfolds=2)
+    consts, h = kernel_constants(st, q, 0.01, solver, "test")
+    w, gap_w = list(q.w), list(jnp.broadcast_to(q.gap_w[:, None], (st.n_gap_junctions, 70)))
+    forced = {i: jnp.full((70,), x) for i, x in zip(st.inputs, u, strict=True)}
+    rows = list(v0)
+    plain = network_tick(st, consts, h, solver, w, gap_w)(rows, forced)
+    own = network_tick(st, consts, h, solver, w, gap_w, lambda x, y: x / y)(rows, forced)
+    np.testing.assert_array_equal(np.stack(own), np.stack(plain))
+    expected = ltc_step(st, q, v0, jnp.asarray(u), 0.01, solver)
+    np.testing.assert_allclose(np.stack(plain), np.asarray(expected), atol=1e-4, rtol=0)

@@ -36,7 +36,14 @@ import numpy as np
 from wormjax.circuit.compiled import CircuitParams, CircuitStructure
 from wormjax.dynamics.ltc import Solver, _divide, _sigmoid_sources, sigmoid_conductance
 
-__all__ = ["fused_simulate", "kernel_constants", "network_tick", "particle_rows", "check_block"]
+__all__ = [
+    "fused_simulate",
+    "ieee_divide",
+    "kernel_constants",
+    "network_tick",
+    "particle_rows",
+    "check_block",
+]
 
 
 def _pow2(n: int) -> int:
@@ -98,6 +105,7 @@ def network_tick(
     solver: Solver,
     w: list[jax.Array],
     gap_w: list[jax.Array],
+    divide=None,
 ):
     """One tick of the semi-implicit solver on a block of particles, inside a kernel.
 
@@ -111,6 +119,9 @@ def network_tick(
         h: Sub-step, s.
         solver: ``unfolds`` and ``sigmoid`` are honoured.
         w, gap_w: The block's weights, one (block,) row per synapse / gap junction.
+        divide: ``divide(x, y)`` of two (block,) rows, for every division of the tick (the
+            sigmoid's, the one by h and the solver's); default ``x / y`` (on a GPU Triton's
+            division, within 2 ulp; :func:`ieee_divide` rounds as XLA's does).
 
     Returns:
         ``tick(v, forced) -> v``: ``v`` a list of (block,) rows, mV; ``forced`` maps input neurons
@@ -130,12 +141,23 @@ def network_tick(
     else:
         shape = None
 
+    if divide is None:
+        sigmoid, div = sigmoid_conductance, _divide
+    else:
+
+        def sigmoid(x, m, s):  # sigmoid_conductance's formula, its division through `divide`
+            one = jnp.ones_like(x)
+            return divide(one, one + jnp.exp(-(s * (x - m))))
+
+        def div(x, y):
+            return divide(x, jnp.full_like(x, y))
+
     def substep(v):
         if shape is not None:
-            g_of = {j: sigmoid_conductance(v[j], *ms) for j, ms in shape.items()}
+            g_of = {j: sigmoid(v[j], *ms) for j, ms in shape.items()}
             g = [g_of[pre[k]] for k in range(n_syn)]
         else:
-            g = [sigmoid_conductance(v[pre[k]], f(mu[k]), f(sigma[k])) for k in range(n_syn)]
+            g = [sigmoid(v[pre[k]], f(mu[k]), f(sigma[k])) for k in range(n_syn)]
         wg = [w[k] * g[k] for k in range(n_syn)]
         cond = wg + gap_w + gap_w
         drive = [wg[k] * f(erev[k]) for k in range(n_syn)]
@@ -148,11 +170,11 @@ def network_tick(
                 continue
             lhs = jnp.full_like(v[i], cm_h[i] + f(gleak[i]))
             # a true division by h, as ltc_step's (XLA would multiply by 1/h: an ulp off)
-            rhs = _divide(v[i] * f(cm[i]), h) + leak_drive[i]
+            rhs = div(v[i] * f(cm[i]), h) + leak_drive[i]
             for e in structure.incoming[i]:
                 lhs = lhs + cond[e]
                 rhs = rhs + drive[e]
-            new.append(rhs / lhs)
+            new.append(rhs / lhs if divide is None else divide(rhs, lhs))
         return new
 
     def tick(v, forced):
@@ -162,6 +184,22 @@ def network_tick(
         return v
 
     return tick
+
+
+def ieee_divide(x: jax.Array, y: jax.Array) -> jax.Array:
+    """``x / y`` rounded to nearest (PTX ``div.rn.f32``, what XLA emits for a float32 division on
+    a GPU), for :func:`network_tick` inside a Triton kernel; Triton's own ``/`` is
+    ``div.full.f32``, within 2 ulp."""
+    from jax.experimental.pallas import triton as pltriton
+
+    [out] = pltriton.elementwise_inline_asm(
+        "div.rn.f32 $0, $1, $2;",
+        args=[x, y],
+        constraints="=f,f,f",
+        pack=1,
+        result_shape_dtypes=[jax.ShapeDtypeStruct(x.shape, x.dtype)],
+    )
+    return out
 
 
 def fused_simulate(

@@ -42,6 +42,7 @@ from wormjax.circuit.compiled import CircuitParams, CircuitStructure
 from wormjax.dynamics.fused import (
     _pow2,
     check_block,
+    ieee_divide,
     kernel_constants,
     network_tick,
     particle_rows,
@@ -220,6 +221,7 @@ def park_fused_costs(
     solver: Solver = Solver(),
     block: int = 128,
     interpret: bool | None = None,
+    ieee_division: bool = True,
 ) -> jax.Array:
     """The Eq. 2 costs of a population in the legacy parking closed loop, all ticks in one kernel.
 
@@ -237,6 +239,9 @@ def park_fused_costs(
         block: Particles per kernel program (a power of 2; one thread a particle on a GPU); the
             batch is padded to a multiple.
         interpret: Run through Pallas' interpreter; default: off a GPU.
+        ieee_division: On a GPU, divide rounding to nearest as XLA does
+            (:func:`~wormjax.dynamics.fused.ieee_divide`); False: Triton's faster division
+            (within 2 ulp). Through the interpreter every division is XLA's.
 
     Returns:
         Costs, shape (batch,), float32.
@@ -262,6 +267,7 @@ def park_fused_costs(
         binding=binding,
         n_steps=tables.n_steps,
         n_slots=tables.n_slots,
+        divide=ieee_divide if ieee_division and not interpret else None,
     )
     from jax.experimental import pallas as pl
 
@@ -312,12 +318,13 @@ def _kernel(
     binding,
     n_steps,
     n_slots,
+    divide,
 ):
     """One block of particles through the whole closed loop (every state value a (block,) row)."""
     f = np.float32
     w = [w_ref[k, :] for k in range(structure.n_synapses)]
     gap_w = [gap_w_ref[k, :] for k in range(structure.n_gap_junctions)]
-    network = network_tick(structure, consts, h, solver, w, gap_w)
+    network = network_tick(structure, consts, h, solver, w, gap_w, divide)
     zero = jnp.zeros(cost_ref.shape, jnp.float32)
     clamped = dict(zip(structure.clamped, consts["clamp_mv"], strict=True))
     v0 = tuple(
