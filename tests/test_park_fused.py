@@ -192,3 +192,42 @@ def test_fused_loop_whole_trace_opt_1_npark_and_4096_random(trace):
     xla, fused = both_costs(st, p, w, g, schedule, block=128)
     assert rel_diff(fused, xla).max() <= LIMIT
     assert jnp.all(jnp.isfinite(jnp.asarray(fused)))
+
+
+def test_wormjax_run_through_the_kernel_records_it(tmp_path, trace):
+    """``wormjax run`` with ``task.rollout = "pallas_fused"`` (the interpreter, 120 ticks): the
+    run folder says so, and its best cost is the XLA path's cost of its best vector."""
+    import json
+    import subprocess
+    import sys
+
+    out = tmp_path / "run"
+    sets = [
+        "task.rollout=pallas_fused",
+        "task.ticks=120",
+        "memetic.pop_size=8",
+        "memetic.local_steps=1",
+        "memetic.max_rounds=1",
+        "output.plots=false",
+        "output.progress=false",
+        "experiment.max_seconds=0",
+        "experiment.target_cost=-1",
+    ]
+    args = [sys.executable, "-m", "wormjax", "run", str(CONFIG), "--out", str(out)]
+    r = subprocess.run(
+        args + [x for s in sets for x in ("--set", s)],
+        capture_output=True,
+        text=True,
+        cwd=tmp_path,
+        timeout=600,
+    )
+    assert r.returncode == 0, r.stderr
+    env = json.loads((out / "environment.json").read_text())
+    assert (
+        env["rollout"] == "pallas_fused"
+        and env["rollout_reason"] == "task.rollout = 'pallas_fused'"
+    )
+    best = json.loads((out / "summary.json").read_text())["best_cost"]
+    xla = LegacyParkingTask.build(read_bnn(authors_file("opt_1.bnn")), trace, "xla", ticks=120)
+    again = float(xla.cost(jnp.asarray(np.load(out / "best.npy"), jnp.float32)))
+    assert best > 0 and abs(best - again) <= LIMIT * again
