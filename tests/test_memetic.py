@@ -92,3 +92,51 @@ def test_adapted_step_stays_within_params_bounds():
     for k in range(4):
         s = rnd(s, params.replace(step_size=0.05) if k >= 2 else params)
         assert cfg.min_step_size <= float(s.step_size) <= (0.05 if k >= 2 else 0.2) + 1e-7
+
+
+def _four_rounds(cfg, params=None):
+    """Four rounds of ``cfg`` on the sphere from a fixed start (the golden run below)."""
+    rnd = jax.jit(lambda s, p: M.run_round(s, sphere, cfg.structure(), p))
+    params = cfg.params() if params is None else params
+    s = M.init(jax.random.key(11), jnp.linspace(0.2, 1.8, 10), cfg)
+    for _ in range(4):
+        s = rnd(s, params)
+    return s
+
+
+def test_paper_defaults_are_bit_for_bit_the_search_before_the_new_knobs():
+    """Algorithm 2 as the paper has it: the new knobs' defaults (crossover_rate=0) leave the search
+    the one recorded before they existed (at 4f5f4f8, jax 0.10.2 on the CPU: the population's
+    SHA-256 and the best cost, exactly)."""
+    import hashlib
+
+    s = _four_rounds(CFG)
+    digest = hashlib.sha256(np.asarray(s.population).tobytes()).hexdigest()[:16]
+    assert float(s.best_cost).hex() == "0x1.7b8bf60000000p-1"
+    assert digest == "55d17a6f5bcc8ac4"
+
+
+def test_crossover_mixes_two_elites_entry_by_entry():
+    cfg = M.MemeticConfig(pop_size=64, local_steps=1, elite_fraction=0.25, resample_noise=0.0)
+    pop = jnp.tile(jnp.arange(64.0)[:, None] / 64.0, (1, 10))  # particle i: every entry i/64
+    s = M.init_from_population(jax.random.key(0), pop, cfg).replace(cost=jnp.arange(64.0))
+    elite_values = set(np.round(np.arange(16) / 64.0, 6))
+    plain = M.resample(jax.random.key(1), s, cfg)
+    rows = np.asarray(plain.population)[16:]
+    assert all(len(set(r)) == 1 for r in rows)  # a copy of one elite
+    mixed = M.resample(jax.random.key(1), s, cfg, cfg.params().replace(crossover_rate=0.5))
+    rows = np.asarray(mixed.population)[16:]
+    assert set(np.round(rows.ravel(), 6)) <= elite_values  # every entry from an elite
+    assert sum(len(set(r)) > 1 for r in rows) > 40  # most copies have two parents
+    np.testing.assert_array_equal(mixed.population[:16], s.population[:16])  # elites kept
+    # the crossover's draws have a key of their own: rate 0 is the plain resampling, bit for bit
+    zero = M.resample(jax.random.key(1), s, cfg, cfg.params().replace(crossover_rate=0.0))
+    np.testing.assert_array_equal(zero.population, plain.population)
+
+
+def test_crossover_search_converges_and_validates():
+    cfg = M.MemeticConfig(pop_size=16, local_steps=5, patience=100, crossover_rate=0.5)
+    s = _four_rounds(cfg)
+    assert float(s.best_cost) < float(_four_rounds(CFG).best_cost) * 5
+    with pytest.raises(ValueError, match=r"crossover_rate must be in \[0, 1\]"):
+        M.MemeticConfig(crossover_rate=1.5)

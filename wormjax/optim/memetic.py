@@ -8,7 +8,9 @@ The population is a set of parameter vectors ("particles"). A round is
    lower. All particles' proposals of a step are evaluated in one vmapped call;
 2. the best particle seen so far is kept (lines 6-7);
 3. resampling (lines 8-11): the best ``elite_fraction`` of the population is kept, every other particle
-   is replaced by a copy of a random elite with multiplicative noise of +-``resample_noise``.
+   is replaced by a copy of a random elite with multiplicative noise of +-``resample_noise``
+   (optionally, with ``crossover_rate`` > 0, a uniform crossover of two random elites: each entry of
+   the copy from a second elite with that probability; 0, the default, is the paper's copy).
 
 The population starts from one parameter vector with +-``init_noise`` multiplicative noise (the authors'
 optimiser), or from a given population. NaN costs count as +inf: such a candidate is never accepted
@@ -101,6 +103,9 @@ class MemeticParams:
         init_noise: Relative noise of the initial population (the authors: 0.1).
         resample_noise: Relative noise of the copies made at resampling.
         lower, upper: Bounds of every entry (the authors: [0, 2]).
+        crossover_rate: Probability, per entry, that a copy made at resampling takes the entry from
+            a second random elite instead of its parent (uniform crossover; 0: the paper's copy of
+            one elite, bit for bit; 0.5: each entry from either parent alike).
     """
 
     step_size: float | jax.Array = 0.2
@@ -109,6 +114,7 @@ class MemeticParams:
     resample_noise: float | jax.Array = 0.1
     lower: float | jax.Array = 0.0
     upper: float | jax.Array = 2.0
+    crossover_rate: float | jax.Array = 0.0
 
     def replace(self, **changes) -> MemeticParams:
         return dataclasses.replace(self, **changes)
@@ -123,8 +129,8 @@ class MemeticConfig:
         pop_size, local_steps, max_changed, patience, adapt_step, log_uniform_step: As in
             :class:`MemeticStructure`.
         elite_fraction: Share of the population kept at resampling (the authors: 0.2).
-        step_size, init_noise, resample_noise, lower, upper, min_step_size: As in
-            :class:`MemeticParams`.
+        step_size, init_noise, resample_noise, lower, upper, min_step_size, crossover_rate: As
+            in :class:`MemeticParams`.
     """
 
     pop_size: int = 256
@@ -140,6 +146,7 @@ class MemeticConfig:
     adapt_step: bool = False
     min_step_size: float = 0.005
     log_uniform_step: bool = False
+    crossover_rate: float = 0.0
 
     def __post_init__(self) -> None:
         checks = [  # (condition, what it requires)
@@ -152,6 +159,7 @@ class MemeticConfig:
             (self.init_noise >= 0 and self.resample_noise >= 0, "noise must be >= 0"),
             (self.lower < self.upper, "lower must be < upper"),
             (self.patience >= 1, "patience must be >= 1"),
+            (0 <= self.crossover_rate <= 1, "crossover_rate must be in [0, 1]"),
         ]
         check_all("MemeticConfig", checks)
 
@@ -180,6 +188,7 @@ class MemeticConfig:
             resample_noise=self.resample_noise,
             lower=self.lower,
             upper=self.upper,
+            crossover_rate=self.crossover_rate,
         )
 
 
@@ -348,7 +357,10 @@ def _accept(candidates, cost, population, current):
 def resample(
     key: jax.Array, state: MemeticState, structure: Structure, params: MemeticParams | None = None
 ) -> MemeticState:
-    """Keep the elites; replace the others by noisy copies of random elites (cost unknown: +inf)."""
+    """Keep the elites; replace the others by noisy copies of random elites (cost unknown: +inf),
+    each entry of a copy taken from a second random elite with probability
+    ``params.crossover_rate`` (0: from its one parent; the crossover's draws come from a key of
+    their own, so the other draws are those of the paper's resampling)."""
     structure, params = _split(structure, params)
     pop, n_elite = structure.pop_size, structure.n_elite
     order = jnp.argsort(state.cost)
@@ -362,7 +374,11 @@ def resample(
         -params.resample_noise,
         params.resample_noise,
     )
-    copies = _clip(state.population[parents] * (1.0 + noise), params)
+    key_mate, key_take = jax.random.split(jax.random.fold_in(key, 1))
+    mates = elite[jax.random.randint(key_mate, (pop,), 0, n_elite)]
+    take = jax.random.uniform(key_take, state.population.shape) < params.crossover_rate
+    mixed = jnp.where(take, state.population[mates], state.population[parents])
+    copies = _clip(mixed * (1.0 + noise), params)
     keep = jnp.zeros((pop,), bool).at[elite].set(True)
     population = jnp.where(keep[:, None], state.population, copies)
     cost = jnp.where(keep, state.cost, jnp.inf)
