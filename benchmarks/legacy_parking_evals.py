@@ -1,8 +1,9 @@
 """Evaluations to a target cost in the legacy parking experiment, many seeds at once (a tuning tool).
 
 Each variant (a set of ``--set``-style overrides of ``experiments/legacy_parking.toml``) runs the
-config's first optimiser stage (memetic or ``evosax.<Strategy>``) for every seed, all seeds in one
-vmapped, jitted computation, from the start state the experiment runner would make for that seed and
+config's first optimiser stage (memetic or ``evosax.<Strategy>``) for every seed; all seeds, and all
+variants that share the optimiser's static structure (differing only in its hyper-parameters, e.g.
+``memetic.step_size``), run in one vmapped, jitted computation, from the start state the experiment runner would make for that seed and
 with the runner's key for every round (``experiment.seed=S`` of ``wormjax run`` draws the same
 numbers; the float results may differ in the last bits from a run's, since the particles of all the
 seeds are evaluated together). The measure is load-independent: the evaluations spent until the
@@ -122,6 +123,15 @@ def run_group(
                     r = rows[0]
                     hit[i] = evals_all[r, i]
                     hit_min[i] = evals_all[r - 1, i] if r else 0
+        per_variant = hit.reshape(len(variants), len(seeds)) >= 0
+        print(
+            f"  {int(evals_all[-1].min())} evaluations a run; at the target: "
+            + ", ".join(
+                f"{name} {k.sum()}/{k.size}" for (name, _), k in zip(variants, per_variant)
+            ),
+            file=sys.stderr,
+            flush=True,
+        )
         if (hit >= 0).all() or evals_all[-1].min() >= max_evals:
             break
         carry, (b, e) = run_chunk(carry)

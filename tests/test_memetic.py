@@ -140,3 +140,20 @@ def test_crossover_search_converges_and_validates():
     assert float(s.best_cost) < float(_four_rounds(CFG).best_cost) * 5
     with pytest.raises(ValueError, match=r"crossover_rate must be in \[0, 1\]"):
         M.MemeticConfig(crossover_rate=1.5)
+
+
+def test_paper_config_is_algorithm_2_with_the_authors_constants():
+    """experiments/legacy_parking_paper.toml: every knob beyond the paper's at its default (off),
+    the authors' constants, and the same experiment as the tuned legacy_parking.toml otherwise."""
+    from pathlib import Path
+
+    from wormjax.experiments.config import load_config
+
+    root = Path(__file__).parent.parent / "experiments"
+    paper = load_config(root / "legacy_parking_paper.toml")
+    tuned = load_config(root / "legacy_parking.toml")
+    assert paper.memetic.optimizer_config() == M.MemeticConfig(
+        pop_size=256, local_steps=30, patience=200
+    )
+    assert paper.task == tuned.task and paper.optimizer == tuned.optimizer
+    assert paper.experiment.target_cost == tuned.experiment.target_cost == 0.0845
