@@ -25,8 +25,10 @@ authors' simulator is float32 too, shared/reference/README.md), in the XLA path'
 operations (the network's sums in ``structure.incoming`` order, the rover step and the Eq. 2 term
 through the same functions). Through Pallas' interpreter on a CPU the costs agree with
 :func:`~wormjax.tasks.legacy_parking.park_rollout` to float32 rounding (tests/test_park_fused.py);
-on a GPU the kernel compiler's exponential, division and sine may differ from XLA's in the last bit,
-which the closed loop carries along (the measured differences: BENCHMARKS.md, "Legacy closed loop").
+on a GPU the division is made XLA's (``ieee_division``), the exponential, sine and cosine are
+libdevice's as XLA's are, but multiply-adds may be contracted differently, and the closed loop of
+random weights carries a last-bit difference far (BENCHMARKS.md, "Legacy closed loop": XLA against
+itself with and without FMA on the CPU; the GPU figures are still to be measured).
 """
 
 from __future__ import annotations
