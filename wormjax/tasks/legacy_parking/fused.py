@@ -23,12 +23,12 @@ with :func:`~wormjax.tasks.legacy_parking.park_rollout`, the reference.
 Precision: float32 throughout, the arithmetic of the XLA path without x64 (the default; the
 authors' simulator is float32 too, shared/reference/README.md), in the XLA path's order of
 operations (the network's sums in ``structure.incoming`` order, the rover step and the Eq. 2 term
-through the same functions). Through Pallas' interpreter on a CPU the costs agree with
-:func:`~wormjax.tasks.legacy_parking.park_rollout` to float32 rounding (tests/test_park_fused.py);
+through the same functions). Through Pallas' interpreter on a CPU without FMA the costs are
+:func:`~wormjax.tasks.legacy_parking.park_rollout`'s bit for bit (tests/test_park_fused.py);
 on a GPU the division is made XLA's (``ieee_division``), the exponential, sine and cosine are
-libdevice's as XLA's are, but multiply-adds may be contracted differently, and the closed loop of
-random weights carries a last-bit difference far (BENCHMARKS.md, "Legacy closed loop": XLA against
-itself with and without FMA on the CPU; the GPU figures are still to be measured).
+libdevice's (whether XLA's are too is not checked), multiply-adds may be contracted differently,
+and the closed loop of random weights carries a last-bit difference far (BENCHMARKS.md, "Legacy
+closed loop": XLA against itself with and without FMA on the CPU; GPU figures still to be measured).
 """
 
 from __future__ import annotations
