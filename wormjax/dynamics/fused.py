@@ -43,6 +43,7 @@ __all__ = [
     "network_tick",
     "particle_rows",
     "check_block",
+    "triton_params",
 ]
 
 
@@ -186,6 +187,15 @@ def network_tick(
     return tick
 
 
+def triton_params(block: int):
+    """Triton's compiler parameters for a block of ``block`` particles, one thread each (a warp of
+    32 threads for every 32 particles). Named explicitly: jax's default GPU backend for Pallas is
+    Mosaic GPU, which cannot lower these kernels (the sigmoid's custom derivative)."""
+    from jax.experimental.pallas import triton as pltriton
+
+    return pltriton.CompilerParams(num_warps=max(1, block // 32), num_stages=1)
+
+
 def ieee_divide(x: jax.Array, y: jax.Array) -> jax.Array:
     """``x / y`` rounded to nearest (PTX ``div.rn.f32``, what XLA emits for a float32 division on
     a GPU), for :func:`network_tick` inside a Triton kernel; Triton's own ``/`` is
@@ -256,6 +266,7 @@ def fused_simulate(
         in_specs=[spec(w), spec(gap_w), spec(v)],
         out_specs=spec(v),
         interpret=interpret,
+        compiler_params=None if interpret else triton_params(block),
     )(w, gap_w, v)
     return out[:n, :batch]
 

@@ -48,6 +48,7 @@ from wormjax.dynamics.fused import (
     kernel_constants,
     network_tick,
     particle_rows,
+    triton_params,
 )
 from wormjax.dynamics.ltc import Solver
 from wormjax.dynamics.maps import motor_actions
@@ -283,17 +284,9 @@ def park_fused_costs(
         in_specs=[whole(a) for a in arrays] + [rows(w), rows(gap_w)],
         out_specs=pl.BlockSpec((block,), lambda i: (i,)),
         interpret=interpret,
-        # Triton (one thread a particle, as fused_simulate), not Mosaic GPU (jax's newer default)
-        compiler_params=None if interpret else _triton_params(block),
+        compiler_params=None if interpret else triton_params(block),
     )(*arrays, w, gap_w)
     return out[:batch]
-
-
-def _triton_params(block: int):
-    """Triton's compiler parameters: a warp of 32 threads for every 32 particles of a block."""
-    from jax.experimental.pallas import triton as pltriton
-
-    return pltriton.CompilerParams(num_warps=max(1, block // 32), num_stages=1)
 
 
 def _take_slot(queue: tuple[jax.Array, ...], slot: jax.Array, current: jax.Array) -> jax.Array:
