@@ -85,9 +85,12 @@ SIMULATORS = ("mujoco", "mjx", "surrogate")
 WORKSPACES = {"pick_and_place": None, "workspace_10cm": 0.1, "workspace_20cm": 0.2,
               "workspace_30cm": 0.3}  # fmt: skip
 """``--scene`` values: the task's own workspace (``task.workspace_m``) or a square of that side."""
-PLACE_WEIGHT = 100.0
+PLACE_WEIGHT = 1000.0
 """Weight of the final place error (m^2) in the fine-tuning cost: 3 cm off (the success radius)
-adds 0.09, about the scripted manoeuvre's whole trajectory cost."""
+adds 0.9, ten times the scripted manoeuvre's whole trajectory cost, 1.5 cm 0.23. At 100 the
+fine-tuned controller (trajectory cost about 0.5) set the cube down 1.5-3 cm short of B in a
+third of its C-engine episodes: the place error hardly counted against the trajectory's
+(development seed 555, docs/mjx_arm.md)."""
 
 
 def weight_mask(controller: CircuitController) -> CircuitParams:
