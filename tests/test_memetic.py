@@ -94,13 +94,16 @@ def test_adapted_step_stays_within_params_bounds():
         assert cfg.min_step_size <= float(s.step_size) <= (0.05 if k >= 2 else 0.2) + 1e-7
 
 
-def _four_rounds(cfg, params=None):
-    """Four rounds of ``cfg`` on the sphere from a fixed start (the golden run below)."""
-    rnd = jax.jit(lambda s, p: M.run_round(s, sphere, cfg.structure(), p))
-    params = cfg.params() if params is None else params
-    s = M.init(jax.random.key(11), jnp.linspace(0.2, 1.8, 10), cfg)
+_ROUND = jax.jit(lambda s, p: M.run_round(s, sphere, CFG.structure(), p))
+"""A round of CFG's structure, its params traced (crossover_rate among them: no recompile)."""
+
+
+def _four_rounds(params):
+    """Four rounds of CFG's structure with ``params`` on the sphere from a fixed start (the golden
+    run below)."""
+    s = M.init(jax.random.key(11), jnp.linspace(0.2, 1.8, 10), CFG.structure(), params)
     for _ in range(4):
-        s = rnd(s, params)
+        s = _ROUND(s, params)
     return s
 
 
@@ -110,7 +113,7 @@ def test_paper_defaults_are_bit_for_bit_the_search_before_the_new_knobs():
     SHA-256 and the best cost, exactly)."""
     import hashlib
 
-    s = _four_rounds(CFG)
+    s = _four_rounds(CFG.params())
     digest = hashlib.sha256(np.asarray(s.population).tobytes()).hexdigest()[:16]
     assert float(s.best_cost).hex() == "0x1.7b8bf60000000p-1"
     assert digest == "55d17a6f5bcc8ac4"
@@ -135,9 +138,9 @@ def test_crossover_mixes_two_elites_entry_by_entry():
 
 
 def test_crossover_search_converges_and_validates():
-    cfg = M.MemeticConfig(pop_size=16, local_steps=5, patience=100, crossover_rate=0.5)
-    s = _four_rounds(cfg)
-    assert float(s.best_cost) < float(_four_rounds(CFG).best_cost) * 5
+    s = _four_rounds(CFG.params().replace(crossover_rate=0.5))
+    assert float(s.best_cost) < 0.5 * float(sphere(jnp.linspace(0.2, 1.8, 10)[None])[0])
+    assert np.isfinite(np.asarray(s.population)).all()
     with pytest.raises(ValueError, match=r"crossover_rate must be in \[0, 1\]"):
         M.MemeticConfig(crossover_rate=1.5)
 
