@@ -147,13 +147,15 @@ def main() -> None:
                 flush=True,
             )
             append_record(args.out, row)  # each seed as it ends: a killed run keeps its lines
-    hits = [r["to_target_s"] for r in rows if r["to_target_s"] is not None]
-    evals = [r["evals_to_target"] for r in rows if r["evals_to_target"] is not None]
-    every = len(hits) == len(rows)
+    # a missed seed counts as beyond the limit: the median is a number while fewer than half miss
+    inf = float("inf")
+    times = [inf if r["to_target_s"] is None else r["to_target_s"] for r in rows]
+    evals = [inf if r["evals_to_target"] is None else r["evals_to_target"] for r in rows]
+    hits = sum(t < inf for t in times)
+    median_s, median_evals = float(np.median(times)), float(np.median(evals))
     print(
-        f"reached the target in {len(hits)}/{len(rows)} seeds; median time to target "
-        f"{np.median(hits) if every else float('nan'):.2f} s, median evaluations to target "
-        f"{np.median(evals) if every else float('nan'):.0f}"
+        f"reached the target in {hits}/{len(rows)} seeds; median time to target "
+        f"{median_s:.2f} s, median evaluations to target {median_evals:.0f} (a miss counts as inf)"
     )
 
 
