@@ -165,16 +165,16 @@ def test_config_rollout_key_is_validated():
 
 
 def test_pallas_fused_runs_on_one_device(trace):
-    from wormjax.experiments.runner import _placed_rollout
+    from wormjax.experiments.building import placed_rollout
 
     circuit = read_bnn(authors_file("opt_1.bnn"))
     task = LegacyParkingTask.build(circuit, trace, rollout="pallas_fused", ticks=20)
     asked = load_config(CONFIG, ["task.rollout=pallas_fused", "experiment.devices=2"])
     with pytest.raises(ConfigError, match="'pallas_fused', which runs on one device"):
-        _placed_rollout(task, asked)
+        placed_rollout(task, asked)
     auto = load_config(CONFIG, ["experiment.devices=2"])
-    assert _placed_rollout(task, auto).rollout == "xla"
-    assert _placed_rollout(task, load_config(CONFIG)).rollout == "pallas_fused"
+    assert placed_rollout(task, auto).rollout == "xla"
+    assert placed_rollout(task, load_config(CONFIG)).rollout == "pallas_fused"
 
 
 @pytest.mark.slow

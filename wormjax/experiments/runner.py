@@ -47,6 +47,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from wormjax import registry
+from wormjax.experiments.building import build_task, checked_stage_vector, placed_rollout
 from wormjax.experiments.checkpoint import Checkpoints
 from wormjax.experiments.config import (
     ConfigError,
@@ -100,51 +101,6 @@ class RunResult:
     best_vector: np.ndarray | None
     summary: dict[str, Any]
     kind: str = "legacy_parking"
-
-
-def checked_stage_vector(task, full: np.ndarray, source: str) -> jax.Array:
-    """The task's (stage's) vector from a whole trainable vector ``full`` read from ``source``.
-
-    Raises:
-        ConfigError: naming ``source``, if ``full`` is not the controller's length.
-    """
-    need = np.asarray(task.full_vector(task.initial_vector())).shape
-    if full.shape != need:
-        raise ConfigError(
-            f"{source}: vector of shape {full.shape}; the controller has {need[0]} parameters"
-        )
-    return task.stage_vector(full)
-
-
-def build_task(config: ExperimentConfig) -> Task:
-    """The task a config names (:func:`wormjax.registry.load`), built for the experiment's seed.
-
-    Raises:
-        ConfigError: the task could not be built from the config (the message names the key).
-    """
-    try:
-        return registry.load(config.task, config.experiment.seed)
-    except (ValueError, TypeError) as exc:
-        raise ConfigError(str(exc)) from None
-
-
-def _placed_rollout(task: Task, config: ExperimentConfig) -> Task:
-    """``task`` with a rollout that suits ``experiment.devices``: a task whose population cost is
-    a fused kernel (``task.rollout = "pallas_fused"``, e.g. the legacy parking task's) runs it on one
-    device (XLA does not split a kernel's batch over devices), so ``"auto"`` falls back to its XLA
-    rollout on several.
-
-    Raises:
-        ConfigError: ``task.rollout = "pallas_fused"`` asked for with ``experiment.devices`` != 1.
-    """
-    if getattr(task, "rollout", None) != "pallas_fused" or config.experiment.devices == 1:
-        return task
-    if getattr(config.task, "rollout", "auto") == "pallas_fused":
-        raise ConfigError(
-            f"'task.rollout' is 'pallas_fused', which runs on one device; 'experiment.devices' "
-            f"is {config.experiment.devices} (set it to 1, or task.rollout to 'auto' or 'xla')"
-        )
-    return task.with_rollout("xla", f"auto: experiment.devices = {config.experiment.devices}")
 
 
 @dataclass(frozen=True)
@@ -524,7 +480,7 @@ def run_experiment(
     if spec.run is not None:  # a task that trains something other than one vector
         summary = spec.run(config, run_dir, resume)
         return RunResult(run_dir, summary.get("best_cost"), None, summary, spec.name)
-    task = _placed_rollout(build_task(config), config)
+    task = placed_rollout(build_task(config), config)
     record_environment(
         run_dir,
         rollout=getattr(task, "rollout", "xla"),
