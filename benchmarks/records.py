@@ -4,11 +4,11 @@
 from __future__ import annotations
 
 import argparse
-import json
-import subprocess
-import sys
 from pathlib import Path
 from typing import Any
+
+from wormjax.experiments import provenance as _provenance
+from wormjax.experiments.provenance import append_record  # noqa: F401 (the scripts' import)
 
 ROOT = Path(__file__).parent.parent
 
@@ -37,55 +37,14 @@ def non_negative_float(text: str) -> float:
     return value
 
 
-def append_record(path: str | Path, record: dict[str, Any]) -> str:
-    """Append ``record`` as one compact JSON line to ``path`` (its folder made if needed); returns
-    the line."""
-    line = json.dumps(record, separators=(",", ":"))
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    with path.open("a") as f:
-        f.write(line + "\n")
-    return line
-
-
 def git_commit() -> str:
     """The checkout's commit, with ``-dirty`` where tracked files differ from it (``unknown`` where
     git cannot tell)."""
-    try:
-        head = subprocess.run(
-            ["git", "rev-parse", "HEAD"], cwd=ROOT, capture_output=True, text=True, check=True
-        ).stdout.strip()
-        dirty = subprocess.run(
-            ["git", "status", "--porcelain", "--untracked-files=no"],
-            cwd=ROOT,
-            capture_output=True,
-            text=True,
-            check=True,
-        ).stdout.strip()
-    except (OSError, subprocess.CalledProcessError):
-        return "unknown"
-    return head + ("-dirty" if dirty else "")
+    return _provenance.git_commit(ROOT)
 
 
 def provenance(packages: tuple[str, ...] = ("jax", "jaxlib", "numpy")) -> dict[str, Any]:
-    """What a record needs to be rerun: ``device`` (platform and kind of JAX's first device),
-    ``device_count``, ``versions`` of ``packages`` (those installed), ``command`` (this process's
-    command line) and ``commit`` (:func:`git_commit`). Imports JAX."""
-    from importlib.metadata import PackageNotFoundError, version
-
-    import jax
-
-    device = jax.devices()[0]
-    versions = {}
-    for name in packages:
-        try:
-            versions[name] = version(name)
-        except PackageNotFoundError:
-            pass
-    return {
-        "device": f"{device.platform}:{getattr(device, 'device_kind', '')}",
-        "device_count": jax.device_count(),
-        "versions": versions,
-        "command": " ".join([Path(sys.executable).name, *sys.argv]),
-        "commit": git_commit(),
-    }
+    """What a record needs to be rerun (:func:`wormjax.experiments.provenance.provenance` of this
+    checkout): ``device``, ``device_count``, ``versions`` of ``packages``, ``command``, ``commit``.
+    Imports JAX."""
+    return _provenance.provenance(packages, root=ROOT)

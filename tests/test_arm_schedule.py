@@ -59,9 +59,17 @@ def test_evaluate_cli_reads_the_arm_schedule(tmp_path, capsys):
     task = MjxArmTask.build("mjx", scenes=1)
     np.save(tmp_path / "best.npy", task.full_vector(task.initial_vector()))
     args = ["evaluate", str(CONFIG), "--params", str(tmp_path), "--scenes", "2", "--seed", "1"]
-    assert main(args + ["--simulator", "surrogate", "--json"]) == 0
+    record = tmp_path / "results" / "r.jsonl"
+    more = ["--simulator", "surrogate", "--json", "--record", str(record), "--label", "design"]
+    assert main(args + more) == 0
     row = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
     assert {"success_rate", "command_order_ok_rate"} <= set(row) and row["scenes"] == 2
+    # --record: the same figures, with what reruns them
+    (saved,) = [json.loads(line) for line in record.read_text().splitlines()]
+    assert {k: saved[k] for k in row} == row and saved["label"] == "design"
+    assert saved["command"].startswith("wormjax evaluate ") and "--record" in saved["command"]
+    assert saved["benchmark"] == "wormjax_evaluate" and saved["params"] == str(tmp_path)
+    assert {"device", "versions", "commit"} <= set(saved) and "jax" in saved["versions"]
     assert main(args + ["--simulator", "gazebo", "--json"]) == 2
     assert "mujoco, mjx, surrogate" in capsys.readouterr().err
 

@@ -74,6 +74,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         signal.signal(signal.SIGPIPE, signal.SIG_DFL)
     try:
         args = _parser().parse_args(argv)
+        args.argv = list(sys.argv[1:] if argv is None else argv)  # what a --record stores
     except SystemExit as exc:  # a usage error (one line, status 2) or --help (status 0)
         return exc.code if isinstance(exc.code, int) else 2
     if getattr(args, "authors_arithmetic", False) and not args.allow_fma:

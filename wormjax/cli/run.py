@@ -263,6 +263,32 @@ def _cmd_evaluate(args: argparse.Namespace) -> None:
         for k, v in result.items():
             print(f"{k}: {v}")
     print(json.dumps(result, separators=(",", ":")))
+    if args.record:
+        _record_evaluation(args, result)
+
+
+def _record_evaluation(args: argparse.Namespace, result: dict) -> None:
+    """``--record FILE``: append the result with what reruns it (the command, the vector, the
+    seed, device, versions, commit; :mod:`wormjax.experiments.provenance`) as one JSON line."""
+    import shlex
+
+    from wormjax.experiments.provenance import append_record, provenance
+
+    command = shlex.join(["wormjax", *args.argv])
+    record = {
+        "benchmark": "wormjax_evaluate",
+        "config": str(args.config),
+        "params": str(args.params),
+        **result,
+        **({"label": args.label} if args.label else {}),
+        **provenance(
+            ("wormjax", "jax", "jaxlib", "numpy", "mujoco", "mujoco-mjx"), command=command
+        ),
+    }
+    try:
+        append_record(args.record, record)
+    except OSError as exc:
+        raise _CliError(f"--record {args.record}: {exc}") from None
 
 
 def _cmd_render(args: argparse.Namespace) -> None:
@@ -321,6 +347,13 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
         "--per-scene", metavar="FILE", help="write one JSON line a scene (tasks that have scenes)"
     )
     p.add_argument("--json", action="store_true", help="print only the JSON line")
+    p.add_argument(
+        "--record",
+        metavar="FILE",
+        help="append the JSON line, with the command, device, versions and commit, to FILE "
+        "(e.g. experiments/results/<task>/results.jsonl)",
+    )
+    p.add_argument("--label", help="a note stored in the --record line (e.g. which vector)")
     p.set_defaults(run=_cmd_evaluate)
 
     p = subparsers.add_parser(

@@ -8,25 +8,15 @@ import json
 import os
 import platform
 import sys
-from importlib import metadata
 from pathlib import Path
 
 import jax
 
 from wormjax.experiments.config import ConfigError, ExperimentConfig, config_to_toml
+from wormjax.experiments.provenance import versions
 from wormjax.optim.sharding import is_writer
 
 __all__ = ["default_run_dir", "make_run_dir", "record_environment"]
-
-
-def _versions() -> dict[str, str]:
-    out = {}
-    for name in ("wormjax", "jax", "jaxlib", "numpy", "optax", "orbax-checkpoint", "matplotlib"):
-        try:
-            out[name] = metadata.version(name)
-        except metadata.PackageNotFoundError:
-            out[name] = "not installed"
-    return out
 
 
 def default_run_dir(config: ExperimentConfig) -> Path:
@@ -61,7 +51,7 @@ def make_run_dir(config: ExperimentConfig, out: str | Path | None = None) -> Pat
     (run_dir / "config.toml").write_text(config_to_toml(config), encoding="utf-8")
     device = jax.devices()[0]
     env = {
-        "versions": _versions(),
+        "versions": versions(),
         "python": sys.version.split()[0],
         "platform": platform.platform(),
         "machine": platform.machine(),
