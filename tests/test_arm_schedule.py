@@ -127,8 +127,9 @@ def test_the_robust_cost_averages_the_weights_and_fixed_perturbations_of_them():
     again = MjxArmTask.build("kinematic", scenes=1, seed=3, weight_noise_std=0.05, noise_draws=3)
     np.testing.assert_array_equal(np.asarray(noisy.weight_noise), np.asarray(again.weight_noise))
     x = plain.initial_vector()
-    copies = [float(plain.cost(x + n)) for n in noisy.weight_noise]
-    assert float(noisy.cost(x)) == pytest.approx(np.mean(copies), rel=1e-5)
+    cost = jax.jit(plain.cost)  # one compile for the three copies
+    copies = [float(cost(x + n)) for n in noisy.weight_noise]
+    assert float(jax.jit(noisy.cost)(x)) == pytest.approx(np.mean(copies), rel=1e-5)
     assert float(jnp.std(noisy.weight_noise[1:])) == pytest.approx(0.05, rel=0.1)
     with pytest.raises(ValueError, match="not 'motor'"):
         MjxArmTask.build("motor", scenes=1, weight_noise_std=0.05, noise_draws=3)
