@@ -49,6 +49,20 @@ QUIET = ["checkpoint.every_rounds=1000000000", "output.plots=false", "output.pro
 """After it: no checkpoint but the last, no figures, no progress bar."""
 
 
+def _cumulative(rows: list[dict]) -> list[dict]:
+    """The metrics rows with ``evaluations`` counted from the run's start: each stage of a
+    ``+``-joined optimiser (``memetic+evosax.SNES+...``) writes its own count from 0, so where a
+    row's count falls below the row before it a new stage began, and the earlier stages' totals
+    are added to it."""
+    out, offset, last = [], 0, 0
+    for r in rows:
+        if r["evaluations"] < last:  # a new stage: its count starts again
+            offset += last
+        last = r["evaluations"]
+        out.append({**r, "evaluations": offset + r["evaluations"]})
+    return out
+
+
 def run_seed(
     overrides: list[str],
     seed: int,
@@ -64,9 +78,9 @@ def run_seed(
     stop.append("experiment.target_cost=-1")  # the target is looked for in the metrics
     config = load_config(config_path, UNTIL_THE_LIMIT + overrides + QUIET + stop)
     result = run_experiment(config, make_run_dir(config, folder / f"seed{seed}"))
-    rows = [
-        json.loads(line) for line in (result.run_dir / "metrics.jsonl").read_text().splitlines()
-    ]
+    rows = _cumulative(
+        [json.loads(line) for line in (result.run_dir / "metrics.jsonl").read_text().splitlines()]
+    )
     s = result.summary
     hit = next((i for i, r in enumerate(rows) if r["best_cost"] <= target), None)
     return {

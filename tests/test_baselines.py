@@ -208,7 +208,7 @@ def test_table1_experiment_and_reports(tmp_path, capsys):
     config = tmp_path / "t.toml"
     config.write_text(
         "[task]\nkind = 'rnn_baselines'\n[baselines]\n"
-        "models = ['TDNN-10D-6-3', 'NARX-4D-6-3', 'LSTM-5-3']\n"
+        "models = ['NARX-4D-6-3', 'LSTM-5-3']\n"  # TDNN: test_parameter_counts, the notebook
         "train_episodes = 3\ntest_episodes = 2\nsteps = 12\nbatch = 2\n"
         "noise_stds_mv = [0.0, 4.0]\nnoise_seeds = 2\nnoise_episodes = 1\n"
         "[output]\nplots = false\nprogress = false\n"
@@ -218,21 +218,20 @@ def test_table1_experiment_and_reports(tmp_path, capsys):
     assert sorted(p.name for p in (run / "models").glob("*.json")) == [
         "LSTM-5-3.json",
         "NARX-4D-6-3.json",
-        "TDNN-10D-6-3.json",
     ]
     capsys.readouterr()
     assert main(["report", "table1", str(run), "--json"]) == 0
     rows = [json.loads(line) for line in capsys.readouterr().out.splitlines()]
-    assert [r["model"] for r in rows] == ["TDNN-10D-6-3", "NARX-4D-6-3", "LSTM-5-3", "DO"]
-    for r in rows[:3]:
+    assert [r["model"] for r in rows] == ["NARX-4D-6-3", "LSTM-5-3", "DO"]
+    for r in rows[:2]:
         assert set(r) >= {"model", "layers", "params", "rmsd_v", "rmsd_w", "rmsd_e"}
         assert r["rmsd_v"] > 0 and r["rmsd_w"] > 0 and r["rmsd_e"] is None
-    assert rows[3]["params"] == 50 and rows[3]["rmsd_v"] is None
+    assert rows[2]["params"] == 50 and rows[2]["rmsd_v"] is None
     saved = [json.loads(line) for line in (run / "table1.json").read_text().splitlines()]
     assert saved == rows  # recomputed from the saved models: the same numbers
     assert main(["report", "noise", str(run), "--json"]) == 0
     noise = [json.loads(line) for line in capsys.readouterr().out.splitlines()]
-    assert {r["model"] for r in noise} == {"DO", "TDNN-10D-6-3", "NARX-4D-6-3", "LSTM-5-3"}
+    assert {r["model"] for r in noise} == {"DO", "NARX-4D-6-3", "LSTM-5-3"}
     assert all(r["err_var_v"] == 0.0 for r in noise if r["noise_std_mV"] == 0.0)
     assert all(r["err_var_v"] > 0.0 for r in noise if r["noise_std_mV"] > 0.0)
     # Resume: nothing is retrained (the saved models stay as they are).
