@@ -51,15 +51,14 @@ QUIET = ["checkpoint.every_rounds=1000000000", "output.plots=false", "output.pro
 
 def _cumulative(rows: list[dict]) -> list[dict]:
     """The metrics rows with ``evaluations`` counted from the run's start: each stage of a
-    ``+``-joined optimiser (``memetic+evosax.SNES+...``) writes its own count from 0, so where a
-    row's count falls below the row before it a new stage began, and the earlier stages' totals
-    are added to it."""
-    out, offset, last = [], 0, 0
+    ``+``-joined optimiser (``memetic+evosax.SNES+...``, the rows' ``stage``) counts its own from 0,
+    so the earlier stages' totals are added to it."""
+    out, done, last = [], 0, {}
     for r in rows:
-        if r["evaluations"] < last:  # a new stage: its count starts again
-            offset += last
-        last = r["evaluations"]
-        out.append({**r, "evaluations": offset + r["evaluations"]})
+        if last and r["stage"] != last["stage"]:
+            done += last["evaluations"]
+        last = r
+        out.append({**r, "evaluations": done + r["evaluations"]})
     return out
 
 

@@ -12,8 +12,9 @@ from one driver key (``experiment.seed``), split for every step and every stage'
 holds the running stage's index, every stage's state, the driver key and the search time.
 
 A run folder holds ``config.toml`` (resolved), ``environment.json`` (package versions, device, seed,
-command), ``metrics.jsonl`` (one line a round or gradient step), ``checkpoints/`` (orbax, atomic),
-``best.json`` (native circuit), ``best.bnn`` (where the circuit fits the authors' format),
+command), ``metrics.jsonl`` (one line a round or gradient step; ``phase`` names its optimiser,
+``stage`` its index in a ``+``-joined chain, whose stages each count ``evaluations`` from 0),
+``checkpoints/`` (orbax, atomic), ``best.json`` (native circuit), ``best.bnn`` (where the circuit fits the authors' format),
 ``summary.json`` (costs, evaluations, compile and search times) and figures. ``--resume`` restores the
 latest checkpoint and continues (``metrics.jsonl`` cut back to the checkpoint's rows, so that no round
 is listed twice; a run folder with no checkpoint yet starts again from the beginning); with the same
@@ -392,7 +393,7 @@ def _run_stage(run: _Run, k: int, states: list, key: jax.Array):
         if not _finished(metrics, run.stop):
             break  # abandoned: the checkpoint holds the state and key before it
         state, key = state_next, key_next
-        row = {"phase": optimizer.name, **_host(metrics)}
+        row = {"phase": optimizer.name, "stage": k, **_host(metrics)}
         counts = _host(optimizer.counts(state))
         dt = time.perf_counter() - t_step
         if "evaluations" in counts:
