@@ -5,11 +5,10 @@ from __future__ import annotations
 
 import math
 import os
+from importlib import metadata
 from typing import Any
 
 import jax
-
-from wormjax.experiments.provenance import versions
 
 __all__ = ["wilson_interval", "run_record"]
 
@@ -26,10 +25,16 @@ def wilson_interval(successes: int, n: int, z: float = 1.959964) -> tuple[float,
 
 def run_record() -> dict[str, Any]:
     """Where a figure was computed: the device (``jax.devices()[0]``) and package versions."""
+    versions = {}
+    for name in ("wormjax", "jax", "jaxlib", "mujoco", "mujoco-mjx"):
+        try:
+            versions[name] = metadata.version(name)
+        except metadata.PackageNotFoundError:
+            versions[name] = "not installed"
     device = jax.devices()[0]
     return {
         "device": str(device),
         "device_kind": getattr(device, "device_kind", ""),
         "cpu_count": os.cpu_count(),
-        "versions": versions(("wormjax", "jax", "jaxlib", "mujoco", "mujoco-mjx")),
+        "versions": versions,
     }
