@@ -9,7 +9,9 @@ Variants, joined by ``+``: ``base``; ``sr<ms>`` every geom's solref time constan
 pads' and the cube box's (the grasp contacts); ``corner<ms>`` the cube's corner spheres'
 (cube-table); ``pf<x10>`` the pads' and cube's sliding friction; ``ell`` elliptic cones;
 ``it<n>`` solver iterations (and line-search iterations, at least 8); ``dt25`` a 2.5 ms timestep
-(four a 10 ms tick, twice the physics).
+(four a 10 ms tick, twice the physics); ``cr<mm>`` the cube's corner spheres of that radius, moved
+inwards so that they still reach the cube's faces (the shipped 3 mm, at 12 mm from the centre);
+``euler`` / ``implicit`` / ``implicitfast`` the integrator.
 
     python benchmarks/arm_contact_stability.py --seeds 558 559 --scenes 200 --variants base sr20 pad20 dt25
 """
@@ -46,13 +48,29 @@ def _geoms(m: mujoco.MjModel, which: str) -> list[int]:
     return list(range(m.ngeom))
 
 
+def _corner_radius_model(radius_m: float) -> mujoco.MjModel:
+    """The shipped model with the cube's corner spheres of ``radius_m``, their centres at
+    ``half - radius_m`` from the cube's centre on each axis (so they touch the faces' planes)."""
+    spec = mujoco.MjSpec.from_file(str(E.arm_model_path()))
+    half = float(spec.geom("object").size[0])
+    for g in spec.geoms:
+        if g.name.startswith("object_corner"):
+            g.size[0] = radius_m
+            g.pos = [np.sign(v) * (half - radius_m) for v in g.pos]
+    return spec.compile()
+
+
 def variant_model(name: str) -> mujoco.MjModel:
     """The shipped model with the changes ``name`` spells (see the module docstring)."""
-    m = E.load_model()
-    for part in name.split("+"):
-        if part == "base":
+    parts = name.split("+")
+    radius = [p for p in parts if p.startswith("cr") and p[2:].isdigit()]
+    m = _corner_radius_model(int(radius[0][2:]) / 1000) if radius else E.load_model()
+    for part in parts:
+        if part == "base" or part in radius:
             continue
-        if part == "ell":
+        if part in ("euler", "implicit", "implicitfast"):
+            m.opt.integrator = getattr(mujoco.mjtIntegrator, f"mjINT_{part.upper()}")
+        elif part == "ell":
             m.opt.cone = mujoco.mjtCone.mjCONE_ELLIPTIC
         elif part == "dt25":
             m.opt.timestep = 0.0025
@@ -84,36 +102,31 @@ def main(argv=None) -> None:
     full = np.load(args.params)
     task = MjxArmTask.build("kinematic", scenes=1, base=full)
     policy = circuit_policy(task.controller, task.params_of(task.initial_vector()))
-    shipped = E.load_model
     command = "python benchmarks/arm_contact_stability.py " + " ".join(argv or sys.argv[1:])
-    try:
-        for seed in args.seeds:
-            scenes = task.test_scenes(args.scenes, seed)
-            for name in args.variants:
-                m = variant_model(name)
-                E.load_model = lambda m=m: m  # the C engine's simulator loads the model itself
-                env = E.make_env(ranges=task.env.ranges, model=m)
-                t0 = time.perf_counter()
-                metrics, rec = run_episodes(env, policy, scenes, "mujoco", record=True)
-                step = np.linalg.norm(np.diff(rec["obj"], axis=1), axis=-1).max(axis=1)
-                row = {
-                    "benchmark": "arm_contact_stability",
-                    "variant": name,
-                    "params": str(args.params),
-                    "seed": seed,
-                    "split": "test",
-                    "scenes": args.scenes,
-                    "success_rate": float(np.mean(metrics["success"])),
-                    "blown_up": int(np.sum(step > JUMP_M)),
-                    "timestep_s": float(m.opt.timestep),
-                    "seconds": round(time.perf_counter() - t0, 1),
-                    "command": command,
-                    **run_record(),
-                }
-                print(append_record(args.out, row), flush=True)
-                E.load_model = shipped
-    finally:
-        E.load_model = shipped
+    for seed in args.seeds:
+        scenes = task.test_scenes(args.scenes, seed)
+        for name in args.variants:
+            m = variant_model(name)
+            env = E.make_env(ranges=task.env.ranges, model=m)
+            t0 = time.perf_counter()
+            metrics, rec = run_episodes(env, policy, scenes, "mujoco", record=True, host_model=m)
+            step = np.linalg.norm(np.diff(rec["obj"], axis=1), axis=-1).max(axis=1)
+            row = {
+                "benchmark": "arm_contact_stability",
+                "variant": name,
+                "params": str(args.params),
+                "seed": seed,
+                "split": "test",
+                "scenes": args.scenes,
+                "success_rate": float(np.mean(metrics["success"])),
+                "blown_up": int(np.sum(step > JUMP_M)),
+                "timestep_s": float(m.opt.timestep),
+                "scene_constants": "mj_setConst after the scene scaling",
+                "seconds": round(time.perf_counter() - t0, 1),
+                "command": command,
+                **run_record(),
+            }
+            print(append_record(args.out, row), flush=True)
 
 
 if __name__ == "__main__":

@@ -161,3 +161,62 @@ def test_mjx_and_the_c_engine_agree_on_the_scripted_manoeuvre():
     np.testing.assert_array_equal(np.asarray(m["success"]), metrics["success"][:3])
     err = np.abs(np.asarray(m["place_error_m"]) - metrics["place_error_m"][:3])
     assert err.max() < 0.015, err
+
+
+def test_the_scene_models_of_both_simulators_agree_on_the_mass_constants():
+    """A scene's cube mass reaches the constants MuJoCo derives from it alike in MJX's
+    ``scene_model`` and the C engine's ``scene_models`` (which reruns ``mj_setConst``): the
+    subtree masses, ``body_invweight0``, ``dof_invweight0`` and ``dof_M0``."""
+    env = _env()
+    scenes = draw_scenes(scene_key(12, "test"), 3, TEST_RANGES)
+    assert np.ptp(np.asarray(scenes.mass)) > 0.05  # the scenes do scale the mass
+    for i, c_model in enumerate(E.scene_models(env, scenes)):
+        mjx_model = E.scene_model(env, jax.tree.map(lambda a, i=i: a[i], scenes))
+        for field in (
+            "body_mass",
+            "body_inertia",
+            "body_subtreemass",
+            "body_invweight0",
+            "dof_invweight0",
+            "dof_M0",
+            "geom_friction",
+        ):
+            np.testing.assert_allclose(
+                np.asarray(getattr(mjx_model, field)),
+                getattr(c_model, field),
+                rtol=2e-6,
+                err_msg=field,
+            )
+
+
+# A released cube tumbling onto the table (a development scene of the trained controller, the
+# cube's mass scaled by 0.821): the state at which the C engine blew its free joint up (1.7e3
+# rad/s within 40 steps) while the scene models kept the nominal body_subtreemass.
+_TUMBLE_QPOS = [-0.49099657, 0.69441139, -8.5502e-05, 1.48813079, -1.4337e-05, 0.92304544,
+                -0.62259888, 0.02812022, 0.0280894, 0.34706461, -0.20778414, 0.02442379,
+                -0.49247303, 0.7478383, 0.35429872, -0.26959342]  # fmt: skip
+_TUMBLE_QVEL = [-0.03329241, -0.056625, -0.00038514, 0.02485419, -0.00025566, 0.02654037,
+                0.08229346, 0.05138882, 0.0486586, 0.71567279, -0.63991191, -0.19475568,
+                -6.23139852, 33.58032355, -2.27718841]  # fmt: skip
+_TUMBLE_CTRL = [-0.49115562, 0.66183203, 0.0, 1.47551596, 0.0, 0.92356467, -0.61873311,
+                0.02818682]  # fmt: skip
+
+
+def test_a_tumbling_released_cube_stays_bounded_on_the_c_engine():
+    """From :data:`_TUMBLE_QPOS`, in a scene model with that mass, the C engine keeps the cube's
+    speed near where it started (the fixed blow-up: tumbling cube, corner-sphere contacts,
+    implicitfast's free-body terms fed a stale subtree mass)."""
+    import mujoco
+
+    env = _env()
+    scenes = draw_scenes(scene_key(12, "test"), 1, TEST_RANGES)
+    scenes = scenes.__class__(**{**vars(scenes), "mass": jnp.full((1,), 0.8212916)})
+    model = E.scene_models(env, scenes)[0]
+    data = mujoco.MjData(model)
+    data.qpos[:], data.qvel[:], data.ctrl[:] = _TUMBLE_QPOS, _TUMBLE_QVEL, _TUMBLE_CTRL
+    dofs = slice(env.object_dof, env.object_dof + 6)
+    peak = 0.0
+    for _ in range(40):
+        mujoco.mj_step(model, data)
+        peak = max(peak, float(np.abs(data.qvel[dofs]).max()))
+    assert peak < 60.0, peak  # rad/s or m/s; it starts at 33.6 rad/s

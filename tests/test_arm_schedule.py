@@ -31,7 +31,13 @@ def test_schedule_runs_stages_in_sequence_and_resumes(tmp_path):
         "output.progress=false",
     ]
     stages = stage_configs(CONFIG, tiny)
-    assert [name for name, _ in stages] == ["0-motor", "1-triggers", "2-kinematic", "3-wide", "4-mjx"]
+    assert [name for name, _ in stages] == [
+        "0-motor",
+        "1-triggers",
+        "2-kinematic",
+        "3-wide",
+        "4-mjx",
+    ]
     assert all(c.task.action_mode == "joint" for _, c in stages)
     text = CONFIG.read_text().split("[[schedule]]")[0]
     two = tmp_path / "two.toml"

@@ -46,7 +46,9 @@ def test_each_task_has_its_own_keys():
         config_from_dict({"task": {"kind": "mjx_parking", "scenes": 0}})
     with pytest.raises(ConfigError, match="unknown config key 'task.network'"):
         config_from_dict({"task": {"kind": "mjx_parking", "network": "npark"}})
-    with pytest.raises(ConfigError, match="'task.stage' is 'sideways'; choose one of motor, triggers"):
+    with pytest.raises(
+        ConfigError, match="'task.stage' is 'sideways'; choose one of motor, triggers"
+    ):
         config_from_dict({"task": {"kind": "mjx_arm", "stage": "sideways"}})
 
 

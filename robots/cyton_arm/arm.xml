@@ -22,7 +22,10 @@
   Collision bits (contype / conaffinity): pads 1 / 2|4, table 2 / 0, cube box 4 / 0, cube corners 8 / 2,
   so the pairs are pad-cube (4), pad-table (4) and corner-table (8): 16 candidate contacts, condim 3.
   Solver: Newton, 4 iterations, 8 line-search iterations (the same in MJX and the C engine); a 5 ms
-  timestep, two a 10 ms control tick. Contact solref 10 ms (at least two timesteps); the pads'
+  timestep, two a 10 ms control tick. The C engine's per-scene models (wormjax/tasks/arm/env.py,
+  scene_models) rerun mj_setConst after scaling the cube's mass: with a stale body_subtreemass,
+  implicitfast's free-body terms blew a tumbling released cube up in about one episode in ten
+  (benchmarks/arm_contact_stability.py). Contact solref 10 ms (at least two timesteps); the pads'
   solimp 0.99-0.999 (stiffer than the default 0.9-0.95: with the default a held cube creeps 1-1.4 cm down the
   pads in a 2 s carry and one test scene in six slipped out; with it 0.7-1 cm, none).
   Sensors: the joint angles, the finger travel, the grip point, the cube's pose (position and

@@ -149,6 +149,7 @@ class ArmEnv:
         ranges: The scene ranges (for the sensor noise levels).
         sensors: Sensor name -> (address, size) in ``sensordata``.
         object_qpos: First qpos entry of the cube's free joint.
+        object_dof: First dof of the cube's free joint (six dofs).
         object_body: The cube's body.
         friction_geoms: Geoms whose friction a scene scales.
         substeps: Physics steps a control tick.
@@ -161,6 +162,7 @@ class ArmEnv:
     ranges: ArmSceneRanges = dataclasses.field(metadata=dict(static=True))
     sensors: tuple[tuple[str, int, int], ...] = dataclasses.field(metadata=dict(static=True))
     object_qpos: int = dataclasses.field(metadata=dict(static=True))
+    object_dof: int = dataclasses.field(metadata=dict(static=True))
     object_body: int = dataclasses.field(metadata=dict(static=True))
     friction_geoms: tuple[int, ...] = dataclasses.field(metadata=dict(static=True))
     substeps: int = dataclasses.field(metadata=dict(static=True))
@@ -229,6 +231,7 @@ def make_env(
         ranges=ranges,
         sensors=sensors,
         object_qpos=int(m.jnt_qposadr[m.joint("object").id]),
+        object_dof=int(m.jnt_dofadr[m.joint("object").id]),
         object_body=int(m.body("object").id),
         friction_geoms=tuple(int(m.geom(n).id) for n in _FRICTION_GEOMS),
         substeps=substeps,
@@ -242,22 +245,33 @@ def episode_ticks(env: ArmEnv) -> int:
 
 # ---- the scene's physics ----------------------------------------------------------------------
 def scene_model(env: ArmEnv, scene: ArmScene) -> mjx.Model:
-    """The MJX model of ``scene``: the cube's mass and inertia times ``scene.mass``, the sliding
-    friction of every colliding geom times ``scene.friction`` (derived constants such as
-    ``dof_invweight0`` keep their nominal values, in both simulators alike)."""
+    """The MJX model of ``scene``: the cube's mass and inertia times ``scene.mass``, with the
+    constants derived from them as ``mj_setConst`` recomputes them (the cube is a tree of its
+    own, so its subtree mass and ``dof_M0`` scale with the mass, its ``body_invweight0`` and
+    ``dof_invweight0`` inversely; the world's subtree mass gains the difference), and the sliding
+    friction of every colliding geom times ``scene.friction``. :func:`scene_models` gives the C
+    engine the same model (tested)."""
     m = env.model
     g = jnp.asarray(env.friction_geoms)
     b = env.object_body
+    dofs = slice(env.object_dof, env.object_dof + 6)
+    k = scene.mass
     return m.replace(
         geom_friction=m.geom_friction.at[g, 0].multiply(scene.friction),
-        body_mass=m.body_mass.at[b].multiply(scene.mass),
-        body_inertia=m.body_inertia.at[b].multiply(scene.mass),
+        body_mass=m.body_mass.at[b].multiply(k),
+        body_inertia=m.body_inertia.at[b].multiply(k),
+        body_subtreemass=m.body_subtreemass.at[b].multiply(k).at[0].add((k - 1) * m.body_mass[b]),
+        body_invweight0=m.body_invweight0.at[b].divide(k),
+        dof_invweight0=m.dof_invweight0.at[dofs].divide(k),
+        dof_M0=m.dof_M0.at[dofs].multiply(k),
     )
 
 
 def scene_models(env: ArmEnv, scenes: ArmScene, base: mujoco.MjModel | None = None) -> list:
     """One plain ``mujoco.MjModel`` a scene of the batched ``scenes`` (as :func:`scene_model`),
-    for the C engine."""
+    for the C engine: the mass, inertia and friction scaled, then ``mj_setConst`` (a stale
+    ``body_subtreemass`` makes ``implicitfast``'s free-body terms blow the cube up once it
+    tumbles; benchmarks/arm_contact_stability.py)."""
     base = load_model() if base is None else base
     out = []
     for f, k in zip(np.asarray(scenes.friction), np.asarray(scenes.mass), strict=True):
@@ -265,6 +279,7 @@ def scene_models(env: ArmEnv, scenes: ArmScene, base: mujoco.MjModel | None = No
         m.geom_friction[list(env.friction_geoms), 0] *= float(f)
         m.body_mass[env.object_body] *= float(k)
         m.body_inertia[env.object_body] *= float(k)
+        mujoco.mj_setConst(m, mujoco.MjData(m))
         out.append(m)
     return out
 
@@ -426,13 +441,14 @@ def step(env: ArmEnv, state: EnvState, action: jax.Array) -> EnvState:
 
 
 # ---- MuJoCo's C engine -------------------------------------------------------------------------
-def host_simulator(env: ArmEnv) -> HostSimulator:
-    """The task on MuJoCo's C engine (:mod:`wormjax.envs.mujoco_engine`): the same MJCF, the same
-    substeps a tick and the shared :func:`start_state`, :func:`control` and :func:`advance`. Its
-    ``init`` takes each scene's :class:`ArmScene` as ``host_rollout``'s ``init_args``; run it with
-    :func:`scene_models` as ``models``."""
+def host_simulator(env: ArmEnv, model: mujoco.MjModel | None = None) -> HostSimulator:
+    """The task on MuJoCo's C engine (:mod:`wormjax.envs.mujoco_engine`): ``model`` (default
+    ``robots/cyton_arm/arm.xml``; pass the plain model ``env`` was made from when it is not the
+    shipped one), the same substeps a tick and the shared :func:`start_state`, :func:`control` and
+    :func:`advance`. Its ``init`` takes each scene's :class:`ArmScene` as ``host_rollout``'s
+    ``init_args``; run it with :func:`scene_models` as ``models``."""
     return HostSimulator(
-        model=load_model(),
+        model=load_model() if model is None else model,
         nstep=env.substeps,
         init=lambda physics, scene: start_state(env, scene, physics),
         control=functools.partial(control, env),

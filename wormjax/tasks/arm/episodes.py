@@ -16,6 +16,7 @@ from collections.abc import Callable
 from typing import Any
 
 import jax
+import mujoco
 import numpy as np
 
 from wormjax.envs.mujoco_engine import full_state, host_rollout
@@ -66,9 +67,13 @@ def run_episodes(
     simulator: str = "mjx",
     ticks: int | None = None,
     record: bool = False,
+    host_model: mujoco.MjModel | None = None,
 ) -> tuple[dict[str, np.ndarray], dict[str, np.ndarray] | None]:
     """Run ``policy`` for ``ticks`` ticks (default: the episode) in each of the batched
     ``scenes`` on ``simulator``.
+
+    ``host_model`` is the plain model of the C engine's episodes (default: the shipped MJCF;
+    pass the one ``env`` was made from when it differs).
 
     Returns:
         ``(metrics, record)``: per-scene :func:`~wormjax.tasks.arm.env.episode_metrics` as numpy
@@ -86,7 +91,7 @@ def run_episodes(
     if simulator == "mjx":
         metrics, rec = _mjx_runner(env, policy, int(ticks), bool(record))(scenes)
     else:
-        sim = E.host_simulator(env)
+        sim = E.host_simulator(env, host_model)
         qpos = np.asarray(jax.vmap(functools.partial(E.start_qpos, env))(scenes))
         out = host_rollout(
             sim,
