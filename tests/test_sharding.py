@@ -173,3 +173,71 @@ def test_wormjax_run_makes_the_host_devices_a_config_asks_for(tmp_path):
 
     (n_two, *result_two), (_, *result_one) = read(two), read(one)
     assert n_two == 2 and result_two == result_one
+
+
+EVOSAX_SCRIPT = textwrap.dedent(
+    """
+    import json, sys
+    import jax
+    import numpy as np
+    from wormjax.cli import main
+
+    out = sys.argv[1]
+    assert len(jax.devices()) == 2, jax.devices()
+    config = f"{out}/c.toml"
+    open(config, "w").write(
+        "[experiment]\\nseed = 5\\n[optimizer]\\nname = 'memetic+evosax.SNES'\\n"
+        "[task]\\nnetwork = 'opt_1'\\ninit = 'random'\\n"
+        "[memetic]\\npop_size = 8\\nmax_rounds = 1\\nlocal_steps = 2\\n"
+        "[evosax]\\npop_size = 8\\nmax_rounds = 4\\n"
+        "[output]\\nplots = false\\nprogress = false\\n"
+    )
+    results = {}
+    for d in (1, 2):
+        run = f"{out}/run{d}"
+        assert main(["run", config, "--set", f"experiment.devices={d}", "--out", run]) == 0
+        rows = [json.loads(line) for line in open(f"{run}/metrics.jsonl")]
+        results[d] = (np.load(f"{run}/best.npy").tolist(),
+                      [(r.get("stage"), r["best_cost"], r.get("mean_cost")) for r in rows])
+    print(json.dumps({str(k): v for k, v in results.items()}))
+    """
+)
+
+
+def test_an_evosax_stage_split_over_two_devices_equals_one_device(tmp_path):
+    """`memetic+evosax.SNES` with `experiment.devices = 2` (forced host devices; the SNES stage
+    through SplitStep: ask and tell on one device, the population's costs on both) gives the
+    one-device run: the best vector and every step's best and mean cost, bit for bit."""
+    import pytest
+
+    pytest.importorskip("evosax")
+    env = dict(os.environ, XLA_FLAGS="--xla_force_host_platform_device_count=2")
+    done = subprocess.run(
+        [sys.executable, "-c", EVOSAX_SCRIPT, str(tmp_path)],
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=600,
+    )
+    assert done.returncode == 0, done.stderr[-3000:]
+    out = json.loads(done.stdout.strip().splitlines()[-1])
+    one, two = out["1"], out["2"]
+    stages = [s for s, _, _ in one[1]]
+    assert stages.count(1) == 4 and stages.count(0) >= 1  # the SNES stage ran its 4 steps
+    assert one == two
+
+
+def test_an_evosax_population_must_split_over_the_devices():
+    import pytest
+
+    from wormjax.experiments.config import ConfigError, config_from_dict
+
+    with pytest.raises(ConfigError, match="'evosax.pop_size' 10 does not split"):
+        config_from_dict(
+            {
+                "experiment": {"devices": 4},
+                "optimizer": {"name": "memetic+evosax.SNES"},
+                "memetic": {"pop_size": 16},
+                "evosax": {"pop_size": 10},
+            }
+        )

@@ -55,8 +55,8 @@ class ExperimentSection:
     """What to run. ``max_seconds`` and ``target_cost`` stop the search early (0 / -1: never);
     ``max_rounds`` stops every optimiser stage after that many rounds or steps (0: the optimiser's
     own budget, ``memetic.max_rounds``, ``gradient.steps``, ``evosax.max_rounds``).
-    ``devices``: how many devices a memetic population is split over (1: one; 0: all local
-    devices; see :mod:`wormjax.optim.sharding`; a gradient stage runs on one). Older configs name
+    ``devices``: how many devices a memetic or evosax population is split over (1: one; 0: all
+    local devices; see :mod:`wormjax.optim.sharding`; a gradient stage runs on one). Older configs name
     the optimiser here, ``mode``: it is read as ``optimizer.name``."""
 
     name: str = "experiment"
@@ -337,10 +337,11 @@ def _validate(
             f"whole rollout), got {config.gradient.truncate_steps}"
         )
     if e.devices > 1 and any(s.startswith("evosax.") for s in stages):
-        raise ConfigError(
-            f"{source}: 'experiment.devices' is {e.devices}; evosax strategies run on one "
-            "device (set it to 1)"
-        )
+        if config.evosax.pop_size % e.devices:
+            raise ConfigError(
+                f"{source}: 'evosax.pop_size' {config.evosax.pop_size} does not split over "
+                f"'experiment.devices' = {e.devices}"
+            )
     if e.devices < 0:
         raise ConfigError(f"{source}: 'experiment.devices' must be >= 0 (0: all local devices)")
     if e.devices > 1 and config.memetic.pop_size % e.devices:

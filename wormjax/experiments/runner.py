@@ -66,6 +66,7 @@ from wormjax.optim.base import SUMMARY_COUNTS, Optimizer
 from wormjax.optim.registry import config_section, make_optimizer, stage_names
 from wormjax.optim.sharding import (
     SplitRound,
+    SplitStep,
     host_value,
     is_writer,
     memetic_shardings,
@@ -198,12 +199,34 @@ def _sharded_memetic_step(stage: _Stage, state, key, config: ExperimentConfig):
     return state, step_fn
 
 
+def _split_ask_tell_step(stage: _Stage, state, key, config: ExperimentConfig):
+    """``(state, step_fn)`` of an ask / tell stage (evosax) whose population is evaluated over
+    ``experiment.devices`` devices of this process (:class:`~wormjax.optim.sharding.SplitStep`)."""
+    if jax.process_count() > 1:
+        raise ConfigError(
+            f"'experiment.devices' is {config.experiment.devices}: an {stage.optimizer.name} "
+            "stage splits its population over one process's devices only (not across hosts)"
+        )
+    try:
+        mesh = population_mesh(config.experiment.devices)
+        split = SplitStep(stage.optimizer, stage.cost_fn, mesh)
+    except ValueError as exc:  # more devices than there are, or a population that won't split
+        raise ConfigError(f"'experiment.devices' is {config.experiment.devices}: {exc}") from None
+    state = jax.device_put(state, mesh.devices.flat[0])
+    return state, split.compile(key, state, stage.optimizer.default_hyper)
+
+
 def _compile_step(stage: _Stage, state, key, config: ExperimentConfig):
     """``(state, step_fn)``: ``state`` placed for the stage and its step compiled once,
     ``step_fn(key, state, hyper) -> (state, metrics)`` (``hyper`` a traced argument of the
-    structure of the optimiser's ``default_hyper``: no recompile between steps)."""
-    if stage.optimizer.name == "memetic" and config.experiment.devices != 1:
-        return _sharded_memetic_step(stage, state, key, config)
+    structure of the optimiser's ``default_hyper``: no recompile between steps). With
+    ``experiment.devices`` other than 1 a memetic round is split over the devices, and so is an
+    ask / tell optimiser's evaluation; a gradient stage runs on one device."""
+    if config.experiment.devices != 1:
+        if stage.optimizer.name == "memetic":
+            return _sharded_memetic_step(stage, state, key, config)
+        if stage.optimizer.ask is not None:
+            return _split_ask_tell_step(stage, state, key, config)
     return state, jax.jit(stage.step).lower(key, state, stage.optimizer.default_hyper).compile()
 
 

@@ -72,6 +72,13 @@ class Optimizer(NamedTuple):
         counts: ``state -> dict`` of scalar counters, read on the host every step (cheap: field
             reads): ``steps`` (steps completed), ``done`` (the optimiser's own stop, e.g. the
             memetic search's patience) and the :data:`SUMMARY_COUNTS` that apply.
+        ask: ``(key, state, hyper) -> (x (pop_size, dim), pending)``: the population a step
+            evaluates, and what :attr:`tell` needs (``None`` for optimisers whose step is not a
+            single evaluation of one population).
+        tell: ``(key, x, cost (pop_size,), pending, hyper) -> (state, metrics)``: the step's end
+            from the costs of ``x``. ``step(key, ...)`` is exactly ``ask`` with the first and
+            ``tell`` with the second key of ``jax.random.split(key)`` around ``cost_fn(x)``, so
+            the evaluation may run elsewhere (:class:`wormjax.optim.sharding.SplitStep`).
     """
 
     name: str
@@ -84,6 +91,8 @@ class Optimizer(NamedTuple):
     step: Callable[[Key, State, CostFn, Hyper], tuple[State, Metrics]]
     best: Callable[[State], tuple[jax.Array, jax.Array]]
     counts: Callable[[State], dict[str, jax.Array]]
+    ask: Callable[[Key, State, Hyper], tuple[jax.Array, Any]] | None = None
+    tell: Callable[[Key, jax.Array, jax.Array, Any, Hyper], tuple[State, Metrics]] | None = None
 
 
 def finite_mean(cost: jax.Array) -> jax.Array:

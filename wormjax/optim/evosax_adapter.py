@@ -194,17 +194,19 @@ def make(name: str, config: EvosaxConfig, dim: int, dtype: Any) -> Optimizer:
         population = jnp.clip(x0[None] * (1.0 + noise), hyper.lower, hyper.upper).at[0].set(x0)
         return start_population(key_init, population, hyper)
 
-    def step(key: jax.Array, state: EvosaxState, cost_fn: Callable, hyper: EvosaxHyper):
-        key_ask, key_tell = jax.random.split(key)
-        asked, strategy_state = strategy.ask(key_ask, state.strategy, hyper.strategy)
+    def ask(key: jax.Array, state: EvosaxState, hyper: EvosaxHyper):
+        asked, strategy_state = strategy.ask(key, state.strategy, hyper.strategy)
         x = jnp.clip(asked, hyper.lower, hyper.upper).astype(dtype)
-        raw = cost_fn(x)
+        return x, (asked, dataclasses.replace(state, strategy=strategy_state))
+
+    def tell(key: jax.Array, x: jax.Array, raw: jax.Array, pending, hyper: EvosaxHyper):
+        asked, state = pending
         nan = jnp.isnan(raw)
         cost = jnp.where(nan, jnp.inf, raw)
         finite = jnp.isfinite(cost)
         worst = jnp.where(jnp.any(finite), jnp.max(jnp.where(finite, cost, -jnp.inf)), 0.0)
         fitness = jnp.where(finite, cost, worst)
-        strategy_state, _ = strategy.tell(key_tell, asked, fitness, strategy_state, hyper.strategy)
+        strategy_state, _ = strategy.tell(key, asked, fitness, state.strategy, hyper.strategy)
         i = jnp.argmin(cost)
         improved = cost[i] < state.best_cost
         new = EvosaxState(
@@ -219,6 +221,11 @@ def make(name: str, config: EvosaxConfig, dim: int, dtype: Any) -> Optimizer:
         if hasattr(strategy_state, "std"):
             metrics["std"] = jnp.mean(strategy_state.std)
         return new, metrics
+
+    def step(key: jax.Array, state: EvosaxState, cost_fn: Callable, hyper: EvosaxHyper):
+        key_ask, key_tell = jax.random.split(key)
+        x, pending = ask(key_ask, state, hyper)
+        return tell(key_tell, x, cost_fn(x), pending, hyper)
 
     def counts(state: EvosaxState) -> dict[str, jax.Array]:
         never = jnp.zeros((), bool)  # no stop of its own
@@ -236,4 +243,6 @@ def make(name: str, config: EvosaxConfig, dim: int, dtype: Any) -> Optimizer:
         step=step,
         best=lambda state: (state.best, state.best_cost),
         counts=counts,
+        ask=ask,
+        tell=tell,
     )

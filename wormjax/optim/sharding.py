@@ -24,6 +24,10 @@ resampling) runs there; the same result as one device, bit for bit. ``wormjax ru
 CPU with ``experiment.devices`` > 1 (with one host device per core from
 :func:`one_cpu_device_per_core`), where XLA's in-process collectives can stall.
 
+:class:`SplitStep` is the same for an optimiser with ``ask`` / ``tell`` (evosax's strategies): the
+asked population is split over the devices, each evaluates its share, the costs come back to one
+device, where ``tell`` runs; the same state as the one-device step.
+
 :func:`split_population` is the collective-free counterpart for evaluating a population (no
 selection): each device evaluates its own particles, in cache-sized chunks; with
 :func:`one_cpu_device_per_core` it uses every core of a CPU (BENCHMARKS.md).
@@ -50,6 +54,7 @@ __all__ = [
     "shard_state",
     "replicate",
     "SplitRound",
+    "SplitStep",
     "split_population",
     "is_key",
     "host_value",
@@ -230,6 +235,75 @@ class SplitRound:
         found = self._local(key, state, params)
         state, metrics = self._finish(*jax.device_put((key, state, found, params), self._home))
         return jax.device_put(state, self._shardings), metrics
+
+
+class SplitStep:
+    """One step of an ``ask`` / ``tell`` optimiser (:class:`~wormjax.optim.base.Optimizer`) whose
+    population is evaluated over the devices of ``mesh``, with no collective.
+
+    ``step_fn = SplitStep(optimizer, cost_fn, mesh)``; ``step_fn(key, state, hyper)`` returns
+    ``(state, metrics)`` as ``optimizer.step(key, state, cost_fn, hyper)`` does, the state on the
+    mesh's first device:
+
+    1. ``ask`` on the first device (the first key of ``jax.random.split(key)``, as ``step``);
+    2. the asked population (pop, dim) is copied in equal shares to the devices, each evaluates its
+       own (``shard_map`` of ``cost_fn``, traced for ``pop / devices`` particles);
+    3. the costs are copied back, and ``tell`` (the second key) ends the step there.
+
+    One process only (every shard must be addressable). ``cost_fn`` maps (n, dim) to (n,).
+    """
+
+    def __init__(self, optimizer, cost_fn, mesh: Mesh) -> None:
+        if optimizer.ask is None or optimizer.tell is None:
+            raise ValueError(f"optimiser {optimizer.name!r} has no ask / tell to split a step by")
+        n = mesh.devices.size
+        if optimizer.pop_size % n:
+            raise ValueError(
+                f"a population of {optimizer.pop_size} does not split over {n} devices"
+            )
+        self._mesh = mesh
+        self._home = jax.sharding.SingleDeviceSharding(mesh.devices.flat[0])
+        self._split = NamedSharding(mesh, PartitionSpec(PARTICLES))
+        self._ask = jax.jit(optimizer.ask)
+        self._tell = jax.jit(optimizer.tell)
+        self._cost = jax.jit(
+            jax.shard_map(
+                cost_fn,
+                mesh=mesh,
+                in_specs=PartitionSpec(PARTICLES),
+                out_specs=PartitionSpec(PARTICLES),
+                check_vma=False,
+            )
+        )
+
+    def compile(self, key, state, hyper) -> SplitStep:
+        """Compile the three parts for these shapes ahead of the first step; returns ``self``."""
+        key_ask, key_tell = jax.random.split(key)
+        key_ask, key_tell, state, hyper = jax.device_put(
+            (key_ask, key_tell, state, hyper), self._home
+        )
+        x, pending = jax.eval_shape(self._ask, key_ask, state, hyper)
+        self._ask = self._ask.lower(key_ask, state, hyper).compile()
+        x_split = jax.ShapeDtypeStruct(x.shape, x.dtype, sharding=self._split)
+        cost = jax.eval_shape(self._cost, x_split)
+        self._cost = self._cost.lower(x_split).compile()
+
+        def on_home(a):
+            return jax.ShapeDtypeStruct(a.shape, a.dtype, sharding=self._home)
+
+        self._tell = self._tell.lower(
+            key_tell, *jax.tree.map(on_home, (x, cost, pending)), hyper
+        ).compile()
+        return self
+
+    def __call__(self, key, state, hyper):
+        key_ask, key_tell = jax.random.split(key)
+        key_ask, key_tell, state, hyper = jax.device_put(
+            (key_ask, key_tell, state, hyper), self._home
+        )
+        x, pending = self._ask(key_ask, state, hyper)
+        cost = self._cost(jax.device_put(x, self._split))
+        return self._tell(key_tell, x, jax.device_put(cost, self._home), pending, hyper)
 
 
 def split_population(fn, mesh: Mesh | None = None, chunk: int = 0):
