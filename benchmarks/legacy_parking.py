@@ -1,7 +1,7 @@
 """Time to reach a target cost in the legacy parking experiment, over several seeds.
 
-Runs the search of ``experiments/legacy_parking.toml`` (with ``--set`` overrides; the memetic search
-unless ``optimizer.name`` says otherwise) from random weights for each seed, through the experiment
+Runs the search of ``experiments/legacy_parking.toml`` (with ``--set`` overrides; its memetic+SNES
+chain unless ``optimizer.name`` says otherwise) from random weights for each seed, through the experiment
 runner (``run_experiment`` in a temporary run folder, stopping only at the time limit), and prints:
 compile time, search time until the best cost first reaches the target (the first metrics row at or
 below it, or "-" if none within the limit), the evaluations spent until then, and the best cost at
@@ -44,7 +44,9 @@ UNTIL_THE_LIMIT = [
     "memetic.patience=1000000000",
     "evosax.max_rounds=1000000000",
 ]
-"""Defaults before the command line's ``--set``: the search stops only at the time limit."""
+"""Defaults before the command line's ``--set`` for a one-stage search: it stops only at the time
+limit. A ``+``-joined chain (the shipped ``memetic+evosax.SNES+...``) keeps its stages' budgets,
+which define it (each SNES restart after its 250 generations); it stops at the limit or its end."""
 QUIET = ["checkpoint.every_rounds=1000000000", "output.plots=false", "output.progress=false"]
 """After it: no checkpoint but the last, no figures, no progress bar."""
 
@@ -75,7 +77,9 @@ def run_seed(
     module docstring says what the evaluation counts are)."""
     stop = [f"experiment.seed={seed}", f"experiment.max_seconds={limit_s}"]
     stop.append("experiment.target_cost=-1")  # the target is looked for in the metrics
-    config = load_config(config_path, UNTIL_THE_LIMIT + overrides + QUIET + stop)
+    chain = "+" in load_config(config_path, overrides).optimizer.name
+    until = [] if chain else UNTIL_THE_LIMIT
+    config = load_config(config_path, until + overrides + QUIET + stop)
     result = run_experiment(config, make_run_dir(config, folder / f"seed{seed}"))
     rows = _cumulative(
         [json.loads(line) for line in (result.run_dir / "metrics.jsonl").read_text().splitlines()]

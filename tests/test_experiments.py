@@ -24,6 +24,7 @@ from wormjax.io import read_bnn
 ROOT = Path(__file__).parent.parent
 CONFIG = ROOT / "experiments" / "legacy_parking.toml"
 SMALL = [
+    "optimizer.name=memetic",  # the runner's mechanics on one stage (the default chains SNES)
     "memetic.pop_size=16",
     "memetic.local_steps=3",
     "memetic.max_rounds=6",
@@ -65,7 +66,10 @@ def test_shipped_config_loads_and_round_trips():
         ),
         (["memtic.pop_size=8"], r"unknown config key 'memtic'. Did you mean 'memetic'"),
         (["memetic.pop_size=8.5"], r"'memetic.pop_size' must be int, got 8.5"),
-        (["experiment.mode=annealing"], r"'experiment.mode' is 'annealing'; unknown optimizer"),
+        (
+            ["experiment.mode=annealing"],
+            r"'experiment.mode' is 'annealing' but 'optimizer.name' is 'memetic\+evosax.SNES.*keep one",
+        ),
         (["optimizer.name=annealing"], r"'optimizer.name' is 'annealing'; .*memetic, gradient"),
         (["memetic.elite_fraction=0"], r"\[memetic\] MemeticConfig: elite_fraction"),
         (["memetic"], r"expected section.key=value"),

@@ -26,6 +26,7 @@ from wormjax.cli import main
 ROOT = Path(__file__).parent.parent
 CONFIG = ROOT / "experiments" / "legacy_parking.toml"
 TINY = [
+    "optimizer.name=memetic",  # the runner's mechanics on one stage (the default chains SNES)
     "memetic.pop_size=16",
     "memetic.local_steps=3",
     "memetic.max_rounds=18",

@@ -147,7 +147,7 @@ def test_crossover_search_converges_and_validates():
 
 def test_paper_config_is_algorithm_2_with_the_authors_constants():
     """experiments/legacy_parking_paper.toml: every knob beyond the paper's at its default (off),
-    the authors' constants, and the same experiment as the tuned legacy_parking.toml otherwise."""
+    the authors' constants, the memetic search alone, and the same task as legacy_parking.toml."""
     from pathlib import Path
 
     from wormjax.experiments.config import load_config
@@ -158,5 +158,5 @@ def test_paper_config_is_algorithm_2_with_the_authors_constants():
     assert paper.memetic.optimizer_config() == M.MemeticConfig(
         pop_size=256, local_steps=30, patience=200
     )
-    assert paper.task == tuned.task and paper.optimizer == tuned.optimizer
+    assert paper.task == tuned.task and paper.optimizer.name == "memetic"
     assert paper.experiment.target_cost == tuned.experiment.target_cost == 0.0845

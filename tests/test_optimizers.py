@@ -138,7 +138,8 @@ def test_names_and_stages():
 
 
 def test_config_optimizer_name_and_the_old_mode_key():
-    c = load_config(CONFIG, ["experiment.mode=memetic+gradient"])
+    paper = CONFIG.with_name("legacy_parking_paper.toml")  # names no optimizer.name
+    c = load_config(paper, ["experiment.mode=memetic+gradient"])
     assert c.optimizer.name == "memetic+gradient"
     with pytest.raises(ConfigError, match=r"'experiment.mode' is 'gradient' but 'optimizer.name'"):
         load_config(CONFIG, ["experiment.mode=gradient", "optimizer.name=memetic"])

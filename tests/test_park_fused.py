@@ -203,6 +203,7 @@ def test_wormjax_run_through_the_kernel_records_it(tmp_path, trace):
 
     out = tmp_path / "run"
     sets = [
+        "optimizer.name=memetic",  # one stage (the default chains SNES, whose 120-tick cost reaches 0)
         "task.rollout=pallas_fused",
         "task.ticks=120",
         "memetic.pop_size=8",

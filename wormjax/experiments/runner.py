@@ -450,12 +450,13 @@ def _best(stages: list[_Stage], states: list) -> tuple[float, np.ndarray]:
 
 def _search(run: _Run, stage: int, states: list, key: jax.Array) -> tuple[int, list]:
     """Run the stages from ``stage`` on; ``(the last stage begun, every stage's state)``. Each
-    stage after the first starts from the best vector of those before it, unless the run is over."""
+    stage after the first starts from the best vector of those before it, unless the run is over
+    or no evaluation so far had a finite cost (every rollout diverged: no result to start from)."""
     states = list(states)
     for k in range(stage, len(run.stages)):
         if k > stage:
             cost, x = _best(run.stages[:k], states)
-            if run.over(cost):
+            if run.over(cost) or not math.isfinite(cost):
                 return k - 1, states
             optimizer = run.stages[k].optimizer
             key, key_init = jax.random.split(key)
