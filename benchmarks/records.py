@@ -7,8 +7,8 @@ import argparse
 from pathlib import Path
 from typing import Any
 
-from wormjax.experiments import provenance as _provenance
-from wormjax.experiments.provenance import append_record  # noqa: F401 (the scripts' import)
+from wormjax.io import provenance as _provenance
+from wormjax.io.provenance import append_record  # noqa: F401 (the scripts' import)
 
 ROOT = Path(__file__).parent.parent
 
@@ -44,7 +44,7 @@ def git_commit() -> str:
 
 
 def provenance(packages: tuple[str, ...] = ("jax", "jaxlib", "numpy")) -> dict[str, Any]:
-    """What a record needs to be rerun (:func:`wormjax.experiments.provenance.provenance` of this
+    """What a record needs to be rerun (:func:`wormjax.io.provenance.provenance` of this
     checkout): ``device``, ``device_count``, ``versions`` of ``packages``, ``command``, ``commit``.
     Imports JAX."""
     return _provenance.provenance(packages, root=ROOT)

@@ -269,10 +269,10 @@ def _cmd_evaluate(args: argparse.Namespace) -> None:
 
 def _record_evaluation(args: argparse.Namespace, result: dict) -> None:
     """``--record FILE``: append the result with what reruns it (the command, the vector, the
-    seed, device, versions, commit; :mod:`wormjax.experiments.provenance`) as one JSON line."""
+    seed, device, versions, commit; :mod:`wormjax.io.provenance`) as one JSON line."""
     import shlex
 
-    from wormjax.experiments.provenance import append_record, provenance
+    from wormjax.io.provenance import append_record, provenance
 
     command = shlex.join(["wormjax", *args.argv])
     record = {

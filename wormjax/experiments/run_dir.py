@@ -13,7 +13,7 @@ from pathlib import Path
 import jax
 
 from wormjax.experiments.config import ConfigError, ExperimentConfig, config_to_toml
-from wormjax.experiments.provenance import versions
+from wormjax.io.provenance import versions
 from wormjax.optim.sharding import is_writer
 
 __all__ = ["default_run_dir", "make_run_dir", "record_environment"]

@@ -5,10 +5,11 @@ from __future__ import annotations
 
 import math
 import os
-from importlib import metadata
 from typing import Any
 
 import jax
+
+from wormjax.io import provenance
 
 __all__ = ["wilson_interval", "run_record"]
 
@@ -25,12 +26,7 @@ def wilson_interval(successes: int, n: int, z: float = 1.959964) -> tuple[float,
 
 def run_record() -> dict[str, Any]:
     """Where a figure was computed: the device (``jax.devices()[0]``) and package versions."""
-    versions = {}
-    for name in ("wormjax", "jax", "jaxlib", "mujoco", "mujoco-mjx"):
-        try:
-            versions[name] = metadata.version(name)
-        except metadata.PackageNotFoundError:
-            versions[name] = "not installed"
+    versions = provenance.versions(("wormjax", "jax", "jaxlib", "mujoco", "mujoco-mjx"))
     device = jax.devices()[0]
     return {
         "device": str(device),
