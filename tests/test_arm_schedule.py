@@ -36,7 +36,8 @@ def test_schedule_runs_stages_in_sequence_and_resumes(tmp_path):
         "1-triggers",
         "2-kinematic",
         "3-wide",
-        "4-mjx",
+        "4-wider",
+        "5-mjx",
     ]
     assert all(c.task.action_mode == "joint" for _, c in stages)
     text = CONFIG.read_text().split("[[schedule]]")[0]
