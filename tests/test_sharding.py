@@ -88,17 +88,23 @@ SCRIPT = textwrap.dedent(
 )
 
 
-def test_population_split_over_four_devices_equals_one_device(tmp_path):
-    env = dict(os.environ, XLA_FLAGS="--xla_force_host_platform_device_count=4")
+def _on_host_devices(script: str, count: int, tmp_path) -> dict:
+    """``script`` run in a fresh Python with ``count`` forced host (CPU) devices and ``tmp_path``
+    as its argument: its last stdout line, parsed as JSON."""
+    env = dict(os.environ, XLA_FLAGS=f"--xla_force_host_platform_device_count={count}")
     done = subprocess.run(
-        [sys.executable, "-c", SCRIPT, str(tmp_path)],
+        [sys.executable, "-c", script, str(tmp_path)],
         env=env,
         capture_output=True,
         text=True,
         timeout=600,
     )
     assert done.returncode == 0, done.stderr[-3000:]
-    out = json.loads(done.stdout.strip().splitlines()[-1])
+    return json.loads(done.stdout.strip().splitlines()[-1])
+
+
+def test_population_split_over_four_devices_equals_one_device(tmp_path):
+    out = _on_host_devices(SCRIPT, 4, tmp_path)
     assert out["shards"] == [[4, 50]] * 4  # 16 particles of 50 weights, 4 on each device
     one, four, every = (out["results"][k] for k in ("1", "4", "0"))
     assert one == four == every  # best vector and every round's best cost, bit for bit
@@ -175,6 +181,24 @@ def test_wormjax_run_makes_the_host_devices_a_config_asks_for(tmp_path):
     assert n_two == 2 and result_two == result_one
 
 
+EVOSAX_CONFIG = """[experiment]
+seed = 5
+[optimizer]
+name = 'memetic+evosax.SNES'
+[task]
+network = 'opt_1'
+init = 'random'
+[memetic]
+pop_size = 8
+max_rounds = 1
+local_steps = 2
+[evosax]
+pop_size = 8
+max_rounds = 4
+[output]
+plots = false
+progress = false
+"""
 EVOSAX_SCRIPT = textwrap.dedent(
     """
     import json, sys
@@ -184,14 +208,7 @@ EVOSAX_SCRIPT = textwrap.dedent(
 
     out = sys.argv[1]
     assert len(jax.devices()) == 2, jax.devices()
-    config = f"{out}/c.toml"
-    open(config, "w").write(
-        "[experiment]\\nseed = 5\\n[optimizer]\\nname = 'memetic+evosax.SNES'\\n"
-        "[task]\\nnetwork = 'opt_1'\\ninit = 'random'\\n"
-        "[memetic]\\npop_size = 8\\nmax_rounds = 1\\nlocal_steps = 2\\n"
-        "[evosax]\\npop_size = 8\\nmax_rounds = 4\\n"
-        "[output]\\nplots = false\\nprogress = false\\n"
-    )
+    config = f"{out}/c.toml"  # EVOSAX_CONFIG, written by the test
     results = {}
     for d in (1, 2):
         run = f"{out}/run{d}"
@@ -211,16 +228,8 @@ def test_an_evosax_stage_split_over_two_devices_equals_one_device(tmp_path):
     import pytest
 
     pytest.importorskip("evosax")
-    env = dict(os.environ, XLA_FLAGS="--xla_force_host_platform_device_count=2")
-    done = subprocess.run(
-        [sys.executable, "-c", EVOSAX_SCRIPT, str(tmp_path)],
-        env=env,
-        capture_output=True,
-        text=True,
-        timeout=600,
-    )
-    assert done.returncode == 0, done.stderr[-3000:]
-    out = json.loads(done.stdout.strip().splitlines()[-1])
+    (tmp_path / "c.toml").write_text(EVOSAX_CONFIG)
+    out = _on_host_devices(EVOSAX_SCRIPT, 2, tmp_path)
     one, two = out["1"], out["2"]
     stages = [s for s, _, _ in one[1]]
     assert stages.count(1) == 4 and stages.count(0) >= 1  # the SNES stage ran its 4 steps
