@@ -70,7 +70,7 @@ class ExperimentSection:
 @dataclass(frozen=True)
 class OptimizerSection:
     """Which optimiser runs (:mod:`wormjax.optim.registry`): ``memetic``, ``gradient``,
-    ``evosax.<Strategy>`` (e.g. ``evosax.CMA_ES``; needs ``pip install 'wormjax[evosax]'``), or a
+    ``evosax.<Strategy>`` (e.g. ``evosax.CMA_ES``; evosax is a dependency), or a
     ``+``-joined schedule of them (``memetic+gradient``), each stage starting from the best so far.
     Each is configured by its table: ``[memetic]``, ``[gradient]``, ``[evosax]``."""
 

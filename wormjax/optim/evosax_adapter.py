@@ -1,7 +1,7 @@
 """evosax's strategies (CMA-ES, OpenAI-ES, SNES, GAs, ...) behind the :class:`~wormjax.optim.base.
 Optimizer` interface: a step is evosax's ``ask``, the population's costs, ``tell``.
 
-evosax is an optional dependency (``pip install 'wormjax[evosax]'``), imported only when a strategy
+evosax is a dependency of wormjax (the default legacy parking search uses SNES), imported only when a strategy
 is built or listed. A strategy is named as evosax names it (``evosax.algorithms.algorithms``:
 ``CMA_ES``, ``Open_ES``, ``SNES``, ``SimpleGA``, ...). The asked solutions are clipped to
 [``lower``, ``upper``] before they are evaluated (evosax is told the unclipped ones, so its update
