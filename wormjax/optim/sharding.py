@@ -163,6 +163,12 @@ def _specs(shardings):
     return jax.tree.map(lambda s: s.spec, shardings)
 
 
+def _shapes_on(tree, sharding):
+    """``tree``'s arrays (or shapes) as ``jax.ShapeDtypeStruct`` placed by ``sharding``: what a
+    part that runs there is lowered for."""
+    return jax.tree.map(lambda x: jax.ShapeDtypeStruct(x.shape, x.dtype, sharding=sharding), tree)
+
+
 class SplitRound:
     """One memetic round of ``cost_fn`` over the devices of ``mesh``, with no collective.
 
@@ -221,13 +227,7 @@ class SplitRound:
         found = jax.eval_shape(self._local, key, state, params)
         self._local = self._local.lower(key, state, params).compile()
         home = jax.sharding.SingleDeviceSharding(self._home)
-
-        def on_home(x):
-            return jax.ShapeDtypeStruct(x.shape, x.dtype, sharding=home)
-
-        self._finish = self._finish.lower(
-            *jax.tree.map(on_home, (key, state, found, params))
-        ).compile()
+        self._finish = self._finish.lower(*_shapes_on((key, state, found, params), home)).compile()
         return self
 
     def __call__(self, key, state: MemeticState, params: MemeticParams):
@@ -276,31 +276,25 @@ class SplitStep:
             )
         )
 
+    def _on_home(self, key, state, hyper):
+        """``(ask's key, tell's key, state, hyper)`` on the first device (the keys as ``step``
+        splits them)."""
+        return jax.device_put((*jax.random.split(key), state, hyper), self._home)
+
     def compile(self, key, state, hyper) -> SplitStep:
         """Compile the three parts for these shapes ahead of the first step; returns ``self``."""
-        key_ask, key_tell = jax.random.split(key)
-        key_ask, key_tell, state, hyper = jax.device_put(
-            (key_ask, key_tell, state, hyper), self._home
-        )
+        key_ask, key_tell, state, hyper = self._on_home(key, state, hyper)
         x, pending = jax.eval_shape(self._ask, key_ask, state, hyper)
         self._ask = self._ask.lower(key_ask, state, hyper).compile()
-        x_split = jax.ShapeDtypeStruct(x.shape, x.dtype, sharding=self._split)
+        x_split = _shapes_on(x, self._split)
         cost = jax.eval_shape(self._cost, x_split)
         self._cost = self._cost.lower(x_split).compile()
-
-        def on_home(a):
-            return jax.ShapeDtypeStruct(a.shape, a.dtype, sharding=self._home)
-
-        self._tell = self._tell.lower(
-            key_tell, *jax.tree.map(on_home, (x, cost, pending)), hyper
-        ).compile()
+        x, cost, pending = _shapes_on((x, cost, pending), self._home)
+        self._tell = self._tell.lower(key_tell, x, cost, pending, hyper).compile()
         return self
 
     def __call__(self, key, state, hyper):
-        key_ask, key_tell = jax.random.split(key)
-        key_ask, key_tell, state, hyper = jax.device_put(
-            (key_ask, key_tell, state, hyper), self._home
-        )
+        key_ask, key_tell, state, hyper = self._on_home(key, state, hyper)
         x, pending = self._ask(key_ask, state, hyper)
         cost = self._cost(jax.device_put(x, self._split))
         return self._tell(key_tell, x, jax.device_put(cost, self._home), pending, hyper)
