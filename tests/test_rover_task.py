@@ -101,6 +101,30 @@ def test_search_drives_forward_and_a_close_sonar_stops_reversing(controller):
     assert speeds[3] > -0.02  # stopped
 
 
+def test_blocked_at_the_exit_line_back_in_turns_out_but_not_far_above_it(controller):
+    # back_in held on; the sonars read the curb (0.12 m) or the avoidance obstacle (0.10 m)
+    names = controller.structure.names
+    params = controller.params
+
+    def settled(y_m, sonar_m):
+        o = obs(
+            sonar_left_m=sonar_m, sonar_right_m=sonar_m, spot_found=1.0, x_m=-0.03, y_m=y_m,
+            theta_rad=1.25,
+        )  # fmt: skip
+        v = controller_init(controller, params).at[names.index("back_in")].set(-22.0)
+        for _ in range(150):
+            v, _ = controller_step(controller, params, v, o)
+            v = v.at[names.index("back_in")].set(-22.0)
+        return float(v[names.index("t_deep")]), float(v[names.index("arc_out")])
+
+    trigger, arc_out = settled(0.08, 0.12)  # 3 cm above the exit line, blocked by the curb
+    assert trigger > -40.0 and arc_out > -40.0
+    trigger, arc_out = settled(0.08, 3.0)  # the same, nothing behind: back_in goes on
+    assert trigger < -40.0 and arc_out < -40.0
+    trigger, arc_out = settled(0.85, 0.10)  # where the obstacle stops it: it waits
+    assert trigger < -45.0 and arc_out < -40.0
+
+
 @pytest.fixture(scope="module")
 def design_run(controller):
     """Three dev scenes of the design weights on the C engine, recorded."""

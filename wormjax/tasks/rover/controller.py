@@ -14,8 +14,10 @@ with the design operators (every synapse names the rule that asked for it).
   heading hold of ``pull_up`` and ``centre``, the rear aim of ``back_in``, the creep to the centre
   of ``centre``), each inhibited by every command that does not servo. Trainable weights.
 * **Rear collision avoidance** (Fig. 3E): the two rear sonars' sensory neurons inhibit the
-  ``backward`` motor, graded from :data:`SONAR_SENSE_M` to :data:`SONAR_STOP_M` (inhibition DO).
-  Fixed weights.
+  ``backward`` motor, graded from :data:`SONAR_SENSE_M` to :data:`SONAR_STOP_M` (inhibition DO),
+  and the turns of the rear aim; blocked near the exit line they excite ``t_deep``, so a rover the
+  curb stops short of the line turns out instead of waiting (:data:`BLOCKED_DEEP_W`). Fixed
+  weights.
 
 Sensory neurons (:data:`SENSORS`, computed by :func:`rover_sensors` from the observations
 :data:`wormjax.tasks.rover.env.OBS_NAMES`; each is a value f in [0, 1] forced to -70 + 50 f mV):
@@ -63,6 +65,7 @@ __all__ = [
     "MOTOR_HIGH_MV",
     "SONAR_SENSE_M",
     "SONAR_STOP_M",
+    "BLOCKED_DEEP_W",
     "drive_weight",
     "rover_sensors",
     "rover_circuit",
@@ -158,6 +161,17 @@ _BLOCKED_TURNS = ("g_aim_left", "g_aim_right")
 ``arc_out``, which ends as a pivot by the curb, nor the small heading corrections of ``centre``)."""
 _BLOCKED_MV = -40.0
 """Sonar potential at which the blocked-turn inhibition is half on (f = 0.6: 0.25 m)."""
+BLOCKED_DEEP_W = 0.5
+"""Weight of each rear sonar's excitation of ``t_deep`` (threshold -30 mV, 0.16 m; slope 0.25 /mV,
+as its inhibition of ``backward``): blocked behind within a few cm of the exit line, ``back_in``
+has gone as deep as the curb lets it and ``arc_out`` may start. At the design's weights it lets
+``t_deep`` fire up to 2-4 cm above the line (one or both sonars at 0.10-0.13 m) and leaves it at
+-49 mV or below (under its -40 mV threshold) with the rear 0.85 m above it, where the avoidance
+obstacle appears. Without it the rover stalled in ``back_in`` at the curb 1-5 cm short of the
+line, turned 70-85 degrees, in 8 of 100 parking scenes of a development seed (901, test stream;
+15 of 100 at the design's weights) and in most failed avoidance scenes once the obstacle went.
+Chosen on development seeds 901 and 902 (``docs/rover.md``); 1.0 did as well there, with less
+margin at 0.85 m (-43 mV)."""
 
 _SET_POINT_MV = -45.0
 """Potential of a condition sensor at its set point (f = 0.5)."""
@@ -306,6 +320,16 @@ def rover_circuit() -> Circuit:
                 c, f"sonar_{side}", post, 2.0, rule=5, reason="blocked behind, the turn stops"
             )
             c = c.shape_synapse(f"sonar_{side}", post, _INH, _BLOCKED_MV, 0.3)
+        # blocked behind at the exit line: back_in has gone as deep as the curb lets it
+        c = excitation(
+            c,
+            f"sonar_{side}",
+            "t_deep",
+            BLOCKED_DEEP_W,
+            rule=4,
+            reason="blocked behind near the exit line, the rear is as deep as it can go",
+        )
+        c = c.shape_synapse(f"sonar_{side}", "t_deep", _EXC, -30.0, 0.25)
     return _fixed(c, fixed_from)
 
 
