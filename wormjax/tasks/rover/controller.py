@@ -65,6 +65,7 @@ __all__ = [
     "MOTOR_HIGH_MV",
     "SONAR_SENSE_M",
     "SONAR_STOP_M",
+    "BLOCKED_TURN_MV",
     "BLOCKED_DEEP_W",
     "drive_weight",
     "rover_sensors",
@@ -159,8 +160,15 @@ _SERVO_OUT |= {"g_creep_forward": _S.centre_max_mps, "g_creep_back": _S.centre_m
 _BLOCKED_TURNS = ("g_aim_left", "g_aim_right")
 """What a blocked rear sonar inhibits besides ``backward``: the turns of ``arc_in`` and ``back_in`` (not
 ``arc_out``, which ends as a pivot by the curb, nor the small heading corrections of ``centre``)."""
-_BLOCKED_MV = -40.0
-"""Sonar potential at which the blocked-turn inhibition is half on (f = 0.6: 0.25 m)."""
+BLOCKED_TURN_MV = -30.0
+"""Sonar potential at which the blocked-turn inhibition of the rear aim is half on (f = 0.8:
+0.16 m). At -40 mV (0.25 m, the first design) the curb, which every parking reaches, had turned
+the aim off while the rear was still 0.2-0.45 m from it: the heading lagged the aim, the rover
+reached the exit line 8-12 cm behind the target, and the pivot of ``arc_out`` swung a rear
+corner into the car behind in the shortest spots. Chosen on development seeds 901-903 (test
+stream, C engine, the trained vector; ``docs/rover.md``): -40 / -35 / -30 / -25 mV parked 0.94
+/ 0.98 / 0.99 / 0.98 of 100 scenes of seed 901, 0.91 / 0.96 / 0.96 / 0.96 of 902 and 0.91 / 0.94 / 0.94 / 0.94
+of 903."""
 BLOCKED_DEEP_W = 0.5
 """Weight of each rear sonar's excitation of ``t_deep`` (threshold -30 mV, 0.16 m; slope 0.25 /mV,
 as its inhibition of ``backward``): blocked behind within a few cm of the exit line, ``back_in``
@@ -319,7 +327,7 @@ def rover_circuit() -> Circuit:
             c = inhibition(
                 c, f"sonar_{side}", post, 2.0, rule=5, reason="blocked behind, the turn stops"
             )
-            c = c.shape_synapse(f"sonar_{side}", post, _INH, _BLOCKED_MV, 0.3)
+            c = c.shape_synapse(f"sonar_{side}", post, _INH, BLOCKED_TURN_MV, 0.3)
         # blocked behind at the exit line: back_in has gone as deep as the curb lets it
         c = excitation(
             c,

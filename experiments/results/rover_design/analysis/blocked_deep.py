@@ -1,14 +1,20 @@
-"""Development record of the blocked-at-the-exit-line pathway (``BLOCKED_DEEP_W`` in
-``wormjax.tasks.rover.controller``): its weight 0 (absent), 0.5 (shipped) and 1.0, for the
-shipped trained vector and the design's weights, on MuJoCo's C engine, 100 parking and 50
-avoidance scenes of the test stream of development seeds 901 and 902 (never reported as held
-out). Appends one JSON line a (vector, weight, seed) to blocked_deep.jsonl beside this file.
+"""Development record of the rear sonars' two pathways near the exit line
+(``wormjax.tasks.rover.controller``): ``BLOCKED_DEEP_W``, the weight of a blocked sonar's
+excitation of ``t_deep`` (0: absent), and ``BLOCKED_TURN_MV``, where its inhibition of the rear
+aim's turns is half on. For the shipped trained vector and the design's weights, on MuJoCo's C
+engine, 100 parking and 50 avoidance scenes of the test stream of development seeds (never
+reported as held out). Appends one JSON line a (vector, variant, seed) to blocked_deep.jsonl
+beside this file.
 
-    python experiments/results/rover_design/analysis/blocked_deep.py
+    python experiments/results/rover_design/analysis/blocked_deep.py --deep-w 0 0.5 1 --turn-mv -40
+    python experiments/results/rover_design/analysis/blocked_deep.py --deep-w 0.5 \\
+        --turn-mv -40 -35 -30 -25 --seeds 901 902 903 --params trained
 """
 
+import argparse
 import dataclasses
 import json
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -23,63 +29,74 @@ from wormjax.tasks.rover.task import RoverParkingTask
 
 HERE = Path(__file__).resolve().parent
 ROOT = HERE.parents[3]
+TRAINED = "experiments/results/mjx_parking"
 
 
-def with_weight(w: float):
+def with_variant(deep_w: float, turn_mv: float):
+    """The controller with the sonar -> t_deep weight ``deep_w`` and the sonar -> aim inhibition
+    half on at ``turn_mv``."""
     c = RC.rover_circuit()
     out = []
     for s in c.synapses:
         pre, post = c.neurons[s.pre].name, c.neurons[s.post].name
-        if post == "t_deep" and pre.startswith("sonar_") and s.kind == SynapseType.EXCITATORY:
-            s = dataclasses.replace(s, w=w)
+        if pre.startswith("sonar_") and post == "t_deep" and s.kind == SynapseType.EXCITATORY:
+            s = dataclasses.replace(s, w=deep_w)
+        if pre.startswith("sonar_") and post in RC._BLOCKED_TURNS:
+            s = dataclasses.replace(s, mu_mv=turn_mv)
         out.append(s)
     return RC.make_rover_controller(c.with_synapses(out))
 
 
-def main():
+def main(argv=None):
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--deep-w", type=float, nargs="+", default=[RC.BLOCKED_DEEP_W])
+    p.add_argument("--turn-mv", type=float, nargs="+", default=[RC.BLOCKED_TURN_MV])
+    p.add_argument("--seeds", type=int, nargs="+", default=[901, 902])
+    p.add_argument(
+        "--params", nargs="+", choices=("trained", "design"), default=["trained", "design"]
+    )
+    args = p.parse_args(argv)
     base = RoverParkingTask.build(scenes=1)
     vectors = {
-        "experiments/results/mjx_parking": np.load(
-            ROOT / "experiments/results/mjx_parking/best.npy"
-        ),
-        "design": np.asarray(base.initial_vector()),
+        "trained": (TRAINED, np.load(ROOT / TRAINED / "best.npy")),
+        "design": ("design", np.asarray(base.initial_vector())),
     }
-    for name, x in vectors.items():
-        for w in (0.0, RC.BLOCKED_DEEP_W, 1.0):
-            task = dataclasses.replace(base, controller=with_weight(w))
-            for seed in (901, 902):
-                park = draw_scenes(scene_key(seed, "test"), 100, TEST_RANGES, rv.CTRL_DT_S)
-                m = task.scene_metrics(x, park, "mujoco")
-                av = draw_scenes(scene_key(seed, "test"), 50, TEST_RANGES, rv.CTRL_DT_S)
-                a = avoidance_summary(
-                    run_avoidance(TEST_RANGES, task.policy(x), av, "mujoco"), TEST_RANGES
-                )
-                stalled = (
-                    (~m["parked"].astype(bool))
-                    & (m["heading_error_deg"] > 60)
-                    & (m["position_error_m"] < 0.1)
-                )
-                row = {
-                    "analysis": "blocked_deep",
-                    "params": name,
-                    "blocked_deep_w": w,
-                    "seed": seed,
-                    "split": "test (development seed)",
-                    "simulator": "mujoco",
-                    "parking_scenes": 100,
-                    "parked": float(m["parked"].mean()),
-                    "collision_rate": float(m["contact"].mean()),
-                    "stalled_in_back_in": int(stalled.sum()),
-                    "avoidance_scenes": 50,
-                    "stopped_rate": a["stopped_rate"],
-                    "parked_after_removal_rate": a["parked_after_removal_rate"],
-                    "avoidance_collision_rate": a["collision_rate"],
-                    "command": "python experiments/results/rover_design/analysis/blocked_deep.py",
-                    **run_record(),
-                }
-                print(json.dumps(row), flush=True)
-                with open(HERE / "blocked_deep.jsonl", "a") as f:
-                    f.write(json.dumps(row) + "\n")
+    for which in args.params:
+        name, x = vectors[which]
+        for deep_w in args.deep_w:
+            for turn_mv in args.turn_mv:
+                task = dataclasses.replace(base, controller=with_variant(deep_w, turn_mv))
+                for seed in args.seeds:
+                    park = draw_scenes(scene_key(seed, "test"), 100, TEST_RANGES, rv.CTRL_DT_S)
+                    m = task.scene_metrics(x, park, "mujoco")
+                    av = draw_scenes(scene_key(seed, "test"), 50, TEST_RANGES, rv.CTRL_DT_S)
+                    metrics = run_avoidance(TEST_RANGES, task.policy(x), av, "mujoco")
+                    a = avoidance_summary(metrics, TEST_RANGES)
+                    parked = m["parked"].astype(bool)
+                    turned = (m["heading_error_deg"] > 60) & (m["position_error_m"] < 0.1)
+                    row = {
+                        "analysis": "blocked_deep",
+                        "params": name,
+                        "blocked_deep_w": deep_w,
+                        "blocked_turn_mv": turn_mv,
+                        "seed": seed,
+                        "split": "test (development seed)",
+                        "simulator": "mujoco",
+                        "parking_scenes": 100,
+                        "parked": float(m["parked"].mean()),
+                        "collision_rate": float(m["contact"].mean()),
+                        "stalled_in_back_in": int((~parked & turned).sum()),
+                        "avoidance_scenes": 50,
+                        "stopped_rate": a["stopped_rate"],
+                        "parked_after_removal_rate": a["parked_after_removal_rate"],
+                        "avoidance_collision_rate": a["collision_rate"],
+                        "command": "python experiments/results/rover_design/analysis/blocked_deep.py "
+                        + " ".join(argv if argv is not None else sys.argv[1:]),
+                        **run_record(),
+                    }
+                    print(json.dumps(row), flush=True)
+                    with open(HERE / "blocked_deep.jsonl", "a") as f:
+                        f.write(json.dumps(row) + "\n")
 
 
 if __name__ == "__main__":
