@@ -2,9 +2,11 @@
 # The rover task's GPU work in 10-minute device calls (docs/rover.md). Usage, in one device call:
 #   source benchmarks/device_setup.sh && bash benchmarks/rover_gpu.sh train   # train, pack, evaluate
 #   source benchmarks/device_setup.sh && bash benchmarks/rover_gpu.sh more    # arm physics, noise, speed, scripted
+#   source benchmarks/device_setup.sh && bash benchmarks/rover_gpu.sh split   # a memetic round's time split (issue 20)
 # Everything it returns lies under $OUT (at most 8 files).
 set -uo pipefail
-SEED=${SEED:-20261219}   # the seed of the 200 scenes evaluated after training (test split)
+SEED=${SEED:-20261403}   # the seed of the 200 scenes evaluated after training (test split; 20261219,
+                         # 20261401 and 20261402 have judged earlier vectors and designs)
 RUN=${RUN:-runs/mjx_parking}   # the run folder (carry it to resume)
 SETS=${SETS:-}           # extra "--set key=value" arguments of a fresh run
 case "${1:-}" in
@@ -40,5 +42,11 @@ case "${1:-}" in
     timeout 100 python3 -u benchmarks/rover_scripted.py --scenes 200 --seed 20261218 --split test \
       --simulator mjx --out "$OUT/scripted_mjx_gpu.jsonl" 2>&1 | grep -v warp | tail -1 | cut -c1-300
     ;;
-  *) echo "usage: rover_gpu.sh train|more" >&2; exit 2 ;;
+  split)
+    # issue 20, item 3: one round at 4096 particles x 16 scenes, half an episode (1000 ticks) so
+    # that the round, its evaluation and the three replays fit one call
+    timeout 560 python3 -u benchmarks/mjx_round_split.py --pop 4096 --scenes 16 --ticks 1000 \
+      --repeats 1 --out "$OUT/split.jsonl" 2>&1 | grep -v warp | tail -8
+    ;;
+  *) echo "usage: rover_gpu.sh train|more|split" >&2; exit 2 ;;
 esac
