@@ -187,3 +187,9 @@ def test_avoidance_scenes_place_and_remove_the_obstacle():
     out = avoidance_summary(m, TRAIN_RANGES)
     assert out["scenes"] == 4 and 0.0 <= out["stopped_rate"] <= 1.0
     assert out["min_clearance_m"] == pytest.approx(float(m["min_clearance_m"].min()))
+    # the obstacle alone: it was there in every scene, it is one of the boxes the clearance covers,
+    # and a rover that stopped for it stopped short of it
+    obstacle = m["min_obstacle_clearance_m"]
+    assert (obstacle < 1.0).all() and (obstacle >= m["min_clearance_m"]).all()
+    assert (obstacle[m["stopped"] & ~m["contact"]] > 0.0).all()
+    assert out["min_obstacle_clearance_m"] == pytest.approx(float(obstacle.min()))

@@ -147,7 +147,10 @@ class EnvState:
         loc: The spot locator.
         queue: The actuator-latency queue of (v, w) commands, (MAX_LATENCY_TICKS, 2).
         obs: The observations (:data:`OBS_NAMES`).
-        clearance_m: The smallest footprint-obstacle separation so far, m.
+        clearance_m: The smallest footprint-obstacle separation so far (the cars, the curb and the
+            avoidance obstacle), m.
+        obstacle_clearance_m: The smallest separation from the avoidance obstacle alone while it
+            is there, m (:data:`_FAR` scale when it never was).
         contact: Whether the footprint has touched an obstacle (sticky; the episode failed).
         flag_tick: The tick the spot was flagged (-1 before).
         obstacle: The avoidance obstacle's box (far away when absent), (5,).
@@ -163,6 +166,7 @@ class EnvState:
     queue: jax.Array
     obs: jax.Array
     clearance_m: jax.Array
+    obstacle_clearance_m: jax.Array
     contact: jax.Array
     flag_tick: jax.Array
     obstacle: jax.Array
@@ -285,6 +289,7 @@ def start_state(
         queue=jnp.zeros((MAX_LATENCY_TICKS, 2), jnp.float32),
         obs=_observations(loc, odo, ranges_m),
         clearance_m=clearance,
+        obstacle_clearance_m=separation(footprint(pose), obstacle),
         contact=clearance <= 0.0,
         flag_tick=jnp.full((), -1, jnp.int32),
         obstacle=obstacle,
@@ -323,6 +328,7 @@ def advance(
             gone = since_flag == env.obstacle_after_ticks + env.obstacle_removed_after_ticks
             obstacle = jnp.where(gone, obstacle.at[:2].set(_FAR), obstacle)
     clearance = jnp.minimum(state.clearance_m, _clearance(scene, obstacle, pose))
+    to_obstacle = jnp.minimum(state.obstacle_clearance_m, separation(footprint(pose), obstacle))
     contact = state.contact | (clearance <= 0.0)
     keys = jax.random.split(jax.random.fold_in(scene.noise_key, t))
     ranges_m = read_ranges(pose, obstacles(scene, obstacle), keys[0], env.ranges)
@@ -351,6 +357,7 @@ def advance(
         queue=state.queue,
         obs=_observations(loc, odo, ranges_m),
         clearance_m=clearance,
+        obstacle_clearance_m=to_obstacle,
         contact=contact,
         flag_tick=flag_tick,
         obstacle=obstacle,
@@ -432,8 +439,10 @@ def success(state: EnvState) -> dict[str, jax.Array]:
 
 
 def episode_metrics(state: EnvState) -> dict[str, jax.Array]:
-    """:func:`success` plus ``flagged``, ``min_clearance_m``, ``stopped`` and the odometry's final
-    error to the true pose (``odometry_error_m``, in the start frame)."""
+    """:func:`success` plus ``flagged``, ``min_clearance_m`` (to the cars, the curb and the
+    avoidance obstacle), ``min_obstacle_clearance_m`` (to the avoidance obstacle alone),
+    ``stopped`` and the odometry's final error to the true pose (``odometry_error_m``, in the start
+    frame)."""
     s = state.scene
     c, sn = jnp.cos(s.start[2]), jnp.sin(s.start[2])
     d = state.pose[:2] - s.start[:2]
@@ -442,6 +451,7 @@ def episode_metrics(state: EnvState) -> dict[str, jax.Array]:
         **success(state),
         "flagged": state.flag_tick >= 0,
         "min_clearance_m": state.clearance_m,
+        "min_obstacle_clearance_m": state.obstacle_clearance_m,
         "stopped": state.stopped,
         "odometry_error_m": jnp.linalg.norm(state.odo.pose[:2] - true_in_start),
     }

@@ -166,7 +166,9 @@ def summary(metrics: dict[str, np.ndarray], ranges: SceneRanges) -> dict[str, An
 
 def avoidance_summary(metrics: dict[str, np.ndarray], ranges: SceneRanges) -> dict[str, Any]:
     """The figures of avoidance episodes (:func:`run_avoidance`): ``collision_rate``,
-    ``min_clearance_m`` (the smallest footprint-obstacle separation over all scenes and ticks, m),
+    ``min_clearance_m`` (the smallest footprint separation from the cars, the curb and the
+    obstacle over all scenes and ticks, m), ``min_obstacle_clearance_m`` (from the avoidance
+    obstacle alone, while it is there),
     ``stopped_rate`` (scenes where the rover came to rest while the obstacle was there),
     ``parked_after_removal_rate`` (of the scenes whose obstacle was taken away) and
     ``success_rate`` (no collision and stopped) with its Wilson interval."""
@@ -180,6 +182,7 @@ def avoidance_summary(metrics: dict[str, np.ndarray], ranges: SceneRanges) -> di
         "success_ci95": list(wilson_interval(int(ok.sum()), n)),
         "collision_rate": float(metrics["contact"].mean()),
         "min_clearance_m": float(metrics["min_clearance_m"].min()),
+        "min_obstacle_clearance_m": float(metrics["min_obstacle_clearance_m"].min()),
         "stopped_rate": float(metrics["stopped"].mean()),
         "parked_after_removal_rate": float(metrics["parked"][removed].mean())
         if removed.any()
