@@ -122,7 +122,7 @@ def test_blocked_at_the_exit_line_back_in_turns_out_but_not_far_above_it(control
     trigger, arc_out = settled(0.08, 3.0)  # the same, nothing behind: back_in goes on
     assert trigger < -40.0 and arc_out < -40.0
     trigger, arc_out = settled(0.85, 0.10)  # where the obstacle stops it: it waits
-    assert trigger < -45.0 and arc_out < -40.0
+    assert trigger < -42.0 and arc_out < -40.0
 
 
 @pytest.fixture(scope="module")

@@ -67,6 +67,7 @@ __all__ = [
     "SONAR_STOP_M",
     "BLOCKED_TURN_MV",
     "BLOCKED_DEEP_W",
+    "SONAR_STOP_SLOPE_PER_MV",
     "drive_weight",
     "rover_sensors",
     "rover_circuit",
@@ -106,9 +107,18 @@ SONAR_STOP_M = _S.sonar_stop_m
 """Rear range at which a sonar sensor saturates (reversing stopped), m (the scripted controller's)."""
 SONAR_SENSE_M = 0.5
 """Rear range below which a sonar sensor depolarises, m. Its inhibition of ``backward`` (weight 2,
-half on at f = 0.8, 0.16 m) lets ``back_in`` reverse at 0.17 m/s with both sensors at 0.25 m,
-0.08 m/s at 0.2 m, and stops it (under 1 cm/s) when either reads :data:`SONAR_STOP_M` (the scripted
-controller: 0.17 m/s at 0.25 m, 0.12 m/s at 0.2 m, stopped at 0.08 m)."""
+half on at f = 0.8, 0.16 m, slope :data:`SONAR_STOP_SLOPE_PER_MV`) lets ``back_in`` reverse at its
+full 0.25 m/s with both sensors at 0.2 m, 0.13 m/s at 0.18 m, and stops it at 0.16 m (the
+scripted controller: 0.17 m/s at 0.25 m, 0.12 m/s at 0.2 m, stopped at :data:`SONAR_STOP_M`)."""
+SONAR_STOP_SLOPE_PER_MV = 1.0
+"""Slope of each sonar's inhibition of ``backward`` (1/mV; half on at -30 mV, 0.16 m). At the
+first design's 0.25 /mV the stop was graded so softly that a rover waiting for the avoidance
+obstacle crept on at 1-3 cm/s until its sonar read 0.065 m: seen at an angle (the rover turns
+in ``arc_in`` after the obstacle appears behind it), that was 2.3-3.6 cm from the obstacle, where
+the issue asks 5 cm (``experiments/results/rover_design/analysis/obstacle_clearance.txt``). At
+1 /mV the rover stops where the sonar reads about 0.16 m. It then also stops a little earlier at
+the curb, which is why :data:`BLOCKED_DEEP_W` rose from 0.5 to 1.0 with it. Chosen on development
+seeds 901-903 (trained vector; ``docs/rover.md``, "Stopping for the obstacle")."""
 
 SENSORS = (
     "spot_found",
@@ -169,17 +179,18 @@ corner into the car behind in the shortest spots. Chosen on development seeds 90
 stream, C engine, the trained vector; ``docs/rover.md``): -40 / -35 / -30 / -25 mV parked 0.94
 / 0.98 / 0.99 / 0.98 of 100 scenes of seed 901, 0.91 / 0.96 / 0.96 / 0.96 of 902 and 0.91 / 0.94 / 0.94 / 0.94
 of 903."""
-BLOCKED_DEEP_W = 0.5
-"""Weight of each rear sonar's excitation of ``t_deep`` (threshold -30 mV, 0.16 m; slope 0.25 /mV,
-as its inhibition of ``backward``): blocked behind within a few cm of the exit line, ``back_in``
-has gone as deep as the curb lets it and ``arc_out`` may start. At the design's weights it lets
-``t_deep`` fire up to 2-4 cm above the line (one or both sonars at 0.10-0.13 m) and leaves it at
--49 mV or below (under its -40 mV threshold) with the rear 0.85 m above it, where the avoidance
-obstacle appears. Without it the rover stalled in ``back_in`` at the curb 1-5 cm short of the
+BLOCKED_DEEP_W = 1.0
+"""Weight of each rear sonar's excitation of ``t_deep`` (threshold -30 mV, 0.16 m; slope 0.25
+/mV): blocked behind within a few cm of the exit line, ``back_in`` has gone as deep as the curb
+lets it and ``arc_out`` may start. At the design's weights it lets ``t_deep`` fire up to 3-6 cm
+above the line (one or both sonars at 0.10-0.13 m) and leaves it at -43 mV or below (under its
+-40 mV threshold) with the rear 0.85 m above it, where the avoidance obstacle appears. It was 0.5
+(2-4 cm; -49 mV) until the sharper stop of :data:`SONAR_STOP_SLOPE_PER_MV` made the rover stop
+higher above the curb. Without it the rover stalled in ``back_in`` at the curb 1-5 cm short of the
 line, turned 70-85 degrees, in 8 of 100 parking scenes of a development seed (901, test stream;
 15 of 100 at the design's weights) and in most failed avoidance scenes once the obstacle went.
-Chosen on development seeds 901 and 902 (``docs/rover.md``); 1.0 did as well there, with less
-margin at 0.85 m (-43 mV)."""
+The first choice, 0.5, was made on development seeds 901 and 902 (``docs/rover.md``); 1.0 did
+as well there."""
 
 _SET_POINT_MV = -45.0
 """Potential of a condition sensor at its set point (f = 0.5)."""
@@ -321,7 +332,7 @@ def rover_circuit() -> Circuit:
             rule=5,
             reason="an obstacle close behind slows and stops reversing",
         )
-        c = c.shape_synapse(f"sonar_{side}", "backward", _INH, -30.0, 0.25)
+        c = c.shape_synapse(f"sonar_{side}", "backward", _INH, -30.0, SONAR_STOP_SLOPE_PER_MV)
         # blocked behind, the turn stops too (but not arc_out's: it ends as a pivot by the curb)
         for post in _BLOCKED_TURNS:
             c = inhibition(
