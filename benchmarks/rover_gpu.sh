@@ -5,8 +5,8 @@
 #   source benchmarks/device_setup.sh && bash benchmarks/rover_gpu.sh split   # a memetic round's time split (issue 20)
 # Everything it returns lies under $OUT (at most 8 files).
 set -uo pipefail
-SEED=${SEED:-20261403}   # the seed of the 200 scenes evaluated after training (test split; 20261219,
-                         # 20261401 and 20261402 have judged earlier vectors and designs)
+SEED=${SEED:-20261404}   # the seed of the 200 scenes evaluated after training (test split; 20261219,
+                         # 20261401-20261403 have judged earlier vectors and designs)
 RUN=${RUN:-runs/mjx_parking}   # the run folder (carry it to resume)
 SETS=${SETS:-}           # extra "--set key=value" arguments of a fresh run
 case "${1:-}" in
