@@ -263,9 +263,12 @@ def _observations(loc: Locator, odo: Odometry, ranges_m: jax.Array) -> jax.Array
     ).astype(jnp.float32)
 
 
-def _clearance(scene: Scene, obstacle: jax.Array, pose: jax.Array) -> jax.Array:
+def _clearance(scene: Scene, obstacle: jax.Array, pose: jax.Array) -> tuple[jax.Array, jax.Array]:
+    """The footprint's separation at ``pose`` from the nearest box (the cars, the curb, the
+    avoidance obstacle) and from the avoidance obstacle alone (the last box), m."""
     box = footprint(pose)
-    return jax.vmap(lambda b: separation(box, b))(obstacles(scene, obstacle)).min()
+    seps = jax.vmap(lambda b: separation(box, b))(obstacles(scene, obstacle))
+    return seps.min(), seps[-1]
 
 
 def start_state(
@@ -278,7 +281,7 @@ def start_state(
     ranges_m = read_ranges(pose, obstacles(scene, obstacle), key, env.ranges)
     odo = odometry_start(_wheels(env, physics))
     loc = locator_start(ranges_m[0], odo.pose)
-    clearance = _clearance(scene, obstacle, pose)
+    clearance, to_obstacle = _clearance(scene, obstacle, pose)
     return EnvState(
         data=data,
         scene=scene,
@@ -289,7 +292,7 @@ def start_state(
         queue=jnp.zeros((MAX_LATENCY_TICKS, 2), jnp.float32),
         obs=_observations(loc, odo, ranges_m),
         clearance_m=clearance,
-        obstacle_clearance_m=separation(footprint(pose), obstacle),
+        obstacle_clearance_m=to_obstacle,
         contact=clearance <= 0.0,
         flag_tick=jnp.full((), -1, jnp.int32),
         obstacle=obstacle,
@@ -327,8 +330,9 @@ def advance(
         if env.obstacle_removed_after_ticks >= 0:
             gone = since_flag == env.obstacle_after_ticks + env.obstacle_removed_after_ticks
             obstacle = jnp.where(gone, obstacle.at[:2].set(_FAR), obstacle)
-    clearance = jnp.minimum(state.clearance_m, _clearance(scene, obstacle, pose))
-    to_obstacle = jnp.minimum(state.obstacle_clearance_m, separation(footprint(pose), obstacle))
+    nearest, to_obstacle = _clearance(scene, obstacle, pose)
+    clearance = jnp.minimum(state.clearance_m, nearest)
+    to_obstacle = jnp.minimum(state.obstacle_clearance_m, to_obstacle)
     contact = state.contact | (clearance <= 0.0)
     keys = jax.random.split(jax.random.fold_in(scene.noise_key, t))
     ranges_m = read_ranges(pose, obstacles(scene, obstacle), keys[0], env.ranges)
