@@ -35,10 +35,12 @@ from pathlib import Path
 
 import jax
 import jax.numpy as jnp
+import numpy as np
 from mujoco import mjx
 from records import ROOT, append_record, positive_int
 from timing import best_of
 
+from wormjax.experiments.config import load_config
 from wormjax.optim import memetic
 from wormjax.rollout import Simulator, rollout
 from wormjax.tasks.evaluation import run_record
@@ -46,6 +48,7 @@ from wormjax.tasks.rover import env as rv
 from wormjax.tasks.rover.task import RoverParkingTask
 
 OUT = ROOT / "benchmarks" / "results.jsonl"
+CONFIG = ROOT / "experiments" / "mjx_parking.toml"
 
 
 def _flat(pop: jax.Array, scenes):
@@ -57,8 +60,9 @@ def _flat(pop: jax.Array, scenes):
 
 
 def split_calls(task: RoverParkingTask, pop: jax.Array, local_steps: int, seed: int = 0):
-    """``[(name, jitted call of no argument)]`` of the round and its parts (module docstring),
-    and the recorded closed loop they replay."""
+    """``[(name, call of no argument)]`` of the round and its parts (module docstring), each a
+    jitted function of inputs prepared here (the replays' recorded closed loop among them). The
+    round is :data:`CONFIG`'s ``[memetic]`` search with this population size and ``local_steps``."""
     env, ticks = task.env, task.ticks
     sim = Simulator(reset=None, step=functools.partial(rv.step, env))
     xs, scenes = _flat(pop, task.scenes)
@@ -73,11 +77,9 @@ def split_calls(task: RoverParkingTask, pop: jax.Array, local_steps: int, seed: 
 
     obs, actions, ctrls = jax.block_until_ready(record(xs, scenes))
 
-    structure = memetic.MemeticStructure(
-        pop_size=pop.shape[0], local_steps=local_steps, max_changed=10, n_elite=max(1, pop.shape[0] // 5),
-        patience=40, adapt_step=True, log_uniform_step=True,
-    )  # fmt: skip
-    params = memetic.MemeticParams(step_size=0.1, init_noise=0.0, resample_noise=0.02)
+    sets = [f"memetic.pop_size={pop.shape[0]}", f"memetic.local_steps={local_steps}"]
+    search = load_config(CONFIG, sets).memetic
+    structure, params = search.structure(), search.params()
     state = memetic.init_from_population(jax.random.key(seed), pop, structure, params)
 
     round_fn = jax.jit(lambda st: memetic.run_round(st, task.population_cost, structure, params))
@@ -145,9 +147,6 @@ def main(argv=None) -> dict:
     p.add_argument("--params", default=str(ROOT / "experiments/results/mjx_parking/best.npy"))
     p.add_argument("--out", default=str(OUT))
     args = p.parse_args(argv)
-
-    import numpy as np
-
     task = RoverParkingTask.build(scenes=args.scenes, seed=args.seed, ticks=args.ticks)
     x0 = jnp.asarray(np.load(args.params), task.dtype)
     noise = jax.random.uniform(
