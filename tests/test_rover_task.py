@@ -18,6 +18,8 @@ from wormjax.circuit.circuit import Role
 from wormjax.controllers.base import controller_init, controller_step
 from wormjax.tasks.rover import env as rv
 from wormjax.tasks.rover.controller import (
+    ARC_START_SLOPE,
+    ARC_START_X_M,
     MOTORS,
     PRIMITIVES,
     SENSORS,
@@ -57,7 +59,7 @@ def settle(controller, o, ticks=200):
 def test_every_synapse_says_why_and_only_the_trajectory_trains(controller):
     c = controller.circuit
     sizes = controller_sizes(controller)
-    assert sizes == {"neurons": 44, "synapses": c.n_synapses, "trainable": 100}
+    assert sizes == {"neurons": 45, "synapses": c.n_synapses, "trainable": 100}
     names = [n.name for n in c.neurons]
     assert [names[i] for i in c.neurons_with_role(Role.MOTOR)] == list(MOTORS)
     assert set(PRIMITIVES) | {"search"} == {names[i] for i in c.neurons_with_role(Role.COMMAND)}
@@ -74,7 +76,9 @@ def test_sensors_read_the_conditions_by_name():
     f = np.asarray(rover_sensors(obs(spot_found=1.0, x_m=0.1, y_m=1.0, theta_rad=0.0)))
     s = dict(zip(SENSORS, f))
     assert s["spot_found"] == 1.0
-    assert s["q_short"] > 0.5  # 0.1 m is short of the arc's start (0.2 + 0.2 y)
+    assert s["q_ahead"] < 0.5  # 0.1 m is behind the arc's start (ARC_START_X_M + slope y)
+    ahead = dict(zip(SENSORS, np.asarray(rover_sensors(obs(spot_found=1.0, x_m=0.9, y_m=1.0)))))
+    assert ahead["q_ahead"] > 0.5  # flagged past the start: pull_up backs up
     assert s["q_turn_in"] == 1.0 and s["q_above"] == 1.0
     assert s["hold_left"] == s["hold_right"] == 0.0
     assert s["aim_left"] > 0.0 and s["aim_right"] == 0.0  # the rear aims further left
@@ -125,6 +129,43 @@ def test_blocked_at_the_exit_line_back_in_turns_out_but_not_far_above_it(control
     assert trigger < -42.0 and arc_out < -40.0
 
 
+def _held(controller, primitive, o, ticks=150):
+    """Settle with ``primitive`` held on (its latch at -22 mV): the last potentials and action."""
+    names = controller.structure.names
+    v = controller_init(controller, controller.params).at[names.index(primitive)].set(-22.0)
+    for _ in range(ticks):
+        v, a = controller_step(controller, controller.params, v, o)
+        v = v.at[names.index(primitive)].set(-22.0)
+    return v, np.asarray(a)
+
+
+def test_pull_up_backs_up_to_the_arc_start_and_then_hands_over(controller):
+    names = controller.structure.names
+    start = ARC_START_X_M + ARC_START_SLOPE * 1.0  # the arc's start at y = 1 m
+    past = obs(spot_found=1.0, x_m=start + 0.15, y_m=1.0, theta_rad=0.0)
+    v, a = _held(controller, "pull_up", past)
+    assert a[0] == pytest.approx(-0.1, abs=0.02) and abs(a[1]) < 0.02  # reversing, straight
+    assert float(v[names.index("t_pulled")]) < -42.0  # not at the start yet
+    turned = obs(spot_found=1.0, x_m=start + 0.15, y_m=1.0, theta_rad=0.1)
+    assert _held(controller, "pull_up", turned)[1][1] < -0.1  # the heading hold turns back
+    there = obs(spot_found=1.0, x_m=start - 0.1, y_m=1.0, theta_rad=0.0)
+    assert float(_held(controller, "pull_up", there)[0][names.index("t_pulled")]) > -40.0
+
+
+def test_a_blocked_sonar_stops_arc_in_turning_but_not_centre_s_heading_hold(controller):
+    free = obs(spot_found=1.0, x_m=0.5, y_m=1.0, theta_rad=0.3)
+    blocked = obs(spot_found=1.0, x_m=0.5, y_m=1.0, theta_rad=0.3, sonar_left_m=0.1,
+                  sonar_right_m=0.1)  # fmt: skip
+    a = _held(controller, "arc_in", free)[1]
+    assert a[0] == pytest.approx(-0.15, abs=0.03) and a[1] == pytest.approx(0.8, abs=0.1)
+    a = _held(controller, "arc_in", blocked)[1]
+    assert abs(a[0]) < 0.01 and abs(a[1]) < 0.01  # no reversing and no pivot
+    # centre, turned right (theta < 0) with the car behind close: the hold still turns left
+    right = obs(spot_found=1.0, x_m=0.0, y_m=0.0, theta_rad=-0.08, sonar_left_m=0.1,
+                sonar_right_m=0.1)  # fmt: skip
+    assert _held(controller, "centre", right)[1][1] > 0.1
+
+
 @pytest.fixture(scope="module")
 def design_run(controller):
     """Three dev scenes of the design weights on the C engine, recorded."""
@@ -173,7 +214,7 @@ def test_mjx_population_cost_is_the_mean_episode_cost(small_task):
     costs, by_hand = (np.asarray(a) for a in both(pop))
     assert costs.shape == (2,) and np.isfinite(costs).all()
     assert costs[0] == pytest.approx(float(by_hand), rel=1e-6)
-    assert small_task.dim == 100 and small_task.to_circuit(x0).n_neurons == 44
+    assert small_task.dim == 100 and small_task.to_circuit(x0).n_neurons == 45
 
 
 def test_the_config_is_the_gpu_profile():

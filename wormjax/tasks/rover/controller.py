@@ -15,9 +15,14 @@ with the design operators (every synapse names the rule that asked for it).
   of ``centre``), each inhibited by every command that does not servo. Trainable weights.
 * **Rear collision avoidance** (Fig. 3E): the two rear sonars' sensory neurons inhibit the
   ``backward`` motor, graded from :data:`SONAR_SENSE_M` to :data:`SONAR_STOP_M` (inhibition DO),
-  and the turns of the rear aim; blocked near the exit line they excite ``t_deep``, so a rover the
-  curb stops short of the line turns out instead of waiting (:data:`BLOCKED_DEEP_W`). Fixed
-  weights.
+  and the turns of the rear aim; they stop ``arc_in``'s turn through a relay interneuron that
+  only ``arc_in`` leaves free (:data:`BLOCKED_ARC_IN`); blocked near the exit line they excite
+  ``t_deep``, so a rover the curb stops short of the line turns out instead of waiting
+  (:data:`BLOCKED_DEEP_W`). Fixed weights.
+
+``pull_up`` backs up from where the spot is flagged to the arc's start (:data:`PULL_UP_MPS`,
+:data:`ARC_START_X_M`) holding the heading; the scripted controller's ``pull_up`` drives forward
+to its own start, which on this street it has always passed.
 
 Sensory neurons (:data:`SENSORS`, computed by :func:`rover_sensors` from the observations
 :data:`wormjax.tasks.rover.env.OBS_NAMES`; each is a value f in [0, 1] forced to -70 + 50 f mV):
@@ -67,6 +72,8 @@ __all__ = [
     "SONAR_STOP_M",
     "BLOCKED_TURN_MV",
     "BLOCKED_DEEP_W",
+    "BLOCKED_ARC_IN",
+    "ARC_IN_BLOCK_MV",
     "SONAR_STOP_SLOPE_PER_MV",
     "drive_weight",
     "rover_sensors",
@@ -81,7 +88,7 @@ PRIMITIVES = ("pull_up", "arc_in", "back_in", "arc_out", "centre", "stop")
 _S = SCRIPT
 CONDITIONS: dict[str, tuple[str, float, str]] = {
     # trigger: (sensor, scale, what q > 0 means); q itself in _conditions()
-    "t_pulled": ("q_short", 0.4, "the rover is short of the arc's start (m)"),
+    "t_pulled": ("q_ahead", 0.4, "the rover is still ahead of the arc's start (m)"),
     "t_turned_in": ("q_turn_in", 0.4, "the heading is short of the diagonal (rad)"),
     "t_deep": ("q_above", 0.4, "the rear is above the exit line (m)"),
     "t_turned_out": ("q_turned", 0.2, "the heading is still turned (rad)"),
@@ -147,15 +154,34 @@ _MOTOR_RANGES = {
 }
 
 PULL_UP_MPS = 0.1
-"""``pull_up``'s speed, m/s: slow (the scripted controller pulls up at its search speed), because
-on this street the spot is flagged with the rover already past the arc's start, so ``pull_up``
-only hands over to ``arc_in``, and every centimetre it still drives forward in the network's
-hand-over brings the rear closer to the next car's corner."""
+"""``pull_up``'s reversing speed, m/s. On this street the spot is flagged with the rover's centre
+0.13-0.15 m past the spot's far end (the far edge is read once the side LIDAR's beam is on the
+next car's side), mostly past the arc's start (:data:`ARC_START_X_M`), so ``pull_up`` backs up
+to it. Before, it drove forward to a start it had already passed (the scripted controller's,
+0.2 + 0.2 y) and only handed over to ``arc_in``: the arc, a
+near pivot about a point 0.19 m right of the centre, then began with the next car's corner
+beside the rear half of the rover's right side, which that pivot sweeps toward the row, and in
+the scenes that reach the spot close to the row (a start heading of -3 to -5 degrees) it clipped
+that car, as ``arc_in`` or, entering the spot beside its face, as ``back_in`` (20 of the 22
+collisions in 800 scenes of development seeds 901-904;
+``experiments/results/rover_design/analysis/collision_mode_before.txt``)."""
+
+ARC_START_X_M = 0.4
+"""The arc's start along the row in the target frame at y = 0, m: the arc starts at x = 0.6 m
+when the rover is 1 m from the target's line (y = 1 m: its side 0.35 m from the row). The scripted controller's 0.2, reached by backing up, started the arc
+with the rear so deep in the spot that the trained diagonal and ``arc_out`` missed (parked 0.71
+/ 0.735 of 200 scenes on seeds 903 / 904, before :data:`BLOCKED_ARC_IN`). Chosen on development seeds 901-904 (trained vector,
+C engine; ``experiments/results/rover_design/analysis/pull_up_reverse.jsonl``): 0.3 / 0.35 /
+0.4 parked 0.985 / 0.98 / 0.99 (901), 0.955 / 0.99 / 0.99 (902), 0.995 / - / 0.99 (903) and
+0.975 / - / 0.995 (904)."""
+ARC_START_SLOPE = _S.arc_start_slope
+"""How much farther along the row the arc starts per metre the rover is from the target's line
+(the scripted controller's 0.2)."""
 
 _DRIVES: dict[str, dict[str, float]] = {
     # primitive: motor -> the scripted output (m/s, rad/s)
     "search": {"forward": _S.search_mps},
-    "pull_up": {"forward": PULL_UP_MPS},
+    "pull_up": {"backward": PULL_UP_MPS},
     "arc_in": {"backward": _S.arc_in_v_mps, "yaw_left": _S.arc_in_w_radps},
     "back_in": {"backward": _S.reverse_mps},
     "arc_out": {"backward": _S.arc_out_v_mps, "yaw_right": _S.arc_out_w_radps},
@@ -168,8 +194,22 @@ _SERVO_OUT |= {"g_creep_forward": _S.centre_max_mps, "g_creep_back": _S.centre_m
 """Each servo's motor output at full scale (m/s or rad/s): the scripted gains times the scale."""
 
 _BLOCKED_TURNS = ("g_aim_left", "g_aim_right")
-"""What a blocked rear sonar inhibits besides ``backward``: the turns of ``arc_in`` and ``back_in`` (not
-``arc_out``, which ends as a pivot by the curb, nor the small heading corrections of ``centre``)."""
+"""What a blocked rear sonar inhibits besides ``backward``: the turns of the rear aim (``back_in``)
+and, through :data:`BLOCKED_ARC_IN`, ``arc_in``'s (not ``arc_out``'s, which ends as a pivot by the
+curb, nor the small heading corrections of ``pull_up`` and ``centre``)."""
+ARC_IN_BLOCK_MV = -35.0
+"""Sonar potential at which a sonar's excitation of :data:`BLOCKED_ARC_IN` is half on (f = 0.7:
+0.21 m), so the turn has stopped before the reversing does (0.16 m): a rover that the avoidance
+obstacle blocks in ``arc_in`` comes to rest rather than pivoting past it."""
+BLOCKED_ARC_IN = "block_arc_in"
+"""The interneuron that stops ``arc_in``'s turn while a rear sonar is blocked: the sonars excite
+it, every command but ``arc_in`` (and ``search``) holds it off, and it inhibits ``yaw_left``, which
+carries the turn. Stopped, ``arc_in``'s 0.8 rad/s turn is a pivot that swings the rear corners
+sideways into what blocks them; it matters since ``pull_up`` backs up to the arc's start, which
+puts ``arc_in``, not ``back_in``, where the avoidance obstacle appears. An inhibition of
+``yaw_left`` itself would also hold off the left half of ``centre``'s heading hold in the
+shortest spots (on development seed 904 it left 5 of 200 scenes 10-14 degrees turned). Fixed
+weights."""
 BLOCKED_TURN_MV = -30.0
 """Sonar potential at which the blocked-turn inhibition of the rear aim is half on (f = 0.8:
 0.16 m). At -40 mV (0.25 m, the first design) the curb, which every parking reaches, had turned
@@ -214,7 +254,7 @@ def _conditions(x, y, th):
     """The signed conditions q (:data:`CONDITIONS` order): positive until the trigger may fire."""
     return jnp.stack(
         [
-            _S.arc_start_x_m + _S.arc_start_slope * y - x,
+            x - (ARC_START_X_M + ARC_START_SLOPE * y),
             _S.diagonal_rad - th,
             y - _S.arc_out_y_m,
             th - _S.aligned_rad,
@@ -311,6 +351,7 @@ def rover_circuit() -> Circuit:
         c = c.add_neuron(p, Role.COMMAND, rule=1, origin=f"command neuron of primitive {p!r}")
     for g in SERVOS:
         c = c.add_neuron(g, Role.INTER, rule=5, origin="servo interneuron")
+    c = c.add_neuron(BLOCKED_ARC_IN, Role.INTER, rule=5, origin="blocked-turn relay of 'arc_in'")
     for m in MOTORS:
         c = c.add_neuron(m, Role.MOTOR, rule=5, origin=f"motor {m}")
     c = _trajectory(c)
@@ -349,6 +390,26 @@ def rover_circuit() -> Circuit:
             reason="blocked behind near the exit line, the rear is as deep as it can go",
         )
         c = c.shape_synapse(f"sonar_{side}", "t_deep", _EXC, -30.0, 0.25)
+        c = excitation(
+            c,
+            f"sonar_{side}",
+            BLOCKED_ARC_IN,
+            1.0,
+            rule=5,
+            reason="blocked behind, arc_in's turn stops",
+        )
+        c = c.shape_synapse(f"sonar_{side}", BLOCKED_ARC_IN, _EXC, ARC_IN_BLOCK_MV, 0.3)
+    # held off (weight 3) by every other command: at -58 mV with both sonars on, 0.1 % on
+    for p in ("search", *PRIMITIVES):
+        if p != "arc_in":
+            c = inhibition(
+                c, p, BLOCKED_ARC_IN, 3.0, rule=5, reason=f"{p!r} does not turn as arc_in"
+            )
+    # weight 3: against arc_in's drive (0.96) it holds yaw_left below MOTOR_LOW_MV from 0.9 on;
+    # half on at -45 mV: with arc_in on the relay reaches -39 mV (95 % on) when one sonar reads
+    # 0.17 m and -42 mV (80 %) at 0.19 m
+    c = inhibition(c, BLOCKED_ARC_IN, "yaw_left", 3.0, rule=5, reason="stops arc_in's turn")
+    c = c.shape_synapse(BLOCKED_ARC_IN, "yaw_left", _INH, -45.0, 0.5)
     return _fixed(c, fixed_from)
 
 

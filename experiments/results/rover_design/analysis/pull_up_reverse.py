@@ -1,0 +1,112 @@
+"""Development record of the arc's start (``wormjax.tasks.rover.controller``): ``pull_up``
+backs up to x = ``ARC_START_X_M`` + ``ARC_START_SLOPE`` y (target frame) before ``arc_in``; this
+varies the two. For the shipped trained vector and the design's weights, on MuJoCo's C engine,
+parking and avoidance scenes of the test stream of development seeds (never reported as held
+out). Appends one JSON line a (vector, variant, seed) to pull_up_reverse.jsonl beside this file.
+
+    python experiments/results/rover_design/analysis/pull_up_reverse.py --x0 0.2 0.35 \\
+        --slope 0.2 --seeds 904 905
+"""
+
+import argparse
+import dataclasses
+import json
+import sys
+from pathlib import Path
+
+import numpy as np
+
+from wormjax.tasks.evaluation import run_record
+from wormjax.tasks.rover import controller as RC
+from wormjax.tasks.rover import env as rv
+from wormjax.tasks.rover.episodes import avoidance_summary, run_avoidance
+from wormjax.tasks.rover.street import TEST_RANGES, draw_scenes, scene_key
+from wormjax.tasks.rover.task import RoverParkingTask
+
+HERE = Path(__file__).resolve().parent
+ROOT = HERE.parents[3]
+TRAINED = "experiments/results/mjx_parking"
+
+
+def relay_synapses(circuit) -> str:
+    """The synapses onto and from the arc_in relay, one line each (the record's own account)."""
+    name = [n.name for n in circuit.neurons]
+    rows = set()
+    for s in circuit.synapses:
+        pre, post = name[s.pre], name[s.post]
+        if RC.BLOCKED_ARC_IN in (pre, post):
+            pre = "a command" if pre in (*RC.PRIMITIVES, "search") else pre
+            rows.add(
+                f"{pre} -> {post}: w {s.w:g}, half on at {s.mu_mv:g} mV, slope {s.sigma_per_mv:g}"
+            )
+    return "; ".join(sorted(rows))
+
+
+def main(argv=None):
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--x0", type=float, nargs="+", default=[RC.ARC_START_X_M])
+    p.add_argument("--slope", type=float, nargs="+", default=[RC.ARC_START_SLOPE])
+    p.add_argument("--block-mv", type=float, nargs="+", default=[RC.ARC_IN_BLOCK_MV])
+    p.add_argument("--seeds", type=int, nargs="+", default=[904, 905])
+    p.add_argument("--scenes", type=int, default=200)
+    p.add_argument("--avoidance-scenes", type=int, default=50)
+    p.add_argument(
+        "--params", nargs="+", choices=("trained", "design"), default=["trained", "design"]
+    )
+    args = p.parse_args(argv)
+    base = RoverParkingTask.build(scenes=1)
+    vectors = {
+        "trained": (TRAINED, np.load(ROOT / TRAINED / "best.npy")),
+        "design": ("design", np.asarray(base.initial_vector())),
+    }
+    defaults = RC.ARC_START_X_M, RC.ARC_START_SLOPE, RC.ARC_IN_BLOCK_MV
+    try:
+        for which in args.params:
+            name, x = vectors[which]
+            variants = [(a, b, k) for a in args.x0 for b in args.slope for k in args.block_mv]
+            for x0, slope, block_mv in variants:
+                # the sensors read the module's set points when the controller is traced
+                RC.ARC_START_X_M, RC.ARC_START_SLOPE, RC.ARC_IN_BLOCK_MV = x0, slope, block_mv
+                task = dataclasses.replace(base, controller=RC.make_rover_controller())
+                for seed in args.seeds:
+                    key = scene_key(seed, "test")
+                    park = draw_scenes(key, args.scenes, TEST_RANGES, rv.CTRL_DT_S)
+                    m = task.scene_metrics(x, park, "mujoco")
+                    av = draw_scenes(key, args.avoidance_scenes, TEST_RANGES, rv.CTRL_DT_S)
+                    a = avoidance_summary(
+                        run_avoidance(TEST_RANGES, task.policy(x), av, "mujoco"), TEST_RANGES
+                    )
+                    row = {
+                        "analysis": "pull_up_reverse",
+                        "params": name,
+                        "arc_start_x_m": x0,
+                        "arc_start_slope": slope,
+                        "arc_in_turn_stop": f"relay {RC.BLOCKED_ARC_IN}",
+                        "arc_in_block_mv": block_mv,
+                        "relay_synapses": relay_synapses(task.controller.circuit),
+                        "seed": seed,
+                        "split": "test (development seed)",
+                        "simulator": "mujoco",
+                        "parking_scenes": args.scenes,
+                        "parked": float(m["parked"].mean()),
+                        "collision_rate": float(m["contact"].mean()),
+                        "mean_position_error_m": float(m["position_error_m"].mean()),
+                        "avoidance_scenes": args.avoidance_scenes,
+                        "stopped_rate": a["stopped_rate"],
+                        "parked_after_removal_rate": a["parked_after_removal_rate"],
+                        "avoidance_collision_rate": a["collision_rate"],
+                        "min_obstacle_clearance_m": a["min_obstacle_clearance_m"],
+                        "command": "python experiments/results/rover_design/analysis/"
+                        "pull_up_reverse.py "
+                        + " ".join(argv if argv is not None else sys.argv[1:]),
+                        **run_record(),
+                    }
+                    print(json.dumps(row), flush=True)
+                    with open(HERE / "pull_up_reverse.jsonl", "a") as f:
+                        f.write(json.dumps(row) + "\n")
+    finally:
+        RC.ARC_START_X_M, RC.ARC_START_SLOPE, RC.ARC_IN_BLOCK_MV = defaults
+
+
+if __name__ == "__main__":
+    main()
