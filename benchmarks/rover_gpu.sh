@@ -1,12 +1,13 @@
 #!/usr/bin/env bash
 # The rover task's GPU work in 10-minute device calls (docs/rover.md). Usage, in one device call:
 #   source benchmarks/device_setup.sh && bash benchmarks/rover_gpu.sh train   # train, pack, evaluate
-#   source benchmarks/device_setup.sh && bash benchmarks/rover_gpu.sh more    # arm physics, noise, speed, scripted
+#   source benchmarks/device_setup.sh && bash benchmarks/rover_gpu.sh more    # the shipped vector's GPU figures
 #   source benchmarks/device_setup.sh && bash benchmarks/rover_gpu.sh split   # a memetic round's time split (issue 20)
 # Everything it returns lies under $OUT (at most 8 files).
 set -uo pipefail
-SEED=${SEED:-20261404}   # the seed of the 200 scenes evaluated after training (test split; 20261219,
-                         # 20261401-20261403 have judged earlier vectors and designs)
+SEED=${SEED:-20261405}   # the seed of the 200 scenes evaluated after training (test split; 20261219,
+                         # 20261401-20261404 have judged earlier vectors and designs)
+FIG_SEED=${FIG_SEED:-20261404}  # the held-out seed of the shipped vector's CPU figures (docs/rover.md)
 RUN=${RUN:-runs/mjx_parking}   # the run folder (carry it to resume)
 SETS=${SETS:-}           # extra "--set key=value" arguments of a fresh run
 case "${1:-}" in
@@ -31,16 +32,18 @@ case "${1:-}" in
       2>&1 | grep -v warp | tail -1 | cut -c1-400
     ;;
   more)
+    # the shipped vector on MJX on this GPU, on the seed of its CPU figures (issue 18's GPU rows)
     P=${PARAMS:-experiments/results/mjx_parking}
-    # the arm's bare physics, box contacts against pads (issue 19), side by side on this card
-    timeout 150 python3 -u benchmarks/arm_physics.py --batch 4096 --ticks 50 --repeats 2 \
-      --out "$OUT/arm_physics.jsonl" 2>&1 | grep -v warp | tail -3
-    timeout 120 python3 -u benchmarks/rover_controller.py --params "$P" --scenes 200 --seed "$SEED" \
-      --simulator mjx --noise-std 0.02 --noise-draws 10 --out "$OUT/eval.jsonl" 2>&1 | grep -v warp | tail -1 | cut -c1-400
+    timeout 130 python3 -u benchmarks/rover_controller.py --params "$P" --scenes 200 --seed "$FIG_SEED" \
+      --simulator mjx --per-scene "$OUT/per_scene_mjx_gpu.jsonl" --out "$OUT/eval.jsonl" 2>&1 \
+      | grep -v warp | tail -1 | cut -c1-400
+    timeout 130 python3 -u benchmarks/rover_controller.py --params "$P" --scenes 50 --seed "$FIG_SEED" \
+      --simulator mjx --scene avoidance --out "$OUT/eval.jsonl" 2>&1 | grep -v warp | tail -1 | cut -c1-400
+    timeout 130 python3 -u benchmarks/rover_controller.py --params "$P" --scenes 200 --seed "$FIG_SEED" \
+      --simulator mjx --noise-std 0.02 --noise-draws 5 --out "$OUT/eval.jsonl" 2>&1 | grep -v warp \
+      | tail -1 | cut -c1-400
     timeout 150 python3 -u benchmarks/mjx_closed_loop.py --robot rover --batch 4096 16384 --ticks 200 \
       --repeats 2 --out "$OUT/speed.jsonl" 2>&1 | grep -v warp | tail -4
-    timeout 100 python3 -u benchmarks/rover_scripted.py --scenes 200 --seed 20261218 --split test \
-      --simulator mjx --out "$OUT/scripted_mjx_gpu.jsonl" 2>&1 | grep -v warp | tail -1 | cut -c1-300
     ;;
   split)
     # issue 20, item 3: one round at 4096 particles x 16 scenes, half an episode (1000 ticks) so
