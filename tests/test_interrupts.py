@@ -226,6 +226,46 @@ def test_interrupt_of_a_run_over_two_devices_resumes_exactly(tmp_path):
 
 
 @pytest.mark.slow
+@pytest.mark.parametrize("written, resumed", [(2, 1), (1, 4)])
+def test_a_checkpoint_resumes_on_another_number_of_devices(tmp_path, written, resumed):
+    """Issue 22: a run checkpointed over ``written`` host devices and resumed with ``--devices
+    resumed`` (1: the plain CPU) ends with the uninterrupted run's best vector, cost and metrics;
+    its config.toml and environment.json say what it went on with."""
+    sets = [*TINY, f"experiment.devices={written}"]
+    full, out = tmp_path / "full", tmp_path / "run"
+    r = _wormjax("run", CONFIG, "--out", full, *_sets(sets))
+    assert r.returncode == 0, r.stderr
+    proc = _start_run(out, sets, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+    deadline = time.time() + 300
+    while time.time() < deadline and not (out / "checkpoints" / "3").exists():
+        time.sleep(0.01)
+    proc.send_signal(signal.SIGINT)
+    err = proc.communicate(timeout=120)[1]
+    assert proc.returncode == 130, err
+    r = _wormjax("run", "--resume", out, "--devices", str(resumed))
+    assert r.returncode == 0, r.stderr
+    _assert_same_run(full, out)
+    assert f"devices = {resumed}" in (out / "config.toml").read_text()
+    env = json.loads((out / "environment.json").read_text())
+    assert env["resumed_devices"] == {"from": written, "to": resumed}
+
+
+def test_resume_devices_are_checked_before_anything_runs(uninterrupted, tmp_path, capsys):
+    import shutil
+
+    run = tmp_path / "run"
+    shutil.copytree(uninterrupted, run)
+    before = (run / "config.toml").read_text()
+    capsys.readouterr()
+    assert main(["run", "--resume", str(run), "--devices", "3"]) == 2  # 16 particles
+    err = capsys.readouterr().err
+    assert "--devices 3" in err and "experiment.devices" in err
+    assert (run / "config.toml").read_text() == before  # nothing rewritten
+    assert main(["run", str(CONFIG), "--out", str(tmp_path / "new"), "--devices", "2"]) == 2
+    assert "--devices goes with --resume" in capsys.readouterr().err
+
+
+@pytest.mark.slow
 def test_interrupt_of_a_schedule_resumes_exactly(tmp_path):
     schedule = tmp_path / "schedule.toml"
     schedule.write_text(

@@ -11,11 +11,9 @@ from wormjax.cli._common import MAX_STEPS, _CliError, _int_arg, _seed_arg
 __all__ = ["add_parser"]
 
 
-def _request_host_devices(args: argparse.Namespace) -> None:
-    """``experiment.devices`` = N > 1 on a CPU needs N host devices, which XLA makes only when JAX
-    starts: ask for them (:func:`wormjax.optim.sharding.one_cpu_device_per_core`) before anything
-    runs, for the largest N of the run's configs (every stage of a schedule). Other devices
-    (GPUs) are unaffected."""
+def _run_configs(args: argparse.Namespace) -> list:
+    """The configs ``args`` will run (every stage of a schedule; none where there is nothing to
+    read yet: the run itself reports what is missing)."""
     from pathlib import Path
 
     from wormjax.experiments.config import load_config
@@ -24,18 +22,34 @@ def _request_host_devices(args: argparse.Namespace) -> None:
     if args.resume:
         run = Path(args.resume)
         if (run / "schedule.toml").is_file():
-            configs = [c for _, c in stage_configs(*saved_schedule(run))]
-        elif (run / "config.toml").is_file():
-            configs = [load_config(run / "config.toml")]
-        else:
-            return  # resuming reports what is missing
-    elif not args.config:
-        return
-    elif has_schedule(args.config):
-        configs = [c for _, c in stage_configs(args.config, args.set)]
+            return [c for _, c in stage_configs(*saved_schedule(run))]
+        return [load_config(run / "config.toml")] if (run / "config.toml").is_file() else []
+    if not args.config:
+        return []
+    if has_schedule(args.config):
+        return [c for _, c in stage_configs(args.config, args.set)]
+    return [load_config(args.config, args.set)]
+
+
+def _request_host_devices(args: argparse.Namespace) -> None:
+    """``experiment.devices`` = N > 1 on a CPU needs N host devices, which XLA makes only when JAX
+    starts: ask for them (:func:`wormjax.optim.sharding.one_cpu_device_per_core`) before anything
+    runs, for the largest N of the run's configs (every stage of a schedule), or for ``--devices``
+    of a resumed run. Other devices (GPUs) are unaffected."""
+    if args.resume and args.devices is not None:
+        from pathlib import Path
+
+        from wormjax.experiments.config import load_config
+        from wormjax.experiments.runner import on_devices
+
+        config = Path(args.resume) / "config.toml"
+        if config.is_file():  # a bad count is named before XLA is asked for host devices
+            on_devices(
+                load_config(config), args.devices, f"{config} resumed with --devices {args.devices}"
+            )
+        devices = args.devices
     else:
-        configs = [load_config(args.config, args.set)]
-    devices = max(c.experiment.devices for c in configs)
+        devices = max((c.experiment.devices for c in _run_configs(args)), default=1)
     if devices > 1:
         from wormjax.optim.sharding import one_cpu_device_per_core
 
@@ -90,8 +104,13 @@ def _start_run(args: argparse.Namespace, started: float, stop, made: list):
         if args.config or args.set:
             raise _CliError(
                 "--resume RUN_DIR takes the run's own config.toml; give no CONFIG or --set"
+                " (--devices N changes the device count)"
             )
         if (Path(args.resume) / "schedule.toml").is_file():
+            if args.devices is not None:
+                raise _CliError(
+                    f"--devices: {args.resume} is a schedule; each stage keeps its own devices"
+                )
             return run_schedule(
                 None,
                 args.resume,
@@ -100,7 +119,9 @@ def _start_run(args: argparse.Namespace, started: float, stop, made: list):
                 progress_fn=_print_stage,
                 stop=stop,
             )[-1]
-        return resume_experiment(args.resume, stop=stop)
+        return resume_experiment(args.resume, stop=stop, devices=args.devices)
+    if args.devices is not None:
+        raise _CliError("--devices goes with --resume; a new run sets experiment.devices (--set)")
     if not args.config:
         raise _CliError("give an experiment CONFIG.toml (or --resume RUN_DIR)")
     from wormjax.experiments.runner import default_run_dir, make_run_dir, run_experiment
@@ -324,6 +345,13 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--out", help="run folder (default: runs_dir/<name>-s<seed>-<time>)")
     p.add_argument("--resume", metavar="RUN_DIR", help="continue a run from its latest checkpoint")
     p.add_argument("--until", metavar="STAGE", help="a schedule: stop after the stage of this name")
+    p.add_argument(
+        "--devices",
+        type=_int_arg(0, 4096),
+        metavar="N",
+        help="with --resume: go on over N devices of this process (0: all local ones), whatever "
+        "the run was written on",
+    )
     p.set_defaults(run=_cmd_run)
 
     p = subparsers.add_parser(

@@ -38,6 +38,7 @@ import math
 import sys
 import threading
 import time
+import tomllib
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
@@ -53,6 +54,8 @@ from wormjax.experiments.checkpoint import Checkpoints
 from wormjax.experiments.config import (
     ConfigError,
     ExperimentConfig,
+    config_from_dict,
+    config_to_toml,
     load_config,
 )
 from wormjax.experiments.interrupts import (
@@ -84,6 +87,7 @@ __all__ = [
     "remove_unstarted_run",
     "default_run_dir",
     "make_run_dir",
+    "on_devices",
     "build_task",
     "checked_stage_vector",
     "compile_memetic_round",
@@ -578,9 +582,43 @@ def _write_outputs(task, config, run_dir, best, best_cost, totals, times, starte
     return summary
 
 
-def resume_experiment(run_dir: str | Path, stop: Interrupt | None = None) -> RunResult:
+def on_devices(config: ExperimentConfig, devices: int, source: str) -> ExperimentConfig:
+    """``config`` with ``experiment.devices`` = ``devices``, checked as a new run's config is.
+
+    Raises:
+        ConfigError: naming ``source``: ``devices`` < 0, or the population does not split over
+            them.
+    """
+    changed = dataclasses.replace(
+        config, experiment=dataclasses.replace(config.experiment, devices=int(devices))
+    )
+    return config_from_dict(tomllib.loads(config_to_toml(changed)), source=source)
+
+
+def resume_experiment(
+    run_dir: str | Path, stop: Interrupt | None = None, devices: int | None = None
+) -> RunResult:
     """Continue the run in ``run_dir`` from its latest checkpoint, with its saved config
-    (``stop`` as in :func:`run_experiment`)."""
+    (``stop`` as in :func:`run_experiment`).
+
+    Args:
+        devices: Go on over this many devices of this process (0: all local ones) instead of the
+            config's ``experiment.devices`` (a checkpoint holds host values, so one written over N
+            devices resumes over any number that splits the population, a single CPU included);
+            the run's ``config.toml`` is rewritten with it, and ``environment.json`` records the
+            change (``resumed_devices``).
+
+    Raises:
+        ConfigError: ``devices`` < 0, or the population does not split over them (before
+            anything is written).
+    """
     run_dir = Path(run_dir)
     config = load_config(run_dir / "config.toml")
+    if devices is not None and devices != config.experiment.devices:
+        before = config.experiment.devices
+        source = f"{run_dir / 'config.toml'} resumed with --devices {devices}"
+        config = on_devices(config, devices, source)
+        if is_writer():
+            (run_dir / "config.toml").write_text(config_to_toml(config), encoding="utf-8")
+            record_environment(run_dir, resumed_devices={"from": before, "to": int(devices)})
     return run_experiment(config, run_dir, resume=True, stop=stop)
