@@ -40,7 +40,7 @@ def _request_host_devices(args: argparse.Namespace) -> None:
         from pathlib import Path
 
         from wormjax.experiments.config import load_config
-        from wormjax.experiments.runner import on_devices
+        from wormjax.experiments.run_dir import on_devices
 
         config = Path(args.resume) / "config.toml"
         if config.is_file():  # a bad count is named before XLA is asked for host devices

@@ -1,22 +1,36 @@
 """The run folder (``wormjax run``): where a run goes (:func:`default_run_dir`) and what its start
-writes (:func:`make_run_dir`: the resolved config and the environment record)."""
+writes (:func:`make_run_dir`: the resolved config and the environment record), and a resume over
+another number of devices (:func:`resume_on_devices`)."""
 
 from __future__ import annotations
 
+import dataclasses
 import datetime as _dt
 import json
 import os
 import platform
 import sys
+import tomllib
 from pathlib import Path
 
 import jax
 
-from wormjax.experiments.config import ConfigError, ExperimentConfig, config_to_toml
+from wormjax.experiments.config import (
+    ConfigError,
+    ExperimentConfig,
+    config_from_dict,
+    config_to_toml,
+)
 from wormjax.io.provenance import versions
 from wormjax.optim.sharding import is_writer
 
-__all__ = ["default_run_dir", "make_run_dir", "record_environment"]
+__all__ = [
+    "default_run_dir",
+    "make_run_dir",
+    "record_environment",
+    "on_devices",
+    "resume_on_devices",
+]
 
 
 def default_run_dir(config: ExperimentConfig) -> Path:
@@ -76,3 +90,37 @@ def record_environment(run_dir: str | Path, **fields) -> None:
         return
     env = {**json.loads(path.read_text(encoding="utf-8")), **fields}
     path.write_text(json.dumps(env, indent=1) + "\n", encoding="utf-8")
+
+
+def on_devices(config: ExperimentConfig, devices: int, source: str) -> ExperimentConfig:
+    """``config`` with ``experiment.devices`` = ``devices``, checked as a new run's config is.
+
+    Raises:
+        ConfigError: naming ``source``: ``devices`` < 0, or the population does not split.
+    """
+    e = dataclasses.replace(config.experiment, devices=int(devices))
+    changed = dataclasses.replace(config, experiment=e)
+    return config_from_dict(tomllib.loads(config_to_toml(changed)), source=source)
+
+
+def resume_on_devices(run_dir: str | Path, config: ExperimentConfig, devices: int):
+    """The saved ``config`` of ``run_dir`` to go on over ``devices`` devices of this process (0:
+    all local ones), whatever it was written on: a checkpoint holds host values, so any number
+    that splits the population resumes it, a single CPU included. Where the count changes, the
+    run's ``config.toml`` is rewritten with it and ``environment.json`` records
+    ``resumed_devices`` (process 0 of several).
+
+    Raises:
+        ConfigError: ``devices`` < 0 or does not split the population (nothing written).
+    """
+    run_dir = Path(run_dir)
+    if devices == config.experiment.devices:
+        return config
+    source = f"{run_dir / 'config.toml'} resumed with --devices {devices}"
+    new = on_devices(config, devices, source)
+    if is_writer():
+        (run_dir / "config.toml").write_text(config_to_toml(new), encoding="utf-8")
+        record_environment(
+            run_dir, resumed_devices={"from": config.experiment.devices, "to": int(devices)}
+        )
+    return new

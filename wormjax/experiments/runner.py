@@ -38,7 +38,6 @@ import math
 import sys
 import threading
 import time
-import tomllib
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
@@ -54,8 +53,6 @@ from wormjax.experiments.checkpoint import Checkpoints
 from wormjax.experiments.config import (
     ConfigError,
     ExperimentConfig,
-    config_from_dict,
-    config_to_toml,
     load_config,
 )
 from wormjax.experiments.interrupts import (
@@ -64,7 +61,12 @@ from wormjax.experiments.interrupts import (
     graceful_interrupts,
     remove_unstarted_run,
 )
-from wormjax.experiments.run_dir import default_run_dir, make_run_dir, record_environment
+from wormjax.experiments.run_dir import (
+    default_run_dir,
+    make_run_dir,
+    record_environment,
+    resume_on_devices,
+)
 from wormjax.optim.base import SUMMARY_COUNTS, Optimizer
 from wormjax.optim.registry import config_section, make_optimizer, stage_names
 from wormjax.optim.sharding import (
@@ -87,7 +89,6 @@ __all__ = [
     "remove_unstarted_run",
     "default_run_dir",
     "make_run_dir",
-    "on_devices",
     "build_task",
     "checked_stage_vector",
     "compile_memetic_round",
@@ -582,43 +583,14 @@ def _write_outputs(task, config, run_dir, best, best_cost, totals, times, starte
     return summary
 
 
-def on_devices(config: ExperimentConfig, devices: int, source: str) -> ExperimentConfig:
-    """``config`` with ``experiment.devices`` = ``devices``, checked as a new run's config is.
-
-    Raises:
-        ConfigError: naming ``source``: ``devices`` < 0, or the population does not split over
-            them.
-    """
-    changed = dataclasses.replace(
-        config, experiment=dataclasses.replace(config.experiment, devices=int(devices))
-    )
-    return config_from_dict(tomllib.loads(config_to_toml(changed)), source=source)
-
-
 def resume_experiment(
     run_dir: str | Path, stop: Interrupt | None = None, devices: int | None = None
 ) -> RunResult:
     """Continue the run in ``run_dir`` from its latest checkpoint, with its saved config
-    (``stop`` as in :func:`run_experiment`).
-
-    Args:
-        devices: Go on over this many devices of this process (0: all local ones) instead of the
-            config's ``experiment.devices`` (a checkpoint holds host values, so one written over N
-            devices resumes over any number that splits the population, a single CPU included);
-            the run's ``config.toml`` is rewritten with it, and ``environment.json`` records the
-            change (``resumed_devices``).
-
-    Raises:
-        ConfigError: ``devices`` < 0, or the population does not split over them (before
-            anything is written).
-    """
+    (``stop`` as in :func:`run_experiment`), over ``devices`` devices if given
+    (:func:`~wormjax.experiments.run_dir.resume_on_devices`)."""
     run_dir = Path(run_dir)
     config = load_config(run_dir / "config.toml")
-    if devices is not None and devices != config.experiment.devices:
-        before = config.experiment.devices
-        source = f"{run_dir / 'config.toml'} resumed with --devices {devices}"
-        config = on_devices(config, devices, source)
-        if is_writer():
-            (run_dir / "config.toml").write_text(config_to_toml(config), encoding="utf-8")
-            record_environment(run_dir, resumed_devices={"from": before, "to": int(devices)})
+    if devices is not None:
+        config = resume_on_devices(run_dir, config, devices)
     return run_experiment(config, run_dir, resume=True, stop=stop)
