@@ -205,32 +205,12 @@ def _wormjax(*args):
 
 
 @pytest.mark.slow
-def test_interrupt_of_a_run_over_two_devices_resumes_exactly(tmp_path):
+@pytest.mark.parametrize("written, resumed", [(2, None), (2, 1), (1, 4)])
+def test_interrupt_of_a_run_over_devices_resumes_exactly(tmp_path, written, resumed):
     """Subprocesses (the host devices must be asked for before JAX starts): SIGINT mid-run over
-    ``experiment.devices=2``, then --resume, equals the uninterrupted run over two devices."""
-    sets = [*TINY, "experiment.devices=2"]
-    full, out = tmp_path / "full", tmp_path / "run"
-    r = _wormjax("run", CONFIG, "--out", full, *_sets(sets))
-    assert r.returncode == 0, r.stderr
-    proc = _start_run(out, sets, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
-    deadline = time.time() + 300
-    while time.time() < deadline and not (out / "checkpoints" / "3").exists():
-        time.sleep(0.01)
-    proc.send_signal(signal.SIGINT)
-    err = proc.communicate(timeout=120)[1]
-    assert proc.returncode == 130, err
-    assert "resume with: wormjax run --resume" in err.strip().splitlines()[-1]
-    r = _wormjax("run", "--resume", out)
-    assert r.returncode == 0, r.stderr
-    _assert_same_run(full, out)
-
-
-@pytest.mark.slow
-@pytest.mark.parametrize("written, resumed", [(2, 1), (1, 4)])
-def test_a_checkpoint_resumes_on_another_number_of_devices(tmp_path, written, resumed):
-    """Issue 22: a run checkpointed over ``written`` host devices and resumed with ``--devices
-    resumed`` (1: the plain CPU) ends with the uninterrupted run's best vector, cost and metrics;
-    its config.toml and environment.json say what it went on with."""
+    ``experiment.devices=written``, then --resume (issue 22: with ``--devices resumed``, 1 the
+    plain CPU), equals the uninterrupted run; a changed count is written to config.toml and
+    environment.json."""
     sets = [*TINY, f"experiment.devices={written}"]
     full, out = tmp_path / "full", tmp_path / "run"
     r = _wormjax("run", CONFIG, "--out", full, *_sets(sets))
@@ -242,12 +222,15 @@ def test_a_checkpoint_resumes_on_another_number_of_devices(tmp_path, written, re
     proc.send_signal(signal.SIGINT)
     err = proc.communicate(timeout=120)[1]
     assert proc.returncode == 130, err
-    r = _wormjax("run", "--resume", out, "--devices", str(resumed))
+    assert "resume with: wormjax run --resume" in err.strip().splitlines()[-1]
+    more = [] if resumed is None else ["--devices", str(resumed)]
+    r = _wormjax("run", "--resume", out, *more)
     assert r.returncode == 0, r.stderr
     _assert_same_run(full, out)
-    assert f"devices = {resumed}" in (out / "config.toml").read_text()
-    env = json.loads((out / "environment.json").read_text())
-    assert env["resumed_devices"] == {"from": written, "to": resumed}
+    if resumed is not None:
+        assert f"devices = {resumed}" in (out / "config.toml").read_text()
+        env = json.loads((out / "environment.json").read_text())
+        assert env["resumed_devices"] == {"from": written, "to": resumed}
 
 
 def test_resume_devices_are_checked_before_anything_runs(uninterrupted, tmp_path, capsys):
