@@ -5,6 +5,8 @@ spot length, start heading, latency) beside the median of the scenes that did no
 C engine, test stream of development seeds (never reported as held out). Usage:
 
     python experiments/results/rover_design/analysis/collision_mode.py --seeds 904 905 --scenes 200
+    python experiments/results/rover_design/analysis/collision_mode.py --seeds 901 --noise-std 0.02 \
+        --noise-draws 5 --out collision_mode_noise.txt
 
 Its output goes to ``--out`` (default collision_mode.txt beside it; printed as well);
 collision_mode_before.txt is the same analysis at commit 12a6382, before ``pull_up`` reversed.
@@ -53,14 +55,29 @@ def main(argv=None):
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--seeds", type=int, nargs="+", default=[904, 905])
     p.add_argument("--scenes", type=int, default=200)
+    p.add_argument("--noise-std", type=float, default=0.0, help="Gaussian noise on every weight")
+    p.add_argument("--noise-draws", type=int, default=1)
     p.add_argument("--out", default=str(Path(__file__).with_suffix(".txt")))
     args = p.parse_args(argv)
     task = RoverParkingTask.build(scenes=1)
-    x = np.load(ROOT / "experiments/results/mjx_parking/best.npy")
+    trained = np.load(ROOT / "experiments/results/mjx_parking/best.npy")
     names = task.controller.structure.names
     cmd = [names.index(n) for n in RC.PRIMITIVES]
     lines = []
-    for seed in args.seeds:
+    rng = np.random.default_rng(0)  # the draws of benchmarks/rover_controller.py --noise-seed 0
+    draws = args.noise_draws if args.noise_std else 1
+    runs = [
+        (
+            seed,
+            d,
+            trained + rng.normal(0.0, args.noise_std, trained.shape) if args.noise_std else trained,
+        )
+        for seed in args.seeds
+        for d in range(draws)
+    ]
+    for seed, draw, x in runs:
+        if args.noise_std:
+            lines.append(f"noise {args.noise_std} on every weight, draw {draw}")
         scenes = draw_scenes(scene_key(seed, "test"), args.scenes, TEST_RANGES, rv.CTRL_DT_S)
         m, rec = run_episodes(
             task.test_env, task.policy(x), scenes, "mujoco", EPISODE_TICKS, record=True
