@@ -162,18 +162,20 @@ to it. Before, it drove forward to a start it had already passed (the scripted c
 near pivot about a point 0.19 m right of the centre, then began with the next car's corner
 beside the rear half of the rover's right side, which that pivot sweeps toward the row, and in
 the scenes that reach the spot close to the row (a start heading of -3 to -5 degrees) it clipped
-that car, as ``arc_in`` or, entering the spot beside its face, as ``back_in`` (20 of the 22
+that car, as ``arc_in`` or, entering the spot beside its face, as ``back_in`` (21 of the 22
 collisions in 800 scenes of development seeds 901-904;
 ``experiments/results/rover_design/analysis/collision_mode_before.txt``)."""
 
 ARC_START_X_M = 0.4
 """The arc's start along the row in the target frame at y = 0, m: the arc starts at x = 0.6 m
-when the rover is 1 m from the target's line (y = 1 m: its side 0.35 m from the row). The scripted controller's 0.2, reached by backing up, started the arc
-with the rear so deep in the spot that the trained diagonal and ``arc_out`` missed (parked 0.71
-/ 0.735 of 200 scenes on seeds 903 / 904, before :data:`BLOCKED_ARC_IN`). Chosen on development seeds 901-904 (trained vector,
-C engine; ``experiments/results/rover_design/analysis/pull_up_reverse.jsonl``): 0.3 / 0.35 /
-0.4 parked 0.985 / 0.98 / 0.99 (901), 0.955 / 0.99 / 0.99 (902), 0.995 / - / 0.99 (903) and
-0.975 / - / 0.995 (904)."""
+when the rover is 1 m from the target's line (y = 1 m: its side 0.35 m from the row). The
+scripted controller's 0.2, reached by backing up, started the arc with the rear so deep in the
+spot that the trained diagonal and ``arc_out`` missed (parked 0.71 / 0.735 of 200 scenes on
+seeds 903 / 904, before :data:`BLOCKED_ARC_IN`). Chosen on development seeds 901-904 (trained
+vector, C engine; ``experiments/results/rover_design/analysis/pull_up_reverse.jsonl``): 0.3 /
+0.35 / 0.4 parked 0.985 / 0.98 / 0.99 (901), 0.955 / 0.99 / 0.99 (902), 0.995 / - / 0.99 (903)
+and 0.975 / - / 0.995 (904). A rover flagged short of it (far from the row) starts the arc at
+once: ``pull_up`` only backs up."""
 ARC_START_SLOPE = _S.arc_start_slope
 """How much farther along the row the arc starts per metre the rover is from the target's line
 (the scripted controller's 0.2)."""
