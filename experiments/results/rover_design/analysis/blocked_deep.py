@@ -34,6 +34,14 @@ ROOT = HERE.parents[3]
 TRAINED = "experiments/results/mjx_parking"
 
 
+def dev_vectors(base: RoverParkingTask) -> dict:
+    """``--params`` choices: (record name, vector) of the shipped trained vector and the design's."""
+    return {
+        "trained": (TRAINED, np.load(ROOT / TRAINED / "best.npy")),
+        "design": ("design", np.asarray(base.initial_vector())),
+    }
+
+
 def with_variant(deep_w: float, turn_mv: float, stop_slope: float):
     """The controller with the sonar -> t_deep weight ``deep_w``, the sonar -> aim inhibition
     half on at ``turn_mv`` and the sonar -> backward inhibition's slope ``stop_slope`` (1/mV)."""
@@ -62,10 +70,7 @@ def main(argv=None):
     )
     args = p.parse_args(argv)
     base = RoverParkingTask.build(scenes=1)
-    vectors = {
-        "trained": (TRAINED, np.load(ROOT / TRAINED / "best.npy")),
-        "design": ("design", np.asarray(base.initial_vector())),
-    }
+    vectors = dev_vectors(base)
     for which in args.params:
         name, x = vectors[which]
         variants = [

@@ -14,7 +14,7 @@ import json
 import sys
 from pathlib import Path
 
-import numpy as np
+from blocked_deep import dev_vectors
 
 from wormjax.tasks.evaluation import run_record
 from wormjax.tasks.rover import controller as RC
@@ -55,10 +55,7 @@ def main(argv=None):
     )
     args = p.parse_args(argv)
     base = RoverParkingTask.build(scenes=1)
-    vectors = {
-        "trained": (TRAINED, np.load(ROOT / TRAINED / "best.npy")),
-        "design": ("design", np.asarray(base.initial_vector())),
-    }
+    vectors = dev_vectors(base)
     defaults = RC.ARC_START_X_M, RC.ARC_START_SLOPE, RC.ARC_IN_BLOCK_MV
     try:
         for which in args.params:
