@@ -1,14 +1,22 @@
 """Per-scene numbers of the shipped controllers on the code at sys.argv[1] (a checkout): JSON to stdout."""
-import sys, json, os
+import json
+import os
+import sys
+
 root = sys.argv[1]
 sys.meta_path[:] = [f for f in sys.meta_path if "editable" not in getattr(type(f), "__module__", "")]
 sys.path.insert(0, root)
 os.chdir(root)
-import numpy as np, jax, jax.numpy as jnp
-import wormjax
+import jax  # noqa: E402 (after the checkout is on sys.path)
+import jax.numpy as jnp  # noqa: E402 (after the checkout is on sys.path)
+import numpy as np  # noqa: E402 (after the checkout is on sys.path)
+
+import wormjax  # noqa: E402 (after the checkout is on sys.path)
+
 assert wormjax.__file__.startswith(root), wormjax.__file__
-from wormjax.experiments.config import load_config
-from wormjax.experiments.runner import build_task
+from wormjax.experiments.config import load_config  # noqa: E402 (after the checkout is on sys.path)
+from wormjax.experiments.runner import build_task  # noqa: E402 (after the checkout is on sys.path)
+
 new = os.path.isdir(os.path.join(root, "wormjax", "tasks"))
 out = {"root": root, "wormjax": wormjax.__file__}
 what = sys.argv[2:] or ["legacy", "parking", "arm"]
@@ -17,10 +25,11 @@ if "legacy" in what:
         from wormjax.tasks.legacy_parking.task import load_legacy_task as lt
         task = lt("docs/results/legacy_parking_best.bnn")
     else:
+        from wormjax.experiments.tasks import LegacyParkingTask
+        from wormjax.legacy import read_trace
+
         from wormjax.data import robot_trace_path
         from wormjax.io import load_circuit
-        from wormjax.legacy import read_trace
-        from wormjax.experiments.tasks import LegacyParkingTask
         task = LegacyParkingTask.build(load_circuit("docs/results/legacy_parking_best.bnn"), read_trace(robot_trace_path()))
     out["legacy_best_cost"] = float(task.cost(task.initial_vector()))
 if "parking" in what:

@@ -2,9 +2,14 @@
 episode, which command neurons never became active or were out of order. Usage (from the repo
 root): python experiments/results/mjx_arm/analysis/command_order_failures.py VECTOR.npy SIMULATOR
 SEED... ; its output for the 3-wide vector is command_order_failures.txt."""
-import numpy as np, sys, collections
-from wormjax.tasks.arm.task import MjxArmTask, command_order_ok
+import collections
+import sys
+
+import numpy as np
+
 from wormjax.tasks.arm.controller import PRIMITIVES
+from wormjax.tasks.arm.task import MjxArmTask, command_order_ok
+
 full = np.load(sys.argv[1])
 task = MjxArmTask.build("kinematic", scenes=1, base=full)
 x = task.initial_vector()
