@@ -193,3 +193,37 @@ def test_avoidance_scenes_place_and_remove_the_obstacle():
     assert (obstacle < 1.0).all() and (obstacle >= m["min_clearance_m"]).all()
     assert (obstacle[m["stopped"] & ~m["contact"]] > 0.0).all()
     assert out["min_obstacle_clearance_m"] == pytest.approx(float(obstacle.min()))
+
+
+def test_the_avoidance_obstacle_waits_until_the_rover_reverses():
+    """A rover that drives on after the flag (as ``pull_up`` does towards an arc start ahead)
+    meets the obstacle AVOIDANCE_APPEAR_TICKS after it starts reversing, not after the flag; one
+    that never reverses never meets it."""
+    from wormjax.rollout import Policy
+    from wormjax.tasks.rover.episodes import AVOIDANCE_APPEAR_TICKS, _avoidance_env
+
+    found, speed = rv.obs_index("spot_found"), rv.obs_index("speed_mps")
+
+    def after_flag(v_mps):
+        # search at 0.3 m/s; from the flag on, 0.1 m/s for 1.2 s, then v_mps (a carried tick count)
+        def act(since, obs):
+            since = jnp.where(obs[found] > 0.5, since + 1, since)
+            v = jnp.where(since == 0, 0.3, jnp.where(since < 120, 0.1, v_mps))
+            return since, jnp.stack([v, 0.0])
+
+        return Policy(lambda: jnp.zeros((), jnp.int32), act)
+
+    env = _avoidance_env(TRAIN_RANGES, -1)
+    scenes = draw_scenes(scene_key(DEV_SEED, "train"), 1, TRAIN_RANGES, rv.CTRL_DT_S)
+    back = after_flag(-0.1)
+    _, rec = run_episodes(env, back, scenes, "mujoco", ticks=1000, record=True)
+    o = rec["obs"][0]
+    flag = int(np.argmax(o[:, found] > 0.5))
+    reversing = int(np.argmax(o[:, speed] < -rv.REVERSING_MPS))  # EnvState.reverse_tick
+    assert reversing > flag + 120  # it drove on after the flag
+    appear = reversing + AVOIDANCE_APPEAR_TICKS
+    before, _ = run_episodes(env, back, scenes, "mujoco", ticks=appear - 1)
+    at, _ = run_episodes(env, back, scenes, "mujoco", ticks=appear)
+    assert before["min_obstacle_clearance_m"][0] > 1.0 > at["min_obstacle_clearance_m"][0]
+    m, _ = run_episodes(env, after_flag(0.1), scenes, "mujoco", ticks=1000)
+    assert m["min_obstacle_clearance_m"][0] > 1.0  # never there

@@ -22,6 +22,7 @@ from wormjax.tasks.rover.controller import (
     ARC_START_X_M,
     MOTORS,
     PRIMITIVES,
+    PULL_FORWARD,
     SENSORS,
     controller_sizes,
     make_rover_controller,
@@ -59,7 +60,7 @@ def settle(controller, o, ticks=200):
 def test_every_synapse_says_why_and_only_the_trajectory_trains(controller):
     c = controller.circuit
     sizes = controller_sizes(controller)
-    assert sizes == {"neurons": 45, "synapses": c.n_synapses, "trainable": 100}
+    assert sizes == {"neurons": 47, "synapses": c.n_synapses, "trainable": 100}
     names = [n.name for n in c.neurons]
     assert [names[i] for i in c.neurons_with_role(Role.MOTOR)] == list(MOTORS)
     assert set(PRIMITIVES) | {"search"} == {names[i] for i in c.neurons_with_role(Role.COMMAND)}
@@ -76,9 +77,13 @@ def test_sensors_read_the_conditions_by_name():
     f = np.asarray(rover_sensors(obs(spot_found=1.0, x_m=0.1, y_m=1.0, theta_rad=0.0)))
     s = dict(zip(SENSORS, f))
     assert s["spot_found"] == 1.0
-    assert s["q_ahead"] < 0.5  # 0.1 m is behind the arc's start (ARC_START_X_M + slope y)
+    # 0.1 m is 0.5 m short of the arc's start (ARC_START_X_M + slope y): pull_up drives forward
+    assert s["q_off_start"] == 1.0 and s["short_of_start"] == 1.0
     ahead = dict(zip(SENSORS, np.asarray(rover_sensors(obs(spot_found=1.0, x_m=0.9, y_m=1.0)))))
-    assert ahead["q_ahead"] > 0.5  # flagged past the start: pull_up backs up
+    assert ahead["q_off_start"] > 0.5  # flagged past the start: pull_up backs up
+    assert ahead["short_of_start"] == 0.0
+    at = dict(zip(SENSORS, np.asarray(rover_sensors(obs(spot_found=1.0, x_m=0.59, y_m=1.0)))))
+    assert at["q_off_start"] < 0.5 and at["short_of_start"] > 0.0  # within ARC_START_TOL_M
     assert s["q_turn_in"] == 1.0 and s["q_above"] == 1.0
     assert s["hold_left"] == s["hold_right"] == 0.0
     assert s["aim_left"] > 0.0 and s["aim_right"] == 0.0  # the rear aims further left
@@ -148,8 +153,23 @@ def test_pull_up_backs_up_to_the_arc_start_and_then_hands_over(controller):
     assert float(v[names.index("t_pulled")]) < -42.0  # not at the start yet
     turned = obs(spot_found=1.0, x_m=start + 0.15, y_m=1.0, theta_rad=0.1)
     assert _held(controller, "pull_up", turned)[1][1] < -0.1  # the heading hold turns back
-    there = obs(spot_found=1.0, x_m=start - 0.1, y_m=1.0, theta_rad=0.0)
+    there = obs(spot_found=1.0, x_m=start - 0.01, y_m=1.0, theta_rad=0.0)
     assert float(_held(controller, "pull_up", there)[0][names.index("t_pulled")]) > -40.0
+
+
+def test_pull_up_flagged_short_of_the_arc_start_drives_forward_to_it(controller):
+    names = controller.structure.names
+    start = ARC_START_X_M + ARC_START_SLOPE * 1.0
+    for short in (0.2, 0.06):
+        v, a = _held(controller, "pull_up", obs(spot_found=1.0, x_m=start - short, y_m=1.0))
+        assert a[0] == pytest.approx(0.09, abs=0.02) and abs(a[1]) < 0.02  # forward, straight
+        assert float(v[names.index("t_pulled")]) < -42.0  # the arc waits
+    # within ARC_START_TOL_M of the start the trigger fires (and the arc turns)
+    v, a = _held(controller, "pull_up", obs(spot_found=1.0, x_m=start - 0.02, y_m=1.0))
+    assert float(v[names.index("t_pulled")]) > -40.0 and a[1] > 0.5
+    # any other command holds the forward servo off
+    v, a = _held(controller, "back_in", obs(spot_found=1.0, x_m=start - 0.2, y_m=1.0))
+    assert float(v[names.index(PULL_FORWARD)]) < -60.0
 
 
 def test_a_blocked_sonar_stops_arc_in_turning_but_not_centre_s_heading_hold(controller):
@@ -214,7 +234,7 @@ def test_mjx_population_cost_is_the_mean_episode_cost(small_task):
     costs, by_hand = (np.asarray(a) for a in both(pop))
     assert costs.shape == (2,) and np.isfinite(costs).all()
     assert costs[0] == pytest.approx(float(by_hand), rel=1e-6)
-    assert small_task.dim == 100 and small_task.to_circuit(x0).n_neurons == 45
+    assert small_task.dim == 100 and small_task.to_circuit(x0).n_neurons == 47
 
 
 def test_the_config_is_the_gpu_profile():

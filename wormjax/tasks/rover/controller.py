@@ -73,6 +73,10 @@ __all__ = [
     "BLOCKED_TURN_MV",
     "BLOCKED_DEEP_W",
     "BLOCKED_ARC_IN",
+    "PULL_FORWARD",
+    "PULL_FORWARD_W",
+    "PULL_FORWARD_SCALE_M",
+    "ARC_START_TOL_M",
     "ARC_IN_BLOCK_MV",
     "SONAR_STOP_SLOPE_PER_MV",
     "drive_weight",
@@ -88,7 +92,7 @@ PRIMITIVES = ("pull_up", "arc_in", "back_in", "arc_out", "centre", "stop")
 _S = SCRIPT
 CONDITIONS: dict[str, tuple[str, float, str]] = {
     # trigger: (sensor, scale, what q > 0 means); q itself in _conditions()
-    "t_pulled": ("q_ahead", 0.4, "the rover is still ahead of the arc's start (m)"),
+    "t_pulled": ("q_off_start", 0.4, "the rover is still off the arc's start (m)"),
     "t_turned_in": ("q_turn_in", 0.4, "the heading is short of the diagonal (rad)"),
     "t_deep": ("q_above", 0.4, "the rear is above the exit line (m)"),
     "t_turned_out": ("q_turned", 0.2, "the heading is still turned (rad)"),
@@ -133,6 +137,7 @@ SENSORS = (
     *(s[0] for s in SERVOS.values()),
     "sonar_left",
     "sonar_right",
+    "short_of_start",
 )
 """Sensory neurons, in :func:`rover_sensors` order."""
 
@@ -179,6 +184,29 @@ once: ``pull_up`` only backs up."""
 ARC_START_SLOPE = _S.arc_start_slope
 """How much farther along the row the arc starts per metre the rover is from the target's line
 (the scripted controller's 0.2)."""
+
+ARC_START_TOL_M = 0.03
+"""How far short of the arc's start ``pull_up`` may hand over to ``arc_in``, m (:func:`_off_start`):
+a rover flagged farther short of it first drives forward to it (:data:`PULL_FORWARD`)."""
+PULL_FORWARD = "g_pull_forward"
+"""The servo interneuron that drives a rover flagged short of the arc's start forward to it:
+``short_of_start`` (how far short, over :data:`PULL_FORWARD_SCALE_M`) excites it, every command
+but ``pull_up`` holds it off, it excites ``forward`` against ``pull_up``'s hold of it and inhibits
+``backward``, which ``pull_up`` drives. Without it the arc started where the rover was flagged: in
+a third of the scenes 3-22 cm short of its start (development seed 901, trained vector, weight
+noise 0.02: 72-80 of 200 scenes short by more than 2 cm), and there ``arc_out``'s pivot swung the
+rear-left corner into the car behind (every collision of 1000 noisy episodes of seed 901 started
+13-18 cm short; ``experiments/results/rover_design/analysis/collision_mode_noise.txt``). Fixed
+weights (:data:`PULL_FORWARD_W`)."""
+PULL_FORWARD_SCALE_M = 0.03
+"""Shortfall at which ``short_of_start`` saturates, m (half on at 1.5 cm): at :data:`ARC_START_TOL_M`,
+so the forward pull is at full speed until ``pull_up``'s trigger fires. At 0.1 m (half on at 5
+cm) it faded before the trigger fired and the rover stopped 5 cm short, ``t_pulled`` just below
+its turn-over."""
+PULL_FORWARD_W = 1.1
+"""Weight of :data:`PULL_FORWARD`'s excitation of ``forward`` (threshold -40 mV, slope 0.2 /mV): with
+``short_of_start`` saturated and ``pull_up``'s design hold of ``forward`` (weight 1) it drives
+forward at about :data:`PULL_UP_MPS`."""
 
 _DRIVES: dict[str, dict[str, float]] = {
     # primitive: motor -> the scripted output (m/s, rad/s)
@@ -252,11 +280,23 @@ def drive_weight(fraction: float) -> float:
     return -70.0 / (MOTOR_LOW_MV + fraction * (MOTOR_HIGH_MV - MOTOR_LOW_MV)) - 1.0
 
 
+def _ahead_of_start(x, y):
+    """How far the rover is ahead of the arc's start along the row, m (negative: short of it)."""
+    return x - (ARC_START_X_M + ARC_START_SLOPE * y)
+
+
+def _off_start(ahead):
+    """``pull_up``'s condition q, m: positive while the rover is ahead of the arc's start or more
+    than :data:`ARC_START_TOL_M` short of it; equal to ``ahead`` from ``-ARC_START_TOL_M / 2`` on,
+    so a rover backing up to the start hands over where it did before the forward pull."""
+    return jnp.maximum(ahead, -ahead - ARC_START_TOL_M)
+
+
 def _conditions(x, y, th):
     """The signed conditions q (:data:`CONDITIONS` order): positive until the trigger may fire."""
     return jnp.stack(
         [
-            x - (ARC_START_X_M + ARC_START_SLOPE * y),
+            _off_start(_ahead_of_start(x, y)),
             _S.diagonal_rad - th,
             y - _S.arc_out_y_m,
             th - _S.aligned_rad,
@@ -281,7 +321,8 @@ def rover_sensors(obs: jax.Array) -> jax.Array:
     signed = jnp.stack([-th, th, aim - th, th - aim, -x, x])
     servo = jnp.clip(signed / _SERVO_SCALE, 0.0, 1.0)
     sonar = jnp.clip((SONAR_SENSE_M - obs[_SONAR]) / (SONAR_SENSE_M - SONAR_STOP_M), 0.0, 1.0)
-    return jnp.concatenate([obs[_FOUND][None], cond, servo, sonar]).astype(obs.dtype)
+    short = jnp.clip(-_ahead_of_start(x, y) / PULL_FORWARD_SCALE_M, 0.0, 1.0)[None]
+    return jnp.concatenate([obs[_FOUND][None], cond, servo, sonar, short]).astype(obs.dtype)
 
 
 def _fixed(c: Circuit, start: int) -> Circuit:
@@ -354,6 +395,8 @@ def rover_circuit() -> Circuit:
     for g in SERVOS:
         c = c.add_neuron(g, Role.INTER, rule=5, origin="servo interneuron")
     c = c.add_neuron(BLOCKED_ARC_IN, Role.INTER, rule=5, origin="blocked-turn relay of 'arc_in'")
+    c = c.add_neuron("short_of_start", Role.SENSORY, rule=4, origin="sensor short_of_start")
+    c = c.add_neuron(PULL_FORWARD, Role.INTER, rule=5, origin="forward servo of 'pull_up'")
     for m in MOTORS:
         c = c.add_neuron(m, Role.MOTOR, rule=5, origin=f"motor {m}")
     c = _trajectory(c)
@@ -412,7 +455,23 @@ def rover_circuit() -> Circuit:
     # 0.17 m and -42 mV (80 %) at 0.19 m
     c = inhibition(c, BLOCKED_ARC_IN, "yaw_left", 3.0, rule=5, reason="stops arc_in's turn")
     c = c.shape_synapse(BLOCKED_ARC_IN, "yaw_left", _INH, -45.0, 0.5)
+    c = _pull_forward(c)
     return _fixed(c, fixed_from)
+
+
+def _pull_forward(c: Circuit) -> Circuit:
+    """The fixed forward servo of ``pull_up`` (:data:`PULL_FORWARD`)."""
+    reason = "flagged short of the arc's start, pull_up drives forward to it"
+    c = excitation(c, "short_of_start", PULL_FORWARD, 1.0, rule=5, reason=reason)
+    c = c.shape_synapse("short_of_start", PULL_FORWARD, _EXC, -45.0, 0.1)
+    c = excitation(c, PULL_FORWARD, "forward", PULL_FORWARD_W, rule=5, reason=reason)
+    c = c.shape_synapse(PULL_FORWARD, "forward", _EXC, -40.0, 0.2)
+    c = inhibition(c, PULL_FORWARD, "backward", 2.0, rule=5, reason=reason)
+    c = c.shape_synapse(PULL_FORWARD, "backward", _INH, -40.0, 0.2)
+    for p in ("search", *PRIMITIVES):
+        if p != "pull_up":
+            c = inhibition(c, p, PULL_FORWARD, 2.0, rule=5, reason=f"{p!r} does not pull forward")
+    return c
 
 
 def make_rover_controller(

@@ -23,8 +23,9 @@ frame (0 before the flag) and the encoder speed. The simulator's true pose is ke
 metrics (:func:`episode_metrics`) only.
 
 An avoidance scene (``obstacle_after_ticks`` >= 0) places a 0.3 x 0.3 m box
-:data:`OBSTACLE_BEHIND_M` behind the rover's rear that many ticks after the spot is flagged (while
-it reverses) and, if ``obstacle_removed_after_ticks`` >= 0, takes it away that many ticks later.
+:data:`OBSTACLE_BEHIND_M` behind the rover's rear that many ticks after it first reverses once the
+spot is flagged (:data:`REVERSING_MPS`; so while it reverses, also where ``pull_up`` first drives
+forward to the arc's start) and, if ``obstacle_removed_after_ticks`` >= 0, takes it away that many ticks later.
 """
 
 from __future__ import annotations
@@ -82,6 +83,9 @@ MAX_LATENCY_TICKS = 16
 """Length of the actuator-latency queue (latencies up to 0.15 s = 15 ticks)."""
 OBSTACLE_BEHIND_M = 0.45
 """How far behind the rover's rear an avoidance obstacle appears, m."""
+REVERSING_MPS = 0.02
+"""Encoder speed below minus which the rover counts as reversing, m/s: an avoidance obstacle's
+appearance is counted from the first such tick after the flag (``EnvState.reverse_tick``)."""
 _OBSTACLE_HALF_M = 0.15
 _FAR = 1.0e3
 
@@ -119,7 +123,8 @@ class RoverEnv:
         yaw_dof: The free joint's angular-velocity-about-z dof.
         friction_geoms: Geoms whose friction the scene scales (wheels and floor).
         chassis_body: The chassis body.
-        obstacle_after_ticks: Ticks after the flag an avoidance obstacle appears (-1: none).
+        obstacle_after_ticks: Ticks after the rover first reverses once the spot is flagged
+            that an avoidance obstacle appears (-1: none).
         obstacle_removed_after_ticks: Ticks after it appears that it is removed (-1: never).
     """
 
@@ -153,6 +158,8 @@ class EnvState:
             is there, m (:data:`_FAR` scale when it never was).
         contact: Whether the footprint has touched an obstacle (sticky; the episode failed).
         flag_tick: The tick the spot was flagged (-1 before).
+        reverse_tick: The first tick from the flag on at which the rover reversed (encoder speed
+            below ``-REVERSING_MPS``; -1 before).
         obstacle: The avoidance obstacle's box (far away when absent), (5,).
         stopped: Whether the rover has stopped for an obstacle (avoidance scenes; sticky).
     """
@@ -169,6 +176,7 @@ class EnvState:
     obstacle_clearance_m: jax.Array
     contact: jax.Array
     flag_tick: jax.Array
+    reverse_tick: jax.Array
     obstacle: jax.Array
     stopped: jax.Array
 
@@ -295,6 +303,7 @@ def start_state(
         obstacle_clearance_m=to_obstacle,
         contact=clearance <= 0.0,
         flag_tick=jnp.full((), -1, jnp.int32),
+        reverse_tick=jnp.full((), -1, jnp.int32),
         obstacle=obstacle,
         stopped=jnp.zeros((), bool),
     )
@@ -322,13 +331,13 @@ def advance(
     t = state.t + 1
     scene = state.scene
     pose = true_pose(physics)  # (a failed episode's whole state is frozen below)
-    since_flag = jnp.where(state.flag_tick >= 0, t - state.flag_tick, -1)
+    since_reverse = jnp.where(state.reverse_tick >= 0, t - state.reverse_tick, -1)
     obstacle = state.obstacle
     if env.obstacle_after_ticks >= 0:
-        appear = since_flag == env.obstacle_after_ticks
+        appear = since_reverse == env.obstacle_after_ticks
         obstacle = jnp.where(appear, _obstacle_box(pose), obstacle)
         if env.obstacle_removed_after_ticks >= 0:
-            gone = since_flag == env.obstacle_after_ticks + env.obstacle_removed_after_ticks
+            gone = since_reverse == env.obstacle_after_ticks + env.obstacle_removed_after_ticks
             obstacle = jnp.where(gone, obstacle.at[:2].set(_FAR), obstacle)
     nearest, to_obstacle = _clearance(scene, obstacle, pose)
     clearance = jnp.minimum(state.clearance_m, nearest)
@@ -349,6 +358,8 @@ def advance(
     )
     loc = locator_step(state.loc, ranges_m[0], odo.pose)
     flag_tick = jnp.where((state.flag_tick < 0) & loc.found, t, state.flag_tick)
+    reversing = (flag_tick >= 0) & (odo.speed_mps < -REVERSING_MPS)
+    reverse_tick = jnp.where((state.reverse_tick < 0) & reversing, t, state.reverse_tick)
     obstacle_near = obstacle[0] < _FAR / 2
     stopped = state.stopped | (obstacle_near & (jnp.abs(odo.speed_mps) < 0.01))
     new = EnvState(
@@ -364,6 +375,7 @@ def advance(
         obstacle_clearance_m=to_obstacle,
         contact=contact,
         flag_tick=flag_tick,
+        reverse_tick=reverse_tick,
         obstacle=obstacle,
         stopped=stopped,
     )

@@ -42,8 +42,11 @@ SCENE_KINDS = ("parking", "avoidance")
 EPISODE_TICKS = 2000
 """Ticks of a whole episode (20 s: search, then parking)."""
 AVOIDANCE_APPEAR_TICKS = 150
-"""In avoidance scenes, ticks after the spot is flagged that the obstacle appears behind the
-rover (1.5 s: it is reversing into the spot)."""
+"""In avoidance scenes, ticks after the rover first reverses once the spot is flagged that the
+obstacle appears behind it (1.5 s: it is reversing into the spot;
+:data:`~wormjax.tasks.rover.env.REVERSING_MPS`). Counted from the flag until ``pull_up`` could
+drive forward to the arc's start (2026-12-18), which put the obstacle behind a rover still
+driving away from it, outside the arc's path."""
 AVOIDANCE_REMOVE_TICKS = 500
 """Ticks after it appears that the obstacle is taken away, in half of the avoidance scenes."""
 AVOIDANCE_EPISODE_TICKS = EPISODE_TICKS + AVOIDANCE_REMOVE_TICKS
@@ -115,7 +118,7 @@ def run_avoidance(
     ticks: int = AVOIDANCE_EPISODE_TICKS,
 ) -> dict[str, np.ndarray]:
     """Avoidance episodes of ``ticks`` ticks: in every scene an obstacle appears
-    :data:`AVOIDANCE_APPEAR_TICKS` after the flag,
+    :data:`AVOIDANCE_APPEAR_TICKS` after the rover starts reversing once the spot is flagged,
     :data:`~wormjax.tasks.rover.env.OBSTACLE_BEHIND_M` behind the rover; in the first
     half of the scenes it is taken away :data:`AVOIDANCE_REMOVE_TICKS` later, in the second half it
     stays. Returns the per-scene metrics with ``removed`` (bool) added."""
