@@ -19,10 +19,13 @@ with the design operators (every synapse names the rule that asked for it).
   only ``arc_in`` leaves free (:data:`BLOCKED_ARC_IN`); blocked near the exit line they excite
   ``t_deep``, so a rover the curb stops short of the line turns out instead of waiting
   (:data:`BLOCKED_DEEP_W`). Fixed weights.
+* **Forward pull**: a seventh servo interneuron, :data:`PULL_FORWARD`, drives a rover flagged
+  short of the arc's start forward to it while ``pull_up`` runs. Fixed weights.
 
 ``pull_up`` backs up from where the spot is flagged to the arc's start (:data:`PULL_UP_MPS`,
-:data:`ARC_START_X_M`) holding the heading; the scripted controller's ``pull_up`` drives forward
-to its own start, which on this street it has always passed.
+:data:`ARC_START_X_M`) holding the heading or, flagged more than :data:`ARC_START_TOL_M` short of
+it, drives forward to it through a fixed servo (:data:`PULL_FORWARD`); the scripted controller's
+``pull_up`` drives forward to its own start, which on this street it has always passed.
 
 Sensory neurons (:data:`SENSORS`, computed by :func:`rover_sensors` from the observations
 :data:`wormjax.tasks.rover.env.OBS_NAMES`; each is a value f in [0, 1] forced to -70 + 50 f mV):
@@ -38,6 +41,8 @@ Sensory neurons (:data:`SENSORS`, computed by :func:`rover_sensors` from the obs
   over its full scale.
 * ``sonar_left``/``sonar_right``: how far a rear range is inside :data:`SONAR_SENSE_M`, over
   ``SONAR_SENSE_M - SONAR_STOP_M``.
+* ``short_of_start``: how far the rover is short of the arc's start, over
+  :data:`PULL_FORWARD_SCALE_M` (``pull_up``'s forward pull).
 
 Actions: v = forward - backward (m/s), w = yaw_left - yaw_right (rad/s), each motor the authors'
 bounded affine map from :data:`MOTOR_LOW_MV` (0) to :data:`MOTOR_HIGH_MV` (:data:`MOTOR_FULL_SCALE`). A command's synapse onto
