@@ -85,6 +85,7 @@ __all__ = [
     "ARC_IN_BLOCK_MV",
     "SONAR_STOP_SLOPE_PER_MV",
     "drive_weight",
+    "ahead_of_arc_start",
     "rover_sensors",
     "rover_circuit",
     "make_rover_controller",
@@ -184,8 +185,8 @@ spot that the trained diagonal and ``arc_out`` missed (parked 0.71 / 0.735 of 20
 seeds 903 / 904, before :data:`BLOCKED_ARC_IN`). Chosen on development seeds 901-904 (trained
 vector, C engine; ``experiments/results/rover_design/analysis/pull_up_reverse.jsonl``): 0.3 /
 0.35 / 0.4 parked 0.985 / 0.98 / 0.99 (901), 0.955 / 0.99 / 0.99 (902), 0.995 / - / 0.99 (903)
-and 0.975 / - / 0.995 (904). A rover flagged short of it (far from the row) starts the arc at
-once: ``pull_up`` only backs up."""
+and 0.975 / - / 0.995 (904). A rover flagged short of it (far from the row) first drives
+forward to it (:data:`PULL_FORWARD`)."""
 ARC_START_SLOPE = _S.arc_start_slope
 """How much farther along the row the arc starts per metre the rover is from the target's line
 (the scripted controller's 0.2)."""
@@ -199,9 +200,9 @@ PULL_FORWARD = "g_pull_forward"
 but ``pull_up`` holds it off, it excites ``forward`` against ``pull_up``'s hold of it and inhibits
 ``backward``, which ``pull_up`` drives. Without it the arc started where the rover was flagged: in
 a third of the scenes 3-22 cm short of its start (development seed 901, trained vector, weight
-noise 0.02: 72-80 of 200 scenes short by more than 2 cm), and there ``arc_out``'s pivot swung the
-rear-left corner into the car behind (every collision of 1000 noisy episodes of seed 901 started
-13-18 cm short; ``experiments/results/rover_design/analysis/collision_mode_noise.txt``). Fixed
+noise 0.02: 73-81 of 200 scenes short by more than 2 cm), and there ``arc_out``'s pivot swung the
+rear-left corner into the car behind (every collision of those 1000 noisy episodes started 13-18
+cm short; ``experiments/results/rover_design/analysis/arc_start_shortfall_no_pull.txt``). Fixed
 weights (:data:`PULL_FORWARD_W`)."""
 PULL_FORWARD_SCALE_M = 0.03
 """Shortfall at which ``short_of_start`` saturates, m (half on at 1.5 cm): at :data:`ARC_START_TOL_M`,
@@ -285,8 +286,9 @@ def drive_weight(fraction: float) -> float:
     return -70.0 / (MOTOR_LOW_MV + fraction * (MOTOR_HIGH_MV - MOTOR_LOW_MV)) - 1.0
 
 
-def _ahead_of_start(x, y):
-    """How far the rover is ahead of the arc's start along the row, m (negative: short of it)."""
+def ahead_of_arc_start(x, y):
+    """How far the rover at (x, y) (target frame, m) is ahead of the arc's start along the row,
+    m (negative: short of it); ``pull_up``'s condition and forward pull read it."""
     return x - (ARC_START_X_M + ARC_START_SLOPE * y)
 
 
@@ -301,7 +303,7 @@ def _conditions(x, y, th):
     """The signed conditions q (:data:`CONDITIONS` order): positive until the trigger may fire."""
     return jnp.stack(
         [
-            _off_start(_ahead_of_start(x, y)),
+            _off_start(ahead_of_arc_start(x, y)),
             _S.diagonal_rad - th,
             y - _S.arc_out_y_m,
             th - _S.aligned_rad,
@@ -326,7 +328,7 @@ def rover_sensors(obs: jax.Array) -> jax.Array:
     signed = jnp.stack([-th, th, aim - th, th - aim, -x, x])
     servo = jnp.clip(signed / _SERVO_SCALE, 0.0, 1.0)
     sonar = jnp.clip((SONAR_SENSE_M - obs[_SONAR]) / (SONAR_SENSE_M - SONAR_STOP_M), 0.0, 1.0)
-    short = jnp.clip(-_ahead_of_start(x, y) / PULL_FORWARD_SCALE_M, 0.0, 1.0)[None]
+    short = jnp.clip(-ahead_of_arc_start(x, y) / PULL_FORWARD_SCALE_M, 0.0, 1.0)[None]
     return jnp.concatenate([obs[_FOUND][None], cond, servo, sonar, short]).astype(obs.dtype)
 
 

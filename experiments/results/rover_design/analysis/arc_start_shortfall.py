@@ -18,6 +18,7 @@ from pathlib import Path
 
 import numpy as np
 from blocked_deep import dev_vectors
+from pull_up_reverse import PULL_AT_REST
 
 from wormjax.tasks.rover import controller as RC
 from wormjax.tasks.rover import env as rv
@@ -39,7 +40,8 @@ def main(argv=None):
     p.add_argument("--out", default=str(HERE / "arc_start_shortfall.txt"))
     args = p.parse_args(argv)
     if args.no_pull:  # as pull_up_reverse.py --tol -1
-        RC.ARC_START_TOL_M, RC.PULL_FORWARD_SCALE_M = 1e3, 1e6
+        for name, value in PULL_AT_REST.items():
+            setattr(RC, name, value)
     base = RoverParkingTask.build(scenes=1)
     task = dataclasses.replace(base, controller=RC.make_rover_controller())
     name, clean = dev_vectors(base)["design" if args.design else "trained"]
@@ -60,7 +62,7 @@ def main(argv=None):
         pol, obs = rec["policy"], rec["obs"]
 
         def ahead(t):
-            return obs[idx, t, X] - (RC.ARC_START_X_M + RC.ARC_START_SLOPE * obs[idx, t, Y])
+            return np.asarray(RC.ahead_of_arc_start(obs[idx, t, X], obs[idx, t, Y]))
 
         flag = ahead(np.argmax(pol[:, :, cmd[0]] > -45.0, axis=1))
         arc = ahead(np.argmax(pol[:, :, cmd[1]] > -45.0, axis=1))

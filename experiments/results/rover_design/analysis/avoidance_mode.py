@@ -62,7 +62,7 @@ def main(argv=None):
                 rev = flag + int(np.argmax(o[flag:, speed] < -rv.REVERSING_MPS))
                 appear = min(rev + E.AVOIDANCE_APPEAR_TICKS, len(o) - 1)
                 back_in = int(np.argmax(v[:, cmd[2]] > -40.0))
-                ahead = o[flag, X] - (RC.ARC_START_X_M + RC.ARC_START_SLOPE * o[flag, Y])
+                ahead = float(RC.ahead_of_arc_start(o[flag, X], o[flag, Y]))
                 lines.append(
                     f"  scene {lo + i:2d} (obstacle {'removed' if remove >= 0 else 'stays'}): "
                     f"flagged {ahead:+.3f} m ahead of the arc's start; at the obstacle's "

@@ -33,6 +33,9 @@ from wormjax.tasks.rover.task import RoverParkingTask
 HERE = Path(__file__).resolve().parent
 ROOT = HERE.parents[3]
 TRAINED = "experiments/results/mjx_parking"
+PULL_AT_REST = {"ARC_START_TOL_M": 1e3, "PULL_FORWARD_SCALE_M": 1e6}
+"""Controller constants that leave ``pull_up``'s forward pull at rest: a tolerance of 1 km and a
+1000 km scale leave q_off_start = the signed distance ahead and short_of_start at 0."""
 
 
 def relay_synapses(circuit) -> str:
@@ -86,10 +89,8 @@ def main(argv=None):
                 for t in args.tol
             ]
             for x0, slope, block_mv, tol in variants:
-                # the sensors read the module's set points when the controller is traced; a
-                # tolerance of 1 km and a 1000 km scale leave q_off_start = the signed distance
-                # ahead and short_of_start at 0: no forward pull
-                pull = (tol, tol) if tol >= 0 else (1e3, 1e6)
+                # the sensors read the module's set points when the controller is traced
+                pull = (tol, tol) if tol >= 0 else tuple(PULL_AT_REST.values())
                 for n, v in zip(names, (x0, slope, block_mv, *pull), strict=True):
                     setattr(RC, n, v)
                 task = dataclasses.replace(base, controller=RC.make_rover_controller())
