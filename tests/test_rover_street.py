@@ -58,6 +58,23 @@ def test_ray_against_a_box():
     assert float(ray_box(jnp.zeros(2), -down, b, 4.0)) == 4.0  # behind the ray
 
 
+def test_the_rear_sonars_see_a_narrow_obstacle_straight_behind():
+    """A 0.3 m box 0.45 m behind the rear, on the centre line, is in both rear sonar pairs' view
+    (the P3-AT's 10 and 30 deg transducers sit 27 and 79 mm off the centre line), and an
+    empty street reads the sonars' maximum range."""
+    from wormjax.tasks.rover.sensors import SONAR_MAX_M, read_ranges
+    from wormjax.tasks.rover.street import ROBOT_HALF_LENGTH_M
+
+    quiet = dataclasses.replace(TRAIN_RANGES, range_noise_m=0.0, range_noise_frac=0.0, dropout=0.0)
+    pose = jnp.asarray([0.0, 0.0, 0.3])
+    d = ROBOT_HALF_LENGTH_M + 0.45 + 0.15
+    behind = box(-d * np.cos(0.3), -d * np.sin(0.3), 0.3, 0.15, 0.15)[None]
+    _, left, right = np.asarray(read_ranges(pose, behind, jax.random.key(0), quiet))
+    assert 0.45 < left < 0.5 and 0.45 < right < 0.5
+    far = box(1e3, 1e3, 0.0, 0.15, 0.15)[None]
+    assert np.allclose(read_ranges(pose, far, jax.random.key(0), quiet)[1:], SONAR_MAX_M)
+
+
 def test_scenes_stay_in_their_ranges_and_splits_differ():
     n = 256
     s = draw_scenes(scene_key(5, "train"), n, TRAIN_RANGES, rv.CTRL_DT_S)
@@ -195,35 +212,61 @@ def test_avoidance_scenes_place_and_remove_the_obstacle():
     assert out["min_obstacle_clearance_m"] == pytest.approx(float(obstacle.min()))
 
 
-def test_the_avoidance_obstacle_waits_until_the_rover_reverses():
+def test_the_avoidance_obstacle_appears_only_in_free_space():
+    """A box in the lane may appear; one reaching into the curb, or within OBSTACLE_FREE_M of a
+    parked car's side, may not."""
+    scene = jax.tree.map(
+        lambda a: a[0], draw_scenes(scene_key(DEV_SEED, "train"), 1, TRAIN_RANGES, rv.CTRL_DT_S)
+    )
+    car = np.asarray(scene.cars[0])  # (x, y, heading, half length, half width)
+    assert bool(rv.in_free_space(scene, box(car[0], 1.0, 0.0, 0.15, 0.15)))
+    assert not bool(rv.in_free_space(scene, box(car[0], -BAND_M, 0.0, 0.15, 0.15)))
+    near = car[1] + car[4] + 0.15 + 0.5 * rv.OBSTACLE_FREE_M  # its face half the margin away
+    assert not bool(rv.in_free_space(scene, box(car[0], near, 0.0, 0.15, 0.15)))
+    clear = car[1] + car[4] + 0.15 + 1.5 * rv.OBSTACLE_FREE_M
+    assert bool(rv.in_free_space(scene, box(car[0], clear, 0.0, 0.15, 0.15)))
+
+
+def test_the_avoidance_obstacle_waits_until_the_rover_reverses_straight():
     """A rover that drives on after the flag (as ``pull_up`` does towards an arc start ahead)
-    meets the obstacle AVOIDANCE_APPEAR_TICKS after it starts reversing, not after the flag; one
-    that never reverses never meets it."""
+    and then backs up fast meets the obstacle AVOIDANCE_APPEAR_TICKS after it starts reversing,
+    not after the flag; one that reverses turning (as in ``arc_in``) meets it only once it
+    reverses straight, and then in its path; one that backs up slowly (as ``pull_up``) or never
+    reverses never meets it."""
     from wormjax.rollout import Policy
     from wormjax.tasks.rover.episodes import AVOIDANCE_APPEAR_TICKS, _avoidance_env
 
     found, speed = rv.obs_index("spot_found"), rv.obs_index("speed_mps")
+    turn_until = 120 + 250  # ticks from the flag
 
-    def after_flag(v_mps):
-        # search at 0.3 m/s; from the flag on, 0.1 m/s for 1.2 s, then v_mps (a carried tick count)
+    def after_flag(v_mps, w_radps=0.0):
+        # search at 0.3 m/s; from the flag on, 0.1 m/s for 1.2 s, then v_mps (fast enough to back
+        # up, rv.BACKING_MPS), turning at w_radps for 2.5 s (a carried tick count)
         def act(since, obs):
             since = jnp.where(obs[found] > 0.5, since + 1, since)
             v = jnp.where(since == 0, 0.3, jnp.where(since < 120, 0.1, v_mps))
-            return since, jnp.stack([v, 0.0])
+            w = jnp.where((since >= 120) & (since < turn_until), w_radps, 0.0)
+            return since, jnp.stack([v, w])
 
         return Policy(lambda: jnp.zeros((), jnp.int32), act)
 
     env = _avoidance_env(TRAIN_RANGES, -1)
     scenes = draw_scenes(scene_key(DEV_SEED, "train"), 1, TRAIN_RANGES, rv.CTRL_DT_S)
-    back = after_flag(-0.1)
-    _, rec = run_episodes(env, back, scenes, "mujoco", ticks=1000, record=True)
-    o = rec["obs"][0]
+    _, rec = run_episodes(env, after_flag(-0.25), scenes, "mujoco", ticks=1000, record=True)
+    o, appear = rec["obs"][0], rec["obstacle_tick"][0]
     flag = int(np.argmax(o[:, found] > 0.5))
     reversing = int(np.argmax(o[:, speed] < -rv.REVERSING_MPS))  # EnvState.reverse_tick
     assert reversing > flag + 120  # it drove on after the flag
-    appear = reversing + AVOIDANCE_APPEAR_TICKS
-    before, _ = run_episodes(env, back, scenes, "mujoco", ticks=appear - 1)
-    at, _ = run_episodes(env, back, scenes, "mujoco", ticks=appear)
-    assert before["min_obstacle_clearance_m"][0] > 1.0 > at["min_obstacle_clearance_m"][0]
-    m, _ = run_episodes(env, after_flag(0.1), scenes, "mujoco", ticks=1000)
-    assert m["min_obstacle_clearance_m"][0] > 1.0  # never there
+    assert appear[-1] == reversing + AVOIDANCE_APPEAR_TICKS
+    assert (appear[: appear[-1] - 1] == -1).all()  # the tick before, it was not there
+    # turning right while reversing swings the rear into the lane, away from the cars
+    m, rec = run_episodes(env, after_flag(-0.25, -0.6), scenes, "mujoco", ticks=1000, record=True)
+    assert not m["contact"][0]
+    turned = rec["obstacle_tick"][0][-1]
+    # not during the turn, but once the turn is over (the latency and the wheels' spin-down)
+    assert flag + turn_until < turned < flag + turn_until + 40
+    yaw = np.gradient(np.unwrap(rec["pose"][0][:, 2])) / rv.CTRL_DT_S
+    assert np.abs(yaw[flag + 300 : flag + turn_until]).min() > rv.STRAIGHT_RADPS  # it turned
+    for v_mps in (0.1, -0.1):
+        m, _ = run_episodes(env, after_flag(v_mps), scenes, "mujoco", ticks=1000)
+        assert m["min_obstacle_clearance_m"][0] > 1.0  # never there

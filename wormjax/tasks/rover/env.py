@@ -23,9 +23,11 @@ frame (0 before the flag) and the encoder speed. The simulator's true pose is ke
 metrics (:func:`episode_metrics`) only.
 
 An avoidance scene (``obstacle_after_ticks`` >= 0) places a 0.3 x 0.3 m box
-:data:`OBSTACLE_BEHIND_M` behind the rover's rear that many ticks after it first reverses once the
-spot is flagged (:data:`REVERSING_MPS`; so while it reverses, also where ``pull_up`` first drives
-forward to the arc's start) and, if ``obstacle_removed_after_ticks`` >= 0, takes it away that many ticks later.
+:data:`OBSTACLE_BEHIND_M` behind the rover's rear at the first tick, that many ticks or more after
+it first reverses once the spot is flagged (:data:`REVERSING_MPS`; so also where ``pull_up``
+first drives forward to the arc's start), at which it reverses straight (:data:`STRAIGHT_RADPS`),
+so that the box is in its path; if ``obstacle_removed_after_ticks`` >= 0, it takes it away that
+many ticks after it appeared.
 """
 
 from __future__ import annotations
@@ -57,6 +59,11 @@ __all__ = [
     "CTRL_DT_S",
     "MAX_LATENCY_TICKS",
     "OBSTACLE_BEHIND_M",
+    "REVERSING_MPS",
+    "BACKING_MPS",
+    "STRAIGHT_RADPS",
+    "OBSTACLE_FREE_M",
+    "in_free_space",
     "OBS_NAMES",
     "OBS_SIZE",
     "obs_index",
@@ -86,6 +93,27 @@ OBSTACLE_BEHIND_M = 0.45
 REVERSING_MPS = 0.02
 """Encoder speed below minus which the rover counts as reversing, m/s: an avoidance obstacle's
 appearance is counted from the first such tick after the flag (``EnvState.reverse_tick``)."""
+BACKING_MPS = 0.2
+"""Encoder speed below minus which a rover reverses fast enough for an avoidance obstacle to
+appear behind it, m/s (``back_in`` reverses at 0.25 m/s; ``pull_up`` backs up at 0.1 and ``arc_in``
+pivots at 0.15)."""
+STRAIGHT_RADPS = 0.25
+"""True yaw rate below which a reversing rover counts as reversing straight, rad/s: an avoidance
+obstacle appears only then (``EnvState.appear_tick``), straight behind it being the path it
+reverses on. Counted from the first reversing tick alone (until 2026-12-18), it appeared mostly in
+``arc_in``'s 0.8 rad/s turn, straight behind a rover whose rear then swung away from it: in 5 of
+400 avoidance scenes of development seeds 902 and 905-908 the rover's left side then passed it
+3.2-6 cm away, never in its way and never seen by the rear sonars
+(``experiments/results/rover_design/analysis/avoidance_path.txt``). With the trained vector
+(development seed 901, C engine) 49 of 50 scenes first reverse this straight in ``back_in`` (its
+median 0.09 rad/s; ``arc_in``'s 0.48), one in ``pull_up``."""
+OBSTACLE_FREE_M = 0.05
+"""How far an avoidance obstacle must be from every car and the curb where it appears, m: it
+appears in free space, not in the curb or a car (nor so near them that stopping for it is stopping
+at the curb). Without it, in 2 of 200 avoidance scenes of development seeds 901-904 it appeared
+late in ``back_in`` reaching into the curb, the stopped rover took it for the curb at the exit
+line and pivoted out beside it, 1.0-3.7 cm away
+(``experiments/results/rover_design/analysis/rear_sonars.jsonl``)."""
 _OBSTACLE_HALF_M = 0.15
 _FAR = 1.0e3
 
@@ -160,6 +188,7 @@ class EnvState:
         flag_tick: The tick the spot was flagged (-1 before).
         reverse_tick: The first tick from the flag on at which the rover reversed (encoder speed
             below ``-REVERSING_MPS``; -1 before).
+        appear_tick: The tick the avoidance obstacle appeared (-1 before, and in parking scenes).
         obstacle: The avoidance obstacle's box (far away when absent), (5,).
         stopped: Whether the rover has stopped for an obstacle (avoidance scenes; sticky).
     """
@@ -177,6 +206,7 @@ class EnvState:
     contact: jax.Array
     flag_tick: jax.Array
     reverse_tick: jax.Array
+    appear_tick: jax.Array
     obstacle: jax.Array
     stopped: jax.Array
 
@@ -258,6 +288,12 @@ def _obstacle_box(pose):
     )
 
 
+def in_free_space(scene: Scene, box: jax.Array) -> jax.Array:
+    """Whether ``box`` (5,) is more than :data:`OBSTACLE_FREE_M` from every car and the curb of
+    ``scene``: where an avoidance obstacle may appear."""
+    return jax.vmap(lambda b: separation(box, b))(obstacles(scene)).min() > OBSTACLE_FREE_M
+
+
 def _observations(loc: Locator, odo: Odometry, ranges_m: jax.Array) -> jax.Array:
     rel = jnp.where(loc.found, to_target_frame(odo.pose, loc.target), 0.0)
     return jnp.concatenate(
@@ -304,6 +340,7 @@ def start_state(
         contact=clearance <= 0.0,
         flag_tick=jnp.full((), -1, jnp.int32),
         reverse_tick=jnp.full((), -1, jnp.int32),
+        appear_tick=jnp.full((), -1, jnp.int32),
         obstacle=obstacle,
         stopped=jnp.zeros((), bool),
     )
@@ -331,13 +368,19 @@ def advance(
     t = state.t + 1
     scene = state.scene
     pose = true_pose(physics)  # (a failed episode's whole state is frozen below)
-    since_reverse = jnp.where(state.reverse_tick >= 0, t - state.reverse_tick, -1)
-    obstacle = state.obstacle
+    yaw_rate = physics.qvel[env.yaw_dof].astype(jnp.float32)
+    obstacle, appear_tick = state.obstacle, state.appear_tick
     if env.obstacle_after_ticks >= 0:
-        appear = since_reverse == env.obstacle_after_ticks
-        obstacle = jnp.where(appear, _obstacle_box(pose), obstacle)
+        since_reverse = jnp.where(state.reverse_tick >= 0, t - state.reverse_tick, -1)
+        backing = state.odo.speed_mps < -BACKING_MPS
+        straight_back = backing & (jnp.abs(yaw_rate) < STRAIGHT_RADPS)
+        box = _obstacle_box(pose)
+        appear = (appear_tick < 0) & (since_reverse >= env.obstacle_after_ticks) & straight_back
+        appear = appear & in_free_space(scene, box)
+        appear_tick = jnp.where(appear, t, appear_tick)
+        obstacle = jnp.where(appear, box, obstacle)
         if env.obstacle_removed_after_ticks >= 0:
-            gone = since_reverse == env.obstacle_after_ticks + env.obstacle_removed_after_ticks
+            gone = (appear_tick >= 0) & (t - appear_tick == env.obstacle_removed_after_ticks)
             obstacle = jnp.where(gone, obstacle.at[:2].set(_FAR), obstacle)
     nearest, to_obstacle = _clearance(scene, obstacle, pose)
     clearance = jnp.minimum(state.clearance_m, nearest)
@@ -345,7 +388,6 @@ def advance(
     contact = state.contact | (clearance <= 0.0)
     keys = jax.random.split(jax.random.fold_in(scene.noise_key, t))
     ranges_m = read_ranges(pose, obstacles(scene, obstacle), keys[0], env.ranges)
-    yaw_rate = physics.qvel[env.yaw_dof].astype(jnp.float32)
     odo = odometry_step(
         state.odo,
         _wheels(env, physics),
@@ -376,6 +418,7 @@ def advance(
         contact=contact,
         flag_tick=flag_tick,
         reverse_tick=reverse_tick,
+        appear_tick=appear_tick,
         obstacle=obstacle,
         stopped=stopped,
     )

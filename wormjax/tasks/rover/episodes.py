@@ -42,11 +42,13 @@ SCENE_KINDS = ("parking", "avoidance")
 EPISODE_TICKS = 2000
 """Ticks of a whole episode (20 s: search, then parking)."""
 AVOIDANCE_APPEAR_TICKS = 150
-"""In avoidance scenes, ticks after the rover first reverses once the spot is flagged that the
-obstacle appears behind it (1.5 s: it is reversing into the spot;
-:data:`~wormjax.tasks.rover.env.REVERSING_MPS`). Counted from the flag until ``pull_up`` could
-drive forward to the arc's start (2026-12-18), which put the obstacle behind a rover still
-driving away from it, outside the arc's path."""
+"""In avoidance scenes, ticks after the rover first reverses once the spot is flagged
+(:data:`~wormjax.tasks.rover.env.REVERSING_MPS`) from which the obstacle appears behind it, at the
+first tick it reverses straight (:data:`~wormjax.tasks.rover.env.STRAIGHT_RADPS`; 1.5 s or more:
+it is reversing into the spot). Counted from the flag until ``pull_up`` could drive forward to the
+arc's start (2026-12-18), which put the obstacle behind a rover still driving away from it, and
+then from the first reversing tick alone, which put it mostly in ``arc_in``'s turn, in a few
+scenes beside the arc's path."""
 AVOIDANCE_REMOVE_TICKS = 500
 """Ticks after it appears that the obstacle is taken away, in half of the avoidance scenes."""
 AVOIDANCE_EPISODE_TICKS = EPISODE_TICKS + AVOIDANCE_REMOVE_TICKS
@@ -54,7 +56,13 @@ AVOIDANCE_EPISODE_TICKS = EPISODE_TICKS + AVOIDANCE_REMOVE_TICKS
 
 
 def _record(state, c, obs, action):
-    return {"pose": state.pose, "obs": obs, "action": action, "policy": c}
+    return {
+        "pose": state.pose,
+        "obs": obs,
+        "action": action,
+        "policy": c,
+        "obstacle_tick": state.appear_tick,
+    }
 
 
 @functools.lru_cache(maxsize=8)
@@ -80,8 +88,9 @@ def run_episodes(
 
     Returns:
         ``(metrics, record)``: per-scene :func:`~wormjax.tasks.rover.env.episode_metrics` as numpy
-        arrays, and with ``record`` the per-tick true ``pose``, ``obs``, ``action`` and policy
-        state, (scenes, ticks, ...).
+        arrays, and with ``record`` the per-tick true ``pose``, ``obs``, ``action``, policy
+        state and ``obstacle_tick`` (the tick the avoidance obstacle appeared, -1 before), (scenes,
+        ticks, ...).
 
     Raises:
         ValueError: An unknown ``simulator``, or ``ticks`` < 1.
@@ -118,8 +127,9 @@ def run_avoidance(
     ticks: int = AVOIDANCE_EPISODE_TICKS,
 ) -> dict[str, np.ndarray]:
     """Avoidance episodes of ``ticks`` ticks: in every scene an obstacle appears
-    :data:`AVOIDANCE_APPEAR_TICKS` after the rover starts reversing once the spot is flagged,
-    :data:`~wormjax.tasks.rover.env.OBSTACLE_BEHIND_M` behind the rover; in the first
+    :data:`~wormjax.tasks.rover.env.OBSTACLE_BEHIND_M` behind the rover at the first tick, from
+    :data:`AVOIDANCE_APPEAR_TICKS` after it starts reversing once the spot is flagged, that it
+    reverses straight; in the first
     half of the scenes it is taken away :data:`AVOIDANCE_REMOVE_TICKS` later, in the second half it
     stays. Returns the per-scene metrics with ``removed`` (bool) added."""
     n = int(np.shape(scenes.friction)[0])

@@ -10,8 +10,9 @@ as a missing echo does) with probability ``dropout``. The noise of tick t comes 
 
 Odometry (:func:`odometry_step`): the distance from the wheel encoders (each side's mean wheel
 angle, times the wheel radius, times that side's scale error), the heading from the integrated
-yaw-rate gyro (true rate + bias + noise). It never sees the simulator's pose; over a manoeuvre it
-drifts with the encoder error, the gyro bias and the wheels' skid.
+yaw-rate gyro (true rate + bias + noise) while a wheel turns (a standing rover holds its heading,
+:data:`STANDING_M_PER_S`). It never sees the simulator's pose; over a manoeuvre it drifts with the
+encoder error, the gyro bias and the wheels' skid.
 """
 
 from __future__ import annotations
@@ -24,7 +25,7 @@ import numpy as np
 
 from wormjax.tasks.rover.geometry import ray_boxes
 from wormjax.tasks.rover.robot import WHEEL_RADIUS_M
-from wormjax.tasks.rover.street import ROBOT_HALF_LENGTH_M, ROBOT_HALF_WIDTH_M, SceneRanges
+from wormjax.tasks.rover.street import ROBOT_HALF_WIDTH_M, SceneRanges
 
 __all__ = [
     "LIDAR_MAX_M",
@@ -34,6 +35,7 @@ __all__ = [
     "SONARS",
     "beam_world",
     "read_ranges",
+    "STANDING_M_PER_S",
     "Odometry",
     "odometry_start",
     "odometry_step",
@@ -57,15 +59,21 @@ class Beam:
 
 LIDAR = Beam((0.0, -ROBOT_HALF_WIDTH_M), -jnp.pi / 2, LIDAR_MAX_M)
 """The LIDAR's beam looking right, square to the rover, from the middle of its right side."""
-_REAR_DEG = (10.0, 30.0)
+_REAR_RING_MM = ((-241.0, 27.0, 10.0), (-223.0, 79.0, 30.0))
+"""The P3-AT's rear transducers used, x and y (left side), mm, and how far outward of straight
+back each looks, deg: ARIA's robot parameter file ``p3at.p`` (``SonarUnit 12`` and ``13``,
+mirrored as ``11`` and ``10``)."""
 SONARS = tuple(
-    Beam((-ROBOT_HALF_LENGTH_M, side * 0.2), jnp.pi - side * float(np.deg2rad(a)), SONAR_MAX_M)
+    Beam((x_mm / 1e3, side * y_mm / 1e3), jnp.pi - side * float(np.deg2rad(a)), SONAR_MAX_M)
     for side in (1.0, -1.0)
-    for a in _REAR_DEG
+    for x_mm, y_mm, a in _REAR_RING_MM
 )
-"""The rear sonars: on each side of the rear face, one 10 deg and one 30 deg outward of straight
-back (the P3-AT's rear ring has transducers at +-10, +-30, +-50 and +-90 deg; the +-50 and +-90
-ones look at the parked cars beside the spot and are not used). Left pair first."""
+"""The rear sonars: on each side of the rear, the 10 deg and the 30 deg transducer of the P3-AT's
+rear ring, where the robot has them (:data:`_REAR_RING_MM`; the ring also has +-50 and +-90 deg
+ones, which look at the parked cars beside the spot and are not used). Left pair first. Until
+2026-12-18 both sat at the rear corners' 0.2 m from the centre line, looking outward: a 0.3 m
+obstacle straight behind lay between their beams, unseen
+(``experiments/results/rover_design/analysis/avoidance_path.txt``)."""
 
 
 def beam_world(beam: Beam, pose: jax.Array) -> tuple[jax.Array, jax.Array]:
@@ -93,6 +101,15 @@ def read_ranges(
     read = jnp.where(lost, max_m, jnp.clip(noisy, 0.0, max_m))
     half = len(SONARS) // 2
     return jnp.stack([read[0], read[1 : 1 + half].min(), read[1 + half :].min()])
+
+
+STANDING_M_PER_S = 0.002
+"""Wheel surface speed below which a side counts as standing still, m/s (0.02 mm a 10 ms tick):
+while neither side turns, the odometry holds its heading instead of integrating the gyro, the
+zero-velocity update of dead reckoning. Without it a rover waiting 5 s for the avoidance obstacle
+turned by up to 2.5 deg of gyro bias in its own estimate and then parked 0.10-0.14 m from the
+target (development seed 902;
+``experiments/results/rover_design/analysis/avoidance_path.txt``)."""
 
 
 @jax.tree_util.register_dataclass
@@ -124,12 +141,15 @@ def odometry_step(
     ranges: SceneRanges,
 ) -> Odometry:
     """One tick of dead reckoning from the (left, right) mean wheel angles (rad) and the true yaw
-    rate (rad/s), with the scene's encoder scale and gyro bias and this tick's gyro noise."""
+    rate (rad/s), with the scene's encoder scale and gyro bias and this tick's gyro noise; the
+    heading holds while both sides stand (:data:`STANDING_M_PER_S`)."""
     wheels = wheels.astype(jnp.float32)
     d_side = (wheels - odo.wheels) * WHEEL_RADIUS_M * encoder_scale
     ds = d_side.mean()
     noise = jnp.deg2rad(ranges.gyro_noise_degps) * jax.random.normal(key, ())
-    omega = yaw_rate_radps + gyro_bias_radps + noise
+    # a standing rover (no wheel moved this tick) does not turn: its gyro's bias is not integrated
+    moving = jnp.abs(d_side).max() > STANDING_M_PER_S * dt_s
+    omega = jnp.where(moving, yaw_rate_radps + gyro_bias_radps + noise, 0.0)
     heading = odo.pose[2] + omega * dt_s
     mid = odo.pose[2] + 0.5 * omega * dt_s
     pose = jnp.stack([odo.pose[0] + ds * jnp.cos(mid), odo.pose[1] + ds * jnp.sin(mid), heading])
