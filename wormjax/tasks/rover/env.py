@@ -24,10 +24,10 @@ metrics (:func:`episode_metrics`) only.
 
 An avoidance scene (``obstacle_after_ticks`` >= 0) places a 0.3 x 0.3 m box
 :data:`OBSTACLE_BEHIND_M` behind the rover's rear at the first tick, that many ticks or more after
-it first reverses once the spot is flagged (:data:`REVERSING_MPS`; so also where ``pull_up``
-first drives forward to the arc's start), at which it reverses straight (:data:`STRAIGHT_RADPS`),
-so that the box is in its path; if ``obstacle_removed_after_ticks`` >= 0, it takes it away that
-many ticks after it appeared.
+it first reverses once the spot is flagged (:data:`REVERSING_MPS`), at which it backs up fast
+(:data:`BACKING_MPS`) and straight (:data:`STRAIGHT_RADPS`), so that the box is in its path, and
+the box is in free space (:func:`in_free_space`); if ``obstacle_removed_after_ticks`` >= 0, it
+takes it away that many ticks after it appeared.
 """
 
 from __future__ import annotations
@@ -94,26 +94,25 @@ REVERSING_MPS = 0.02
 """Encoder speed below minus which the rover counts as reversing, m/s: an avoidance obstacle's
 appearance is counted from the first such tick after the flag (``EnvState.reverse_tick``)."""
 BACKING_MPS = 0.2
-"""Encoder speed below minus which a rover reverses fast enough for an avoidance obstacle to
+"""Encoder speed below minus which a rover backs up fast enough for an avoidance obstacle to
 appear behind it, m/s (``back_in`` reverses at 0.25 m/s; ``pull_up`` backs up at 0.1 and ``arc_in``
 pivots at 0.15)."""
 STRAIGHT_RADPS = 0.25
-"""True yaw rate below which a reversing rover counts as reversing straight, rad/s: an avoidance
+"""True yaw rate below which a rover backing up counts as reversing straight, rad/s: an avoidance
 obstacle appears only then (``EnvState.appear_tick``), straight behind it being the path it
-reverses on. Counted from the first reversing tick alone (until 2026-12-18), it appeared mostly in
-``arc_in``'s 0.8 rad/s turn, straight behind a rover whose rear then swung away from it: in 5 of
-400 avoidance scenes of development seeds 902 and 905-908 the rover's left side then passed it
-3.2-6 cm away, never in its way and never seen by the rear sonars
-(``experiments/results/rover_design/analysis/avoidance_path.txt``). With the trained vector
-(development seed 901, C engine) 49 of 50 scenes first reverse this straight in ``back_in`` (its
-median 0.09 rad/s; ``arc_in``'s 0.48), one in ``pull_up``."""
+reverses on; ``arc_in`` pivots at 0.8 rad/s. Counted from the first reversing tick alone (until
+2026-12-18), it appeared in ``arc_in`` in 186 of 200 avoidance scenes of development seeds
+901-904 (the rest in ``pull_up``), straight behind a rover whose rear then swung away from it or
+into it: with the rear sonars where the P3-AT has them, 36-48 % of those scenes collided
+(``experiments/results/rover_design/analysis/avoidance_path_ring_first_reverse.txt``; with the
+sonars at the corners, where they were, the rover passed 3.2 cm from an obstacle beside its path,
+``avoidance_path_before.txt``). With the fast, straight rule it appears in ``back_in`` in 199 of
+those 200 scenes, and in none of them closer than 5.9 cm (``avoidance_path.txt``)."""
 OBSTACLE_FREE_M = 0.05
 """How far an avoidance obstacle must be from every car and the curb where it appears, m: it
-appears in free space, not in the curb or a car (nor so near them that stopping for it is stopping
-at the curb). Without it, in 2 of 200 avoidance scenes of development seeds 901-904 it appeared
-late in ``back_in`` reaching into the curb, the stopped rover took it for the curb at the exit
-line and pivoted out beside it, 1.0-3.7 cm away
-(``experiments/results/rover_design/analysis/rear_sonars.jsonl``)."""
+appears in free space, not inside the curb or a car. On development seeds 901-904 it keeps the
+obstacle out of one scene of 200 (seed 903, where the box would have come within 5 cm of the
+curb) and changes nothing else (``avoidance_path.txt`` against ``avoidance_path_no_free.txt``)."""
 _OBSTACLE_HALF_M = 0.15
 _FAR = 1.0e3
 

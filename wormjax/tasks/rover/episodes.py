@@ -43,12 +43,13 @@ EPISODE_TICKS = 2000
 """Ticks of a whole episode (20 s: search, then parking)."""
 AVOIDANCE_APPEAR_TICKS = 150
 """In avoidance scenes, ticks after the rover first reverses once the spot is flagged
-(:data:`~wormjax.tasks.rover.env.REVERSING_MPS`) from which the obstacle appears behind it, at the
-first tick it reverses straight (:data:`~wormjax.tasks.rover.env.STRAIGHT_RADPS`; 1.5 s or more:
-it is reversing into the spot). Counted from the flag until ``pull_up`` could drive forward to the
-arc's start (2026-12-18), which put the obstacle behind a rover still driving away from it, and
-then from the first reversing tick alone, which put it mostly in ``arc_in``'s turn, in a few
-scenes beside the arc's path."""
+(:data:`~wormjax.tasks.rover.env.REVERSING_MPS`) from which the obstacle may appear behind it: at
+the first tick it backs up fast and straight with the box in free space
+(:data:`~wormjax.tasks.rover.env.BACKING_MPS`, :data:`~wormjax.tasks.rover.env.STRAIGHT_RADPS`,
+:func:`~wormjax.tasks.rover.env.in_free_space`; 1.5 s or more: it is reversing into the spot).
+Counted from the flag until ``pull_up`` could drive forward to the arc's start (2026-12-18), which
+put the obstacle behind a rover still driving away from it, and then from the first reversing
+tick alone, which put it mostly in ``arc_in``'s pivot."""
 AVOIDANCE_REMOVE_TICKS = 500
 """Ticks after it appears that the obstacle is taken away, in half of the avoidance scenes."""
 AVOIDANCE_EPISODE_TICKS = EPISODE_TICKS + AVOIDANCE_REMOVE_TICKS
@@ -129,7 +130,8 @@ def run_avoidance(
     """Avoidance episodes of ``ticks`` ticks: in every scene an obstacle appears
     :data:`~wormjax.tasks.rover.env.OBSTACLE_BEHIND_M` behind the rover at the first tick, from
     :data:`AVOIDANCE_APPEAR_TICKS` after it starts reversing once the spot is flagged, that it
-    reverses straight; in the first
+    backs up fast and straight with the box in free space (none in a scene where it never
+    does); in the first
     half of the scenes it is taken away :data:`AVOIDANCE_REMOVE_TICKS` later, in the second half it
     stays. Returns the per-scene metrics with ``removed`` (bool) added."""
     n = int(np.shape(scenes.friction)[0])

@@ -72,8 +72,8 @@ SONARS = tuple(
 rear ring, where the robot has them (:data:`_REAR_RING_MM`; the ring also has +-50 and +-90 deg
 ones, which look at the parked cars beside the spot and are not used). Left pair first. Until
 2026-12-18 both sat at the rear corners' 0.2 m from the centre line, looking outward: a 0.3 m
-obstacle straight behind lay between their beams, unseen
-(``experiments/results/rover_design/analysis/avoidance_path.txt``)."""
+obstacle straight behind lay between their beams, unseen (the test
+``test_the_rear_sonars_see_a_narrow_obstacle_straight_behind`` fails with them)."""
 
 
 def beam_world(beam: Beam, pose: jax.Array) -> tuple[jax.Array, jax.Array]:
@@ -106,10 +106,12 @@ def read_ranges(
 STANDING_M_PER_S = 0.002
 """Wheel surface speed below which a side counts as standing still, m/s (0.02 mm a 10 ms tick):
 while neither side turns, the odometry holds its heading instead of integrating the gyro, the
-zero-velocity update of dead reckoning. Without it a rover waiting 5 s for the avoidance obstacle
-turned by up to 2.5 deg of gyro bias in its own estimate and then parked 0.10-0.14 m from the
-target (development seed 902;
-``experiments/results/rover_design/analysis/avoidance_path.txt``)."""
+zero-velocity update of dead reckoning. Without it the gyro's bias (up to 0.5 deg/s) turned the
+estimate of a rover waiting 5 s for the avoidance obstacle, and after the obstacle went it parked
+in 0.92 / 0.88 / 0.96 / 1.0 of the scenes of development seeds 901-904, one of them touching a
+car, against 1.0 on all four with it
+(``experiments/results/rover_design/analysis/avoidance_path_no_zupt.txt``,
+``avoidance_path.txt``)."""
 
 
 @jax.tree_util.register_dataclass
