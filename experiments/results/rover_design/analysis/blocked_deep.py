@@ -42,6 +42,17 @@ def dev_vectors(base: RoverParkingTask) -> dict:
     }
 
 
+def dev_scene_arguments(p: argparse.ArgumentParser, seeds: tuple[int, ...]) -> None:
+    """The development scripts' shared options: ``--seeds`` (default ``seeds``), ``--scenes``
+    (parking, 200), ``--avoidance-scenes`` (50) and ``--params`` (:func:`dev_vectors`' keys)."""
+    p.add_argument("--seeds", type=int, nargs="+", default=list(seeds))
+    p.add_argument("--scenes", type=int, default=200)
+    p.add_argument("--avoidance-scenes", type=int, default=50)
+    p.add_argument(
+        "--params", nargs="+", choices=("trained", "design"), default=["trained", "design"]
+    )
+
+
 def with_variant(deep_w: float, turn_mv: float, stop_slope: float):
     """The controller with the sonar -> t_deep weight ``deep_w``, the sonar -> aim inhibition
     half on at ``turn_mv`` and the sonar -> backward inhibition's slope ``stop_slope`` (1/mV)."""

@@ -21,7 +21,7 @@ import sys
 from pathlib import Path
 
 import numpy as np
-from blocked_deep import dev_vectors
+from blocked_deep import dev_scene_arguments, dev_vectors
 
 from wormjax.tasks.evaluation import run_record
 from wormjax.tasks.rover import controller as RC
@@ -62,12 +62,7 @@ def main(argv=None):
     )
     p.add_argument("--noise-std", type=float, default=0.0)
     p.add_argument("--noise-draws", type=int, default=1)
-    p.add_argument("--seeds", type=int, nargs="+", default=[904, 905])
-    p.add_argument("--scenes", type=int, default=200)
-    p.add_argument("--avoidance-scenes", type=int, default=50)
-    p.add_argument(
-        "--params", nargs="+", choices=("trained", "design"), default=["trained", "design"]
-    )
+    dev_scene_arguments(p, (904, 905))
     args = p.parse_args(argv)
     base = RoverParkingTask.build(scenes=1)
     vectors = dev_vectors(base)

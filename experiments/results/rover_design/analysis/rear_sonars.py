@@ -19,7 +19,7 @@ import json
 import sys
 from pathlib import Path
 
-from blocked_deep import dev_vectors
+from blocked_deep import dev_scene_arguments, dev_vectors
 
 from wormjax.circuit.circuit import SynapseType
 from wormjax.design import inhibition
@@ -61,12 +61,7 @@ def main(argv=None):
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--pull-mv", type=_mv, nargs="+", default=[None])
     p.add_argument("--block-mv", type=float, nargs="+", default=[RC.ARC_IN_BLOCK_MV])
-    p.add_argument("--seeds", type=int, nargs="+", default=[901, 902])
-    p.add_argument("--scenes", type=int, default=200)
-    p.add_argument("--avoidance-scenes", type=int, default=50)
-    p.add_argument(
-        "--params", nargs="+", choices=("trained", "design"), default=["trained", "design"]
-    )
+    dev_scene_arguments(p, (901, 902))
     args = p.parse_args(argv)
     base = RoverParkingTask.build(scenes=1)
     vectors = dev_vectors(base)
