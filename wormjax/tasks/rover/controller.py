@@ -83,6 +83,7 @@ __all__ = [
     "PULL_FORWARD_SCALE_M",
     "ARC_START_TOL_M",
     "ARC_IN_BLOCK_MV",
+    "CENTRED_RAD",
     "SONAR_STOP_SLOPE_PER_MV",
     "drive_weight",
     "ahead_of_arc_start",
@@ -268,6 +269,16 @@ line, turned 70-85 degrees, in 8 of 100 parking scenes of a development seed (90
 The first choice, 0.5, was made on development seeds 901 and 902 (``docs/rover.md``); 1.0 did
 as well there."""
 
+CENTRED_RAD = 0.06
+"""Heading within which ``centre`` is done (with the rover within the scripted controller's
+``centred_m`` of the spot's centre), rad (3.4 deg). At the scripted 0.03 rad (``aligned_rad``,
+which still ends ``arc_out``) the heading hold's output falls into the motors' dead band
+(:data:`MOTOR_LOW_MV`) with the estimate 0.033-0.045 rad off, the rover stood still and
+``stop`` never came: in 49 % of 200 parkings of the trained vector and 70 % of the design's
+(development seed 901, C engine), once the odometry no longer drifted while the rover stood
+(``wormjax.tasks.rover.sensors.STANDING_M_PER_S``); before, the gyro's bias moved the estimate
+across the threshold in some of them, or away from it, and the hold then turned the parked rover
+after its own drift (``experiments/results/rover_design/analysis/centre_stall.txt``)."""
 _SET_POINT_MV = -45.0
 """Potential of a condition sensor at its set point (f = 0.5)."""
 _CONDITION_MU_MV = -39.5
@@ -307,7 +318,7 @@ def _conditions(x, y, th):
             _S.diagonal_rad - th,
             y - _S.arc_out_y_m,
             th - _S.aligned_rad,
-            jnp.maximum(jnp.abs(x) - _S.centred_m, jnp.abs(th) - _S.aligned_rad),
+            jnp.maximum(jnp.abs(x) - _S.centred_m, jnp.abs(th) - CENTRED_RAD),
         ]
     )
 

@@ -93,6 +93,7 @@ def main(argv=None):
                                 for n in ("BACKING_MPS", "STRAIGHT_RADPS", "OBSTACLE_FREE_M")
                             },
                             "standing_m_per_s": sensors.STANDING_M_PER_S,
+                            "centred_rad": RC.CENTRED_RAD,
                             "blocked_pull_mv": pull_mv,
                             "arc_in_block_mv": block_mv,
                             "seed": seed,
