@@ -6,8 +6,8 @@
 # Everything it returns lies under $OUT (at most 8 files).
 set -uo pipefail
 SEED=${SEED:-20261405}   # the seed of the 200 scenes evaluated after training (test split; 20261219,
-                         # 20261401-20261404, 20261406 and 20261407 have judged earlier vectors and designs)
-FIG_SEED=${FIG_SEED:-20261407}  # the held-out seed of the shipped vector's CPU figures (docs/rover.md)
+                         # 20261401-20261404, 20261406-20261408 have judged earlier vectors and designs)
+FIG_SEED=${FIG_SEED:-20261408}  # the held-out seed of the shipped vector's CPU figures (docs/rover.md)
 RUN=${RUN:-runs/mjx_parking}   # the run folder (carry it to resume)
 SETS=${SETS:-}           # extra "--set key=value" arguments of a fresh run
 case "${1:-}" in
