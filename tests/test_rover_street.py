@@ -253,7 +253,7 @@ def test_the_avoidance_obstacle_waits_until_the_rover_reverses_straight():
     env = _avoidance_env(TRAIN_RANGES, -1)
     scenes = draw_scenes(scene_key(DEV_SEED, "train"), 1, TRAIN_RANGES, rv.CTRL_DT_S)
     _, rec = run_episodes(env, after_flag(-0.25), scenes, "mujoco", ticks=1000, record=True)
-    o, appear = rec["obs"][0], rec["obstacle_tick"][0]
+    o, appear = rec["obs"][0], rec["appear_tick"][0]
     flag = int(np.argmax(o[:, found] > 0.5))
     reversing = int(np.argmax(o[:, speed] < -rv.REVERSING_MPS))  # EnvState.reverse_tick
     assert reversing > flag + 120  # it drove on after the flag
@@ -262,7 +262,7 @@ def test_the_avoidance_obstacle_waits_until_the_rover_reverses_straight():
     # turning right while reversing swings the rear into the lane, away from the cars
     m, rec = run_episodes(env, after_flag(-0.25, -0.6), scenes, "mujoco", ticks=1000, record=True)
     assert not m["contact"][0]
-    turned = rec["obstacle_tick"][0][-1]
+    turned = rec["appear_tick"][0][-1]
     # not during the turn, but once the turn is over (the latency and the wheels' spin-down)
     assert flag + turn_until < turned < flag + turn_until + 40
     yaw = np.gradient(np.unwrap(rec["pose"][0][:, 2])) / rv.CTRL_DT_S

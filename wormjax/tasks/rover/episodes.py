@@ -62,7 +62,7 @@ def _record(state, c, obs, action):
         "obs": obs,
         "action": action,
         "policy": c,
-        "obstacle_tick": state.appear_tick,
+        "appear_tick": state.appear_tick,
     }
 
 
@@ -90,7 +90,7 @@ def run_episodes(
     Returns:
         ``(metrics, record)``: per-scene :func:`~wormjax.tasks.rover.env.episode_metrics` as numpy
         arrays, and with ``record`` the per-tick true ``pose``, ``obs``, ``action``, policy
-        state and ``obstacle_tick`` (the tick the avoidance obstacle appeared, -1 before), (scenes,
+        state and ``appear_tick`` (the tick the avoidance obstacle appeared, -1 before), (scenes,
         ticks, ...).
 
     Raises:

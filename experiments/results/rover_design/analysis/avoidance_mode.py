@@ -1,8 +1,9 @@
 """Development-seed analysis of the avoidance episodes (``wormjax.tasks.rover.episodes.run_avoidance``)
 whose closest approach to the obstacle is under 5 cm, that touch anything, or that never stop:
 for each, whether the obstacle is taken away, how far ahead of the arc's start the rover was
-flagged, the command active when the obstacle appears (150 ticks after the first reversing tick
-from the flag on), the rear sonars when ``back_in`` starts, and the outcome. Trained vector (or
+flagged, the command active when the obstacle appears (where the environment placed it,
+``EnvState.appear_tick``; ``avoidance_mode.txt`` was written when that was 150 ticks after the
+first reversing tick from the flag on), the rear sonars when ``back_in`` starts, and the outcome. Trained vector (or
 ``--design``), MuJoCo's C engine, the test stream of development seeds (never reported as held
 out). Usage:
 
@@ -40,7 +41,7 @@ def main(argv=None):
     names = task.controller.structure.names
     cmd = [names.index(c) for c in RC.PRIMITIVES]
     X, Y = rv.obs_index("x_m"), rv.obs_index("y_m")
-    found, speed = rv.obs_index("spot_found"), rv.obs_index("speed_mps")
+    found = rv.obs_index("spot_found")
     sonar = rv.obs_index("sonar_left_m"), rv.obs_index("sonar_right_m")
     lines = [f"# avoidance_mode.py {name}, {args.scenes} avoidance scenes a seed"]
     for seed in args.seeds:
@@ -59,14 +60,14 @@ def main(argv=None):
                     continue
                 o, v = rec["obs"][i], rec["policy"][i]
                 flag = int(np.argmax(o[:, found] > 0.5))
-                rev = flag + int(np.argmax(o[flag:, speed] < -rv.REVERSING_MPS))
-                appear = min(rev + E.AVOIDANCE_APPEAR_TICKS, len(o) - 1)
+                # the tick the environment placed it (EnvState.appear_tick; -1: never)
+                appear = int(rec["appear_tick"][i][-1])
                 back_in = int(np.argmax(v[:, cmd[2]] > -40.0))
                 ahead = float(RC.ahead_of_arc_start(o[flag, X], o[flag, Y]))
                 lines.append(
                     f"  scene {lo + i:2d} (obstacle {'removed' if remove >= 0 else 'stays'}): "
                     f"flagged {ahead:+.3f} m ahead of the arc's start; at the obstacle's "
-                    f"appearance {RC.PRIMITIVES[int(np.argmax(v[appear, cmd]))]}; sonars "
+                    f"appearance {RC.PRIMITIVES[int(np.argmax(v[appear, cmd]))] if appear >= 0 else 'never'}; sonars "
                     f"{o[back_in, sonar[0]]:.2f} / {o[back_in, sonar[1]]:.2f} m as back_in "
                     f"starts; closest {m['min_obstacle_clearance_m'][i]:.3f} m, contact "
                     f"{bool(m['contact'][i])}, stopped {bool(m['stopped'][i])}, parked "

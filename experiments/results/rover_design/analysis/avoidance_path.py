@@ -69,7 +69,7 @@ def _scene_lines(m, rec, lo, remove, cmd):
     for i in np.flatnonzero(m["min_obstacle_clearance_m"] < 0.06):
         pose, o, v = rec["pose"][i], rec["obs"][i], rec["policy"][i]
         th = np.unwrap(pose[:, 2])
-        appear = int(rec["obstacle_tick"][i][-1])
+        appear = int(rec["appear_tick"][i][-1])
         box = rv._obstacle_box(jnp.asarray(pose[appear - 1]))
         seps = np.array(jax.vmap(lambda p, b=box: separation(footprint(p), b))(jnp.asarray(pose)))
         seps[:appear] = np.inf
@@ -87,7 +87,7 @@ def _scene_lines(m, rec, lo, remove, cmd):
         )
     failed = m["contact"] | (~m["parked"] if remove >= 0 else False)
     for i in np.flatnonzero(failed & (m["min_obstacle_clearance_m"] >= 0.06)):
-        v, appear = rec["policy"][i], int(rec["obstacle_tick"][i][-1])
+        v, appear = rec["policy"][i], int(rec["appear_tick"][i][-1])
         when = RC.PRIMITIVES[int(np.argmax(v[appear, cmd]))] if appear >= 0 else "never"
         out.append(
             f"  scene {lo + i:2d} (obstacle {'removed' if remove >= 0 else 'stays'}): appeared in "
@@ -144,8 +144,8 @@ def main(argv=None):
                     env, task.policy(x), part, "mujoco", E.AVOIDANCE_EPISODE_TICKS, record=True
                 )
                 m["removed"] = np.full(hi - lo, remove >= 0)
-                m["appeared"] = rec["obstacle_tick"][:, -1] >= 0
-                tick = np.maximum(rec["obstacle_tick"][:, -1], 0)
+                m["appeared"] = rec["appear_tick"][:, -1] >= 0
+                tick = np.maximum(rec["appear_tick"][:, -1], 0)
                 on = np.argmax(rec["policy"][np.arange(hi - lo), tick][:, cmd], -1)
                 m["appeared_in"] = np.where(m["appeared"], on, -1)
                 parts.append(m)
