@@ -279,6 +279,14 @@ def test_evaluate_rejects_an_unknown_simulator_in_one_line(design_npy):
     assert "this task has mjx, mujoco" in out.stderr and "Traceback" not in out.stderr
 
 
+def test_evaluate_rejects_a_malformed_params_file_in_one_line(tmp_path):
+    bad = tmp_path / "bad.npy"
+    bad.write_text("not an array")
+    out = _cli("evaluate", str(CONFIG), "--params", str(bad), "--simulator", "mujoco")
+    assert out.returncode != 0
+    assert f"{bad}: not a .npy parameter vector" in out.stderr and "Traceback" not in out.stderr
+
+
 @pytest.mark.slow
 def test_run_renders_and_evaluates_the_cpu_profile(tmp_path):
     out = tmp_path / "run"

@@ -207,7 +207,10 @@ def _task_and_vector(config_path, params):
                 f"{config_path}: task.kind {spec.name!r} has no scenes to evaluate; "
                 f"tasks that do: {', '.join(able)}"
             )
-        full = load_params_vector(params)
+        try:
+            full = load_params_vector(params)
+        except ValueError as exc:  # an unreadable file, named
+            raise _CliError(str(exc)) from None
         _check_finite_vector(full, params)
         # the task built on the trained vector itself: a stage that trains only part of it (the
         # arm's last stage, its weights) keeps the rest from there, not from the design

@@ -46,6 +46,7 @@ def load_params_vector(spec: str | Path) -> np.ndarray:
 
     Raises:
         FileNotFoundError: naming ``spec``, if there is no such vector.
+        ValueError: naming the file, if it is not a numeric ``.npy`` array.
     """
     path = Path(spec)
     if path.is_dir():
@@ -54,7 +55,13 @@ def load_params_vector(spec: str | Path) -> np.ndarray:
         raise FileNotFoundError(
             f"no parameter vector at {spec} (expected a .npy or a folder with best.npy)"
         )
-    return np.load(path)
+    try:
+        x = np.load(path, allow_pickle=False)
+    except (ValueError, OSError, EOFError) as exc:
+        raise ValueError(f"{path}: not a .npy parameter vector ({exc})") from None
+    if not isinstance(x, np.ndarray) or not np.issubdtype(x.dtype, np.number):
+        raise ValueError(f"{path}: not a numeric .npy array")
+    return x
 
 
 @runtime_checkable
