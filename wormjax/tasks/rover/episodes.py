@@ -63,6 +63,7 @@ def _record(state, c, obs, action):
         "action": action,
         "policy": c,
         "appear_tick": state.appear_tick,
+        "obstacle": state.obstacle,
     }
 
 
@@ -90,8 +91,9 @@ def run_episodes(
     Returns:
         ``(metrics, record)``: per-scene :func:`~wormjax.tasks.rover.env.episode_metrics` as numpy
         arrays, and with ``record`` the per-tick true ``pose``, ``obs``, ``action``, policy
-        state and ``appear_tick`` (the tick the avoidance obstacle appeared, -1 before), (scenes,
-        ticks, ...).
+        state, ``appear_tick`` (the tick the avoidance obstacle appeared, -1 before) and
+        ``obstacle`` (its box, far away when absent, :attr:`~wormjax.tasks.rover.env.EnvState.obstacle`),
+        (scenes, ticks, ...).
 
     Raises:
         ValueError: An unknown ``simulator``, or ``ticks`` < 1.

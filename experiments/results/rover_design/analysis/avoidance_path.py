@@ -70,7 +70,7 @@ def _scene_lines(m, rec, lo, remove, cmd):
         pose, o, v = rec["pose"][i], rec["obs"][i], rec["policy"][i]
         th = np.unwrap(pose[:, 2])
         appear = int(rec["appear_tick"][i][-1])
-        box = rv._obstacle_box(jnp.asarray(pose[appear - 1]))
+        box = jnp.asarray(rec["obstacle"][i][appear])  # the box the environment placed
         seps = np.array(jax.vmap(lambda p, b=box: separation(footprint(p), b))(jnp.asarray(pose)))
         seps[:appear] = np.inf
         if remove >= 0:
