@@ -57,5 +57,7 @@ for sim in simulators:
     for name, v in (("A's distance, m", r), ("|folded yaw|, deg", yaw), ("mass factor", s.mass),
                     ("friction factor", s.friction),
                     ("|camera bias|, mm", 1e3 * np.abs(s.bias_a[:, :2]).max(axis=1))):  # fmt: skip
-        print(f"  {name:18s} in order: mean {v[order].mean():.3f} | order failed: mean "
-              f"{v[~order].mean():.3f}")
+        print(
+            f"  {name:18s} in order: mean {v[order].mean():.3f} | order failed: mean "
+            f"{v[~order].mean():.3f}"
+        )
