@@ -37,9 +37,13 @@ def test_schedule_runs_stages_in_sequence_and_resumes(tmp_path):
         "2-kinematic",
         "3-wide",
         "4-wider",
-        "5-mjx",
+        "5-edge",
+        "6-mjx",
     ]
     assert all(c.task.action_mode == "joint" for _, c in stages)
+    edge = dict(stages)["5-edge"]  # its own training scenes, from wider squares
+    assert (edge.task.workspace_m, edge.task.scenes, edge.experiment.seed) == (0.14, 128, 1)
+    assert dict(stages)["6-mjx"].task.workspace_m == 0.1
     text = CONFIG.read_text().split("[[schedule]]")[0]
     two = tmp_path / "two.toml"
     two.write_text(
@@ -79,6 +83,26 @@ def test_evaluate_cli_reads_the_arm_schedule(tmp_path, capsys):
     assert {"device", "versions", "commit"} <= set(saved) and "jax" in saved["versions"]
     assert main(args + ["--simulator", "gazebo", "--json"]) == 2
     assert "mujoco, mjx, surrogate" in capsys.readouterr().err
+
+
+def test_render_cli_takes_the_scene_kind(tmp_path, capsys):
+    """`wormjax render RUN --scene workspace_10cm`: a stage trained on other squares (the edge
+    stage's 14 cm) is drawn on the test distribution's; an unknown kind names the choices."""
+    from wormjax.cli import main
+
+    run = tmp_path / "run"
+    run.mkdir()
+    base = CONFIG.read_text().split("[[schedule]]")[0]
+    (run / "config.toml").write_text(base.replace("workspace_m = 0.1 ", "workspace_m = 0.14 "))
+    assert "workspace_m = 0.14" in (run / "config.toml").read_text()
+    task = MjxArmTask.build("motor", scenes=1)
+    np.save(run / "best.npy", task.full_vector(task.initial_vector()))
+    args = ["render", str(run), "--seed", "1", "--every", "1000", "--simulator", "surrogate"]
+    assert main(args + ["--scene", "workspace_10cm"]) == 0
+    wrote = capsys.readouterr().out
+    assert all(f"wrote {run / name}" in wrote for name in ("episode.png", "commands.png", "episode.gif"))
+    assert main(args + ["--scene", "workspace_5cm"]) == 2
+    assert "workspace_10cm" in capsys.readouterr().err
 
 
 def test_evaluate_cli_tries_the_whole_trained_vector(tmp_path):

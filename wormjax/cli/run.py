@@ -372,7 +372,7 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
     )
     p.add_argument(
         "--simulator",
-        help="the task's simulator (default mjx; parking, cartpole: mjx or mujoco; arm: mjx or surrogate)",
+        help="the task's simulator (default mjx; parking, cartpole: mjx or mujoco; arm: mjx, mujoco or surrogate)",
     )
     p.add_argument(
         "--per-scene", metavar="FILE", help="write one JSON line a scene (tasks that have scenes)"
@@ -396,8 +396,13 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
         "--every", type=_int_arg(1, MAX_STEPS), default=10, help="ticks per animation frame"
     )
     p.add_argument(
+        "--scene",
+        help="the task's kind of scene, as for evaluate (parking: parking or avoidance; arm: "
+        "pick_and_place, the run's own workspace, or workspace_10cm / 20cm / 30cm)",
+    )
+    p.add_argument(
         "--simulator",
-        help="the task's simulator (default mjx; parking, cartpole: mjx or mujoco; arm: mjx or surrogate)",
+        help="the task's simulator (default mjx; parking, cartpole: mjx or mujoco; arm: mjx, mujoco or surrogate)",
     )
     p.set_defaults(run=_cmd_render)
 
