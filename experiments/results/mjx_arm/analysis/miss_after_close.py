@@ -3,7 +3,8 @@ order, the grip point from the cube's centre (along / across the cube's axis, he
 the fingers close, 1 s later and at the end, and whether it is still outside the grasp window
 (15 mm along, 8 mm across) at the end: a regrasp would close where the servo has settled.
 Usage: python experiments/results/mjx_arm/analysis/miss_after_close.py VECTOR.npy SIMULATOR SEED N ;
-its output for the shipped (4-wider) vector on dev seed 558 is miss_after_close.txt."""
+its output for the 4-wider vector (stages/4-wider/best.npy, shipped then) on dev seed 558 is
+miss_after_close.txt."""
 
 import sys
 

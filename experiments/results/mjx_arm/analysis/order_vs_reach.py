@@ -4,7 +4,8 @@ horizontal distance of A from the base (scenes reach 0.16-0.36 m, :data:`MAX_REA
 failures against the scene's other factors (the cube's yaw, mass and friction, the camera bias);
 per bin, where the grip point is when the fingers close (beyond or short of the cube, above it).
 Usage: python experiments/results/mjx_arm/analysis/order_vs_reach.py VECTOR.npy SEED N SIMULATOR... ;
-its output for the shipped (4-wider) vector on dev seeds 558 and 559 is order_vs_reach.txt."""
+its output on dev seeds 558 and 559 is order_vs_reach.txt for the 4-wider vector
+(stages/4-wider/best.npy) and order_vs_reach_edge.txt for the edge stage's (shipped, best.npy)."""
 
 import dataclasses
 import sys
