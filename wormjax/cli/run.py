@@ -330,6 +330,16 @@ def _cmd_render(args: argparse.Namespace) -> None:
         print(f"wrote {o}")
 
 
+_SIMULATOR_HELP = (
+    "the task's simulator (default mjx; parking, cartpole: mjx or mujoco; arm: mjx, mujoco or "
+    "surrogate)"
+)
+_SCENE_HELP = (
+    "the task's kind of scene (default the first; parking: parking or avoidance; arm: "
+    "pick_and_place, the config's or run's workspace, or workspace_10cm / 20cm / 30cm)"
+)
+
+
 def add_parser(subparsers: argparse._SubParsersAction) -> None:
     """Register ``run``, ``evaluate`` and ``render`` with the top-level ``subparsers``.
 
@@ -366,13 +376,10 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
     )
     p.add_argument("--scenes", type=_int_arg(1, 100_000), default=100)
     p.add_argument("--seed", type=_seed_arg, default=0, help="seed the scenes are drawn from")
-    p.add_argument(
-        "--scene",
-        help="the task's kind of scene (parking: parking or avoidance; default the first)",
-    )
+    p.add_argument("--scene", help=_SCENE_HELP)
     p.add_argument(
         "--simulator",
-        help="the task's simulator (default mjx; parking, cartpole: mjx or mujoco; arm: mjx, mujoco or surrogate)",
+        help=_SIMULATOR_HELP,
     )
     p.add_argument(
         "--per-scene", metavar="FILE", help="write one JSON line a scene (tasks that have scenes)"
@@ -395,14 +402,10 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument(
         "--every", type=_int_arg(1, MAX_STEPS), default=10, help="ticks per animation frame"
     )
-    p.add_argument(
-        "--scene",
-        help="the task's kind of scene, as for evaluate (parking: parking or avoidance; arm: "
-        "pick_and_place, the run's own workspace, or workspace_10cm / 20cm / 30cm)",
-    )
+    p.add_argument("--scene", help=_SCENE_HELP)
     p.add_argument(
         "--simulator",
-        help="the task's simulator (default mjx; parking, cartpole: mjx or mujoco; arm: mjx, mujoco or surrogate)",
+        help=_SIMULATOR_HELP,
     )
     p.set_defaults(run=_cmd_render)
 
