@@ -20,20 +20,24 @@ timeout 120 python3 -u -m wormjax evaluate experiments/mjx_arm.toml --params exp
   --scenes 200 --seed "$SEED" --simulator mjx --per-scene "$OUT/per_scene_mjx_gpu.jsonl" --json 2>&1 \
   | grep -v warp | tail -1 > "$OUT/eval_mjx_gpu.json"
 cut -c1-400 "$OUT/eval_mjx_gpu.json"
-# the schedule's mjx stage (its sets, from the shipped edge stage's vector) for TRAIN_S seconds of
-# search (the run's whole search time: raise TRAIN_S by what earlier calls spent); a carried RUN
-# (untar a previous call's run.tgz) resumes; a SIGTERM from the timeout checkpoints the round in
-# flight
+# the schedule's last stage (mjx) as experiments/mjx_arm.toml resolves it, started from the
+# committed CPU stages (experiments/results/mjx_arm/stages: the edge stage's vector), for TRAIN_S
+# seconds of search (the run's whole search time: raise TRAIN_S by what earlier calls spent); a
+# carried RUN (untar a previous call's run.tgz) resumes; a SIGTERM from the timeout checkpoints the
+# round in flight. SETS: extra "--set key=value" arguments of a fresh run (e.g. a smaller population)
 if [ -d "$RUN"/checkpoints ]; then
   sed -i "s/^max_seconds = .*/max_seconds = ${TRAIN_S}.0/" "$RUN"/config.toml
   timeout "$((TRAIN_S + 90))" python3 -u -m wormjax run --resume "$RUN" 2>&1 | grep -v warp | tail -8
 else
-  timeout "$((TRAIN_S + 90))" python3 -u -m wormjax run experiments/results/mjx_arm/stages/5-edge/config.toml \
-    --set task.init_params=experiments/results/mjx_arm/stages/5-edge --set task.stage=mjx \
-    --set task.scenes=16 --set task.workspace_m=0.1 --set experiment.seed=0 \
-    --set memetic.pop_size=${POP:-2048} --set memetic.local_steps=2 --set memetic.max_rounds=200 \
-    --set experiment.max_seconds=${TRAIN_S} --set experiment.name=arm_mjx --set output.progress=false \
-    --out "$RUN" ${SETS:-} 2>&1 | grep -v warp | tail -8
+  STAGE=$(mktemp --suffix=.toml)
+  python3 -c "import sys
+from wormjax.experiments.config import config_to_toml
+from wormjax.experiments.schedule import stage_configs
+_, cfg = stage_configs('experiments/mjx_arm.toml', run_dir='experiments/results/mjx_arm/stages')[-1]
+open(sys.argv[1], 'w').write(config_to_toml(cfg))" "$STAGE"
+  # shellcheck disable=SC2086
+  timeout "$((TRAIN_S + 90))" python3 -u -m wormjax run "$STAGE" --set experiment.max_seconds=${TRAIN_S} \
+    --set output.progress=false --out "$RUN" ${SETS:-} 2>&1 | grep -v warp | tail -8
 fi
 [ -f "$RUN"/best.npy ] || python3 benchmarks/best_from_checkpoint.py "$RUN"
 cp "$RUN"/best.npy "$RUN"/metrics.jsonl "$OUT"/ 2>/dev/null
