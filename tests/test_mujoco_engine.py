@@ -18,6 +18,7 @@ from wormjax.envs.mujoco_engine import (
     HostSimulator,
     Physics,
     full_state,
+    host_episodes,
     host_rollout,
     physics_from_state,
     state_slices,
@@ -136,6 +137,9 @@ def test_bad_arguments_raise_clear_errors(task):
     v0 = jnp.zeros((3, task.controller.structure.n_neurons))
     with pytest.raises(ValueError, match="batched over the 2 scenes"):
         host_rollout(sim, policy, start, 1, policy_state=v0)
+    no_metrics = HostSimulator(model, 1, sim.init, sim.control, sim.update)
+    with pytest.raises(ValueError, match="needs a HostSimulator with metrics"):
+        host_episodes(no_metrics, policy, np.zeros((2, 2)), 1)
 
 
 def test_evaluate_and_render_on_the_c_engine(task, tmp_path):

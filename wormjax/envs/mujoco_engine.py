@@ -45,6 +45,7 @@ __all__ = [
     "full_state",
     "physics_from_state",
     "host_rollout",
+    "host_episodes",
 ]
 
 _FULL = mujoco.mjtState.mjSTATE_FULLPHYSICS.value
@@ -368,3 +369,38 @@ def host_rollout(
         else None
     )
     return HostRollout(state, c, total, stacked, physics_state)
+
+
+def host_episodes(
+    simulator: HostSimulator,
+    policy: Policy,
+    qpos: Any,
+    ticks: int,
+    *,
+    models: Any = None,
+    scenes: Any = None,
+    record: Callable[[Any, Any, Any, Any], Any] | None = None,
+) -> tuple[dict[str, jax.Array], Any]:
+    """Whole episodes of ``policy`` on the C engine, a batch of scenes: :func:`host_rollout` from
+    the joint positions ``qpos`` (scenes, nq) at rest, with each scene's ``models`` and
+    ``scenes`` (``init_args``), then ``simulator.metrics`` of every final state. A task's
+    ``run_episodes`` (the arm's, the rover's) calls this for ``--simulator mujoco``.
+
+    Returns:
+        ``(metrics, record)``: the per-scene metrics (batched) and :func:`host_rollout`'s record.
+
+    Raises:
+        ValueError: ``simulator`` has no ``metrics``, or :func:`host_rollout`'s errors.
+    """
+    if simulator.metrics is None:
+        raise ValueError("host_episodes needs a HostSimulator with metrics")
+    out = host_rollout(
+        simulator,
+        policy,
+        full_state(simulator.model, np.asarray(qpos)),
+        ticks,
+        models=models,
+        init_args=scenes,
+        record=record,
+    )
+    return jax.vmap(simulator.metrics)(out.state), out.record

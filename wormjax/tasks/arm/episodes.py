@@ -5,7 +5,7 @@
 ``lax.map`` (one scene after another) on a CPU, where XLA's code for MJX's vmapped kinematics of
 the arm's 11-body chain is about 100 times slower than one scene at a time (measured by
 ``benchmarks/arm_physics.py --impl both``; docs/mjx_arm.md). The C engine runs them with
-:func:`wormjax.envs.mujoco_engine.host_rollout` with each scene's own model (mass, friction). Both
+:func:`wormjax.envs.mujoco_engine.host_episodes` with each scene's own model (mass, friction). Both
 use the same :mod:`wormjax.tasks.arm.env` functions, so the only difference is the physics step.
 """
 
@@ -19,7 +19,7 @@ import jax
 import mujoco
 import numpy as np
 
-from wormjax.envs.mujoco_engine import full_state, host_rollout
+from wormjax.envs.mujoco_engine import host_episodes
 from wormjax.rollout import Policy, Simulator, rollout
 from wormjax.tasks.arm import env as E
 from wormjax.tasks.arm.scenes import ArmScene
@@ -92,18 +92,15 @@ def run_episodes(
         metrics, rec = _mjx_runner(env, policy, int(ticks), bool(record))(scenes)
     else:
         sim = E.host_simulator(env, host_model)
-        qpos = np.asarray(jax.vmap(functools.partial(E.start_qpos, env))(scenes))
-        out = host_rollout(
+        metrics, rec = host_episodes(
             sim,
             policy,
-            full_state(sim.model, qpos),
+            jax.vmap(functools.partial(E.start_qpos, env))(scenes),
             int(ticks),
             models=E.scene_models(env, scenes, sim.model),
-            init_args=scenes,
+            scenes=scenes,
             record=_record if record else None,
         )
-        metrics = jax.vmap(functools.partial(E.episode_metrics, env))(out.state)
-        rec = out.record
     metrics = {k: np.asarray(v) for k, v in metrics.items()}
     rec = {k: jax.tree.map(np.asarray, v) for k, v in rec.items()} if record else None
     return metrics, rec

@@ -3,7 +3,7 @@ figures ``evaluate`` reports of them.
 
 :func:`run_episodes` is the one entry point for both simulators: MJX runs every scene in one
 jitted, vmapped :func:`wormjax.rollout.rollout`; the C engine runs them with
-:func:`wormjax.envs.mujoco_engine.host_rollout`, one ``mujoco.rollout`` call a tick for all
+:func:`wormjax.envs.mujoco_engine.host_episodes`, one ``mujoco.rollout`` call a tick for all
 scenes, with each scene's own model (friction, mass). Both use the same
 :mod:`wormjax.tasks.rover.env` functions, so the only difference is the physics step.
 """
@@ -16,7 +16,7 @@ from typing import Any
 import jax
 import numpy as np
 
-from wormjax.envs.mujoco_engine import full_state, host_rollout
+from wormjax.envs.mujoco_engine import host_episodes
 from wormjax.rollout import Policy, Simulator, rollout
 from wormjax.tasks.evaluation import wilson_interval
 from wormjax.tasks.rover import env as rv
@@ -106,17 +106,15 @@ def run_episodes(
         metrics, rec = _mjx_runner(env, policy, int(ticks), bool(record))(scenes)
     else:
         sim = _host_simulator(env)
-        qpos = np.asarray(jax.vmap(functools.partial(rv.start_qpos, env))(scenes))
-        out = host_rollout(
+        metrics, rec = host_episodes(
             sim,
             policy,
-            full_state(sim.model, qpos),
+            jax.vmap(functools.partial(rv.start_qpos, env))(scenes),
             int(ticks),
             models=rv.scene_models(env, scenes, sim.model),
-            init_args=scenes,
+            scenes=scenes,
             record=_record if record else None,
         )
-        metrics, rec = jax.vmap(rv.episode_metrics)(out.state), out.record
     metrics = {k: np.asarray(v) for k, v in metrics.items()}
     rec = {k: np.asarray(v) for k, v in rec.items()} if record else None
     return metrics, rec
