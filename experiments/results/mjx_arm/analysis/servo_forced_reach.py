@@ -1,7 +1,8 @@
 """Dev-seed check of whether the servo can reach the far edge at all: each stage vector's grip
 point with the command neurons forced by the scripted phases (the motor stage's setting,
 :func:`wormjax.tasks.arm.stages.forced_controller`, on the kinematic surrogate) at the end of the
-descent to A (3.2 s), against the reference's grip goal there, binned by A's distance from the base.
+descent to A (3.2 s), against the reference's grip goal there, binned by A's distance from the base
+and by its bearing (the tangential part of the miss: the shoulder roll's).
 Usage: python experiments/results/mjx_arm/analysis/servo_forced_reach.py SEED N STAGE... (stage
 folders under experiments/results/mjx_arm/stages); its output on dev seed 558 is
 servo_forced_reach.txt."""
@@ -20,6 +21,7 @@ from wormjax.tasks.arm.task import MjxArmTask
 
 STAGES = Path(__file__).resolve().parents[1] / "stages"
 BINS_M = ((0.16, 0.26), (0.26, 0.30), (0.30, 0.32), (0.32, 0.34), (0.34, 0.37))
+BINS_RAD = ((0.0, 0.35), (0.35, 0.5), (0.5, 0.62), (0.62, 0.8))
 AT_A_S = 3.2  # the end of descend_a (kinematics.TIMELINE)
 
 seed, n = int(sys.argv[1]), int(sys.argv[2])
@@ -51,4 +53,16 @@ for stage in sys.argv[3:]:
             f"  A at {lo:.2f}-{hi:.2f} m: {sel.sum():3d} scenes, grip from goal median "
             f"{1e3 * np.median(err[sel]):5.1f} mm (90th percentile {1e3 * np.quantile(err[sel], 0.9):5.1f}), "
             f"beyond it {1e3 * np.median(beyond[sel]):+5.1f} mm"
+        )
+    bearing = np.arctan2(*np.asarray(scenes.place_a)[:, 1::-1].T)
+    goal_bearing = np.arctan2(goal[:, 1], goal[:, 0])
+    tangential = np.hypot(*goal[:, :2].T) * (np.arctan2(grip[:, 1], grip[:, 0]) - goal_bearing)
+    for lo, hi in BINS_RAD:
+        sel = (bearing >= lo) & (bearing < hi)
+        print(
+            f"  A at bearing {lo:.2f}-{hi:.2f} rad: {sel.sum():3d} scenes, grip from goal median "
+            f"{1e3 * np.median(err[sel]):5.1f} mm, tangential |median| "
+            f"{1e3 * np.median(np.abs(tangential[sel])):4.1f} mm (90th percentile "
+            f"{1e3 * np.quantile(np.abs(tangential[sel]), 0.9):4.1f}, signed median "
+            f"{1e3 * np.median(tangential[sel]):+5.1f})"
         )

@@ -1,0 +1,47 @@
+"""Dev-seed analysis of the 5-edge vector's tangential miss at A (docs/mjx_arm.md, "What the order
+failures are now"): the grip point's tangential offset from A (mm, along the circle about the
+shoulder's vertical axis; + beyond A's bearing) 0.3 s before the grasp command starts, when it
+starts and 0.3 s after, binned by A's bearing, on MuJoCo's C engine and on the surrogate, with
+nothing forced. Usage: python experiments/results/mjx_arm/analysis/roll_drift.py VECTOR.npy SEED
+N ; its output for the 5-edge vector on 558 is roll_drift.txt."""
+
+import sys
+
+import numpy as np
+
+from wormjax.tasks.arm.task import MjxArmTask
+
+BINS_RAD = ((0.0, 0.35), (0.35, 0.5), (0.5, 0.62), (0.62, 0.8))
+SHIFT_TICKS = 30  # 0.3 s at the 10 ms control period (ArmConfig.ctrl_dt_s)
+
+task = MjxArmTask.build("kinematic", scenes=1, base=np.load(sys.argv[1]))
+x = task.initial_vector()
+grasp = task.controller.structure.names.index("grasp")
+seed, n = int(sys.argv[2]), int(sys.argv[3])
+scenes = task.test_scenes(n, seed)
+a = np.asarray(scenes.place_a)
+bearing, reach = np.arctan2(a[:, 1], a[:, 0]), np.hypot(a[:, 0], a[:, 1])
+print(f"# seed {seed}, {n} test scenes; tangential offset of the grip from A, mm")
+for simulator in ("mujoco", "surrogate"):
+    _, rec = task.episodes(x, scenes, simulator, record=True)
+    grip = rec["grip"]
+    tangential = reach[:, None] * (np.arctan2(grip[..., 1], grip[..., 0]) - bearing[:, None]) * 1e3
+    rows = []
+    for i in range(n):
+        on = np.flatnonzero(rec["v_mv"][i, :, grasp] > -40.0)
+        if on.size == 0 or on[0] < SHIFT_TICKS or on[0] + SHIFT_TICKS >= grip.shape[1]:
+            rows.append((np.nan,) * 3)
+            continue
+        t = int(on[0])
+        rows.append(tuple(tangential[i, t + d] for d in (-SHIFT_TICKS, 0, SHIFT_TICKS)))
+    rows = np.array(rows)
+    print(simulator)
+    for lo, hi in BINS_RAD:
+        sel = (bearing >= lo) & (bearing < hi) & np.isfinite(rows[:, 0])
+        med = np.median(rows[sel], axis=0)
+        drift = rows[sel, 2] - rows[sel, 1]
+        print(
+            f"  A at bearing {lo:.2f}-{hi:.2f} rad: {sel.sum():3d} scenes, median at -0.3 s / grasp "
+            f"/ +0.3 s {med[0]:+5.1f} / {med[1]:+5.1f} / {med[2]:+5.1f}; drift in the grasp's first "
+            f"0.3 s median {np.median(drift):+5.1f} (90th percentile {np.quantile(drift, 0.9):+5.1f})"
+        )
