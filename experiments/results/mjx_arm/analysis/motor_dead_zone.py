@@ -1,0 +1,40 @@
+"""Dev-seed check of the motor read-out's zero (docs/mjx_arm.md, "What the order failures are
+now"): the shipped 5-edge vector, not retrained, with the joint motor neurons' read-out zero
+moved from -70 mV to each given potential (controller.MOTOR_RANGES' V low; the gripper's stays),
+on 200 C-engine scenes of development seeds 558 and 559. Usage: python
+experiments/results/mjx_arm/analysis/motor_dead_zone.py MV... ; its output for -70 -68 -66 is
+motor_dead_zone.txt."""
+
+import dataclasses
+import sys
+
+import numpy as np
+
+from wormjax.controllers.base import build_controller
+from wormjax.dynamics.ltc import Solver
+from wormjax.tasks.arm.controller import INPUT_ENCODING, MOTOR_RANGES, arm_circuit
+from wormjax.tasks.arm.env import ACTION_SIZE
+from wormjax.tasks.arm.task import MjxArmTask, command_order_ok
+
+task = MjxArmTask.build(
+    "kinematic", scenes=1, base=np.load("experiments/results/mjx_arm/stages/5-edge/best.npy")
+)
+x = task.initial_vector()
+for low in map(float, sys.argv[1:]):
+    ranges = {
+        k: (v if k in ("open", "close") else (v[0], v[1], low, v[3], v[4]))
+        for k, v in MOTOR_RANGES.items()
+    }
+    ctrl = build_controller(
+        arm_circuit(), INPUT_ENCODING, ranges, ACTION_SIZE, dt_s=0.01, solver=Solver()
+    )
+    t = dataclasses.replace(
+        task, controller=dataclasses.replace(ctrl, params=task.controller.params)
+    )
+    for seed in (558, 559):
+        m, rec = t.episodes(x, t.test_scenes(200, seed), "mujoco", record=True)
+        order = np.mean([command_order_ok(t.controller, v) for v in rec["v_mv"]])
+        print(
+            f"joint motors' zero at {low} mV, seed {seed}: placed {m['success'].mean():.3f}, in order {order:.3f}",
+            flush=True,
+        )
