@@ -24,6 +24,13 @@ BINS_M = ((0.16, 0.26), (0.26, 0.30), (0.30, 0.32), (0.32, 0.34), (0.34, 0.37))
 BINS_RAD = ((0.0, 0.35), (0.35, 0.5), (0.5, 0.62), (0.62, 0.8))
 AT_A_S = 3.2  # the end of descend_a (kinematics.TIMELINE)
 
+
+def binned(values, bins):
+    """``(lo, hi, selection)`` of each bin ``[lo, hi)`` of ``values``."""
+    for lo, hi in bins:
+        yield lo, hi, (values >= lo) & (values < hi)
+
+
 seed, n = int(sys.argv[1]), int(sys.argv[2])
 print(
     f"# seed {seed}, {n} test scenes, commands forced, surrogate; grip at {AT_A_S} s against the goal"
@@ -47,18 +54,17 @@ for stage in sys.argv[3:]:
     err = np.linalg.norm(grip - goal, axis=1)
     beyond = np.hypot(*grip[:, :2].T) - np.hypot(*goal[:, :2].T)
     print(stage)
-    for lo, hi in BINS_M:
-        sel = (r >= lo) & (r < hi)
+    for lo, hi, sel in binned(r, BINS_M):
         print(
             f"  A at {lo:.2f}-{hi:.2f} m: {sel.sum():3d} scenes, grip from goal median "
             f"{1e3 * np.median(err[sel]):5.1f} mm (90th percentile {1e3 * np.quantile(err[sel], 0.9):5.1f}), "
             f"beyond it {1e3 * np.median(beyond[sel]):+5.1f} mm"
         )
-    bearing = np.arctan2(*np.asarray(scenes.place_a)[:, 1::-1].T)
+    a = np.asarray(scenes.place_a)
+    bearing = np.arctan2(a[:, 1], a[:, 0])
     goal_bearing = np.arctan2(goal[:, 1], goal[:, 0])
     tangential = np.hypot(*goal[:, :2].T) * (np.arctan2(grip[:, 1], grip[:, 0]) - goal_bearing)
-    for lo, hi in BINS_RAD:
-        sel = (bearing >= lo) & (bearing < hi)
+    for lo, hi, sel in binned(bearing, BINS_RAD):
         print(
             f"  A at bearing {lo:.2f}-{hi:.2f} rad: {sel.sum():3d} scenes, grip from goal median "
             f"{1e3 * np.median(err[sel]):5.1f} mm, tangential |median| "
