@@ -28,9 +28,7 @@ for low in map(float, sys.argv[1:]):
     ctrl = build_controller(
         arm_circuit(), INPUT_ENCODING, ranges, ACTION_SIZE, dt_s=0.01, solver=Solver()
     )
-    t = dataclasses.replace(
-        task, controller=dataclasses.replace(ctrl, params=task.controller.params)
-    )
+    t = dataclasses.replace(task, controller=ctrl)  # episodes run task.base with x, not ctrl.params
     for seed in (558, 559):
         m, rec = t.episodes(x, t.test_scenes(200, seed), "mujoco", record=True)
         order = np.mean([command_order_ok(t.controller, v) for v in rec["v_mv"]])
