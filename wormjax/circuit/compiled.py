@@ -28,6 +28,7 @@ __all__ = [
     "ravel_trainable",
     "unravel_trainable",
     "params_to_circuit",
+    "transfer_params",
 ]
 
 
@@ -284,3 +285,57 @@ def params_to_circuit(circuit: Circuit, params: CircuitParams) -> Circuit:
     for j, k in enumerate(gap_pos):
         synapses[k] = dataclasses.replace(synapses[k], w=float(p.gap_w[j]))
     return dataclasses.replace(circuit, neurons=tuple(neurons), synapses=tuple(synapses))
+
+
+def _synapse_keys(circuit: Circuit, positions: list[int]) -> list[tuple]:
+    """(pre name, post name, type, rank) of the synapses at ``positions``: the rank counts the
+    earlier synapses of the same pre, post and type (a pair may have several)."""
+    names = [n.name for n in circuit.neurons]
+    seen: dict[tuple, int] = {}
+    keys = []
+    for k in positions:
+        s = circuit.synapses[k]
+        base = (names[s.pre], names[s.post], s.kind)
+        keys.append((*base, seen.get(base, 0)))
+        seen[base] = seen.get(base, 0) + 1
+    return keys
+
+
+def transfer_params(
+    src: Circuit, src_params: CircuitParams, dst: Circuit, dst_params: CircuitParams
+) -> CircuitParams:
+    """``dst_params`` with the values of everything ``src`` also has taken from ``src_params``:
+    neurons and clamp potentials by name, synapses by (pre, post, type, rank among equal ones).
+    What only ``dst`` has keeps its value in ``dst_params``; what only ``src`` has is dropped. E.g.
+    a trained parameter set carried over to a design that adds synapses (unbatched parameters).
+    """
+
+    def pairs(src_keys, dst_keys):
+        where = {k: i for i, k in enumerate(src_keys)}
+        got = [(where[k], j) for j, k in enumerate(dst_keys) if k in where]
+        return (np.array([a for a, _ in got], int), np.array([b for _, b in got], int))
+
+    def copy(dst_leaf, src_leaf, index):
+        i, j = index
+        if not j.size:
+            return dst_leaf
+        out = np.array(dst_leaf)
+        out[j] = np.asarray(src_leaf)[i]
+        return jnp.asarray(out, dst_leaf.dtype)
+
+    neuron = pairs([n.name for n in src.neurons], [n.name for n in dst.neurons])
+    clamp = pairs(
+        [src.neurons[i].name for i in src.neurons_with_role(Role.CONSTANT)],
+        [dst.neurons[i].name for i in dst.neurons_with_role(Role.CONSTANT)],
+    )
+    (src_chem, src_gap), (dst_chem, dst_gap) = _synapse_positions(src), _synapse_positions(dst)
+    chem = pairs(_synapse_keys(src, src_chem), _synapse_keys(dst, dst_chem))
+    gap = pairs(_synapse_keys(src, src_gap), _synapse_keys(dst, dst_gap))
+    which = {"cm": neuron, "gleak": neuron, "vleak_mv": neuron, "w": chem, "mu_mv": chem,
+             "sigma_per_mv": chem, "erev_mv": chem, "gap_w": gap, "clamp_mv": clamp}  # fmt: skip
+    return CircuitParams(
+        **{
+            f.name: copy(getattr(dst_params, f.name), getattr(src_params, f.name), which[f.name])
+            for f in dataclasses.fields(CircuitParams)
+        }
+    )

@@ -21,7 +21,10 @@ class ArmTaskConfig(StagedTaskConfig):
     ``noise_draws`` (the memetic stages, ``kinematic`` and ``mjx``): a vector's cost is the mean
     over ``noise_draws`` copies of its synaptic weights, the first as they are, the others with
     Gaussian noise of that standard deviation (fixed draws from the seed, the same for every
-    particle and round), so the search prefers weights that keep working when perturbed."""
+    particle and round), so the search prefers weights that keep working when perturbed.
+    ``grasp_holds``: the design with ``grasp`` inhibiting every joint motor neuron (the arm holds
+    still while the fingers close, :func:`wormjax.tasks.arm.controller.arm_circuit`); its
+    ``init_params`` may be a vector of the design without (carried over)."""
 
     kind: str = "mjx_arm"
     stage: str = "motor"
@@ -30,6 +33,7 @@ class ArmTaskConfig(StagedTaskConfig):
     workspace_m: float = 0.1
     weight_noise_std: float = 0.0
     noise_draws: int = 1
+    grasp_holds: bool = False
 
     STAGES: ClassVar[tuple[str, ...]] = ("motor", "triggers", "kinematic", "mjx")
     ACTION_MODES: ClassVar[tuple[str, ...]] = ("joint",)

@@ -33,7 +33,12 @@ Layers, input to output, and the rule that adds each part:
 * **16 motor neurons** (rule 5): an antagonistic pair for each joint (``<joint>+`` / ``<joint>-``,
   joint velocity, :data:`MOTOR_RANGES`) and ``open`` / ``close`` (the gripper). Every servo neuron
   excites the motor of its joint and sign; every command excites both gripper motors (its designed
-  one at weight 1, the other at ``dense_weight``).
+  one at weight 1, the other at ``dense_weight``). With ``grasp_holds`` (:data:`HOLDS_STILL`),
+  ``grasp`` also inhibits both neurons of every joint's pair: the arm holds still while the
+  fingers close. Without it the pair's two neurons rest a few tenths of a mV to 2.5 mV apart above
+  -70 mV (the read-out's zero) while the servo is quiet, a net joint velocity that let the
+  shoulder roll drift off the cube during the grasp (``docs/mjx_arm.md``); inhibited, both sit
+  below -70 mV, where each read-out is exactly 0.
 
 Every chemical synapse's ``w``, ``mu`` (threshold, mV) and ``sigma`` (slope, 1/mV) are trainable,
 gap junctions' ``w`` too. The slope matters: at the operators' 0.5 /mV a synapse's sigmoid spans
@@ -59,6 +64,7 @@ __all__ = [
     "SENSORS",
     "SERVO_JOINTS",
     "HOLD_JOINTS",
+    "HOLDS_STILL",
     "MOTORS",
     "INPUT_ENCODING",
     "MOTOR_RANGES",
@@ -158,6 +164,8 @@ _GRIPPER = {
     "carry": "close",
     "release": "open",
 }
+HOLDS_STILL = ("grasp",)
+"""The commands that inhibit every joint motor neuron when ``arm_circuit(grasp_holds=True)``."""
 _TRAIN = frozenset({"w", "mu", "sigma"})
 SENSOR_SIGMA_PER_MV = 0.2
 """Slope of the synapses from the sensors into the servo neurons, 1/mV (the operators' default is
@@ -183,10 +191,14 @@ def _trainable(c: Circuit) -> Circuit:
     return c.with_synapses(one(s) for s in c.synapses)
 
 
-def arm_circuit(coupling_seed: int = 0, dense_weight: float = 0.1) -> Circuit:
+def arm_circuit(
+    coupling_seed: int = 0, dense_weight: float = 0.1, grasp_holds: bool = False
+) -> Circuit:
     """The controller circuit (module docstring), at the operators' default weights (1, threshold
     -40 mV) except the latches' (the sequence's own operator defaults) and the dense gripper
-    synapses (``dense_weight``)."""
+    synapses (``dense_weight``); ``grasp_holds``: the :data:`HOLDS_STILL` commands' inhibitory
+    synapses onto every joint motor neuron, added last (a vector of the design without them carries
+    over with :func:`wormjax.circuit.compiled.transfer_params`)."""
     c = Circuit(name="mjx_arm_joint_controller")
     for s in SENSORS:
         c = c.add_neuron(s, Role.SENSORY, rule=4, origin=f"sensor {s}")
@@ -288,6 +300,11 @@ def arm_circuit(coupling_seed: int = 0, dense_weight: float = 0.1) -> Circuit:
         for m in ("open", "close"):
             w = 1.0 if m == _GRIPPER[p] else dense_weight
             c = excitation(c, p, m, w, rule=5, reason=f"{p!r} synapses onto the gripper motors")
+    if grasp_holds:
+        for p in HOLDS_STILL:
+            for m in MOTORS[: 2 * len(JOINTS)]:
+                why = f"the arm holds still while {p!r} runs"
+                c = inhibition(c, p, m, rule=5, reason=why)
     return _trainable(c)
 
 

@@ -27,6 +27,7 @@ def build(config: ArmTaskConfig, seed: int):
             workspace_m=config.workspace_m,
             weight_noise_std=config.weight_noise_std,
             noise_draws=config.noise_draws,
+            grasp_holds=config.grasp_holds,
         )
     except ValueError as exc:
         raise ValueError(f"task.init_params {config.init_params}: {exc}") from None

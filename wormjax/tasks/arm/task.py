@@ -48,13 +48,14 @@ from wormjax.circuit.compiled import (
     params_to_circuit,
     ravel_trainable,
     trainable_mask,
+    transfer_params,
     unravel_trainable,
 )
 from wormjax.controllers.base import CircuitController, circuit_policy
 from wormjax.rollout import Simulator, rollout
 from wormjax.tasks.arm import env as E
 from wormjax.tasks.arm.config import ArmTaskConfig
-from wormjax.tasks.arm.controller import PRIMITIVES, make_arm_controller
+from wormjax.tasks.arm.controller import PRIMITIVES, arm_circuit, make_arm_controller
 from wormjax.tasks.arm.episodes import run_episodes, scene_batch
 from wormjax.tasks.arm.scenes import TEST_RANGES, TRAIN_RANGES, ArmScene, draw_scenes, scene_key
 from wormjax.tasks.arm.stages import (
@@ -116,6 +117,21 @@ def command_order_ok(controller: CircuitController, v_mv: np.ndarray, threshold_
     return all(a < b for a, b in zip(firsts, firsts[1:]))
 
 
+def _base_params(controller: CircuitController, base: np.ndarray, grasp_holds: bool):
+    """``controller``'s parameters with the whole vector ``base``: of its own design, or, with
+    ``grasp_holds``, of the design without the hold synapses (carried over by name)."""
+    total = count_trainable(controller.mask)
+    params = controller.params
+    if base.shape == (total,):
+        return unravel_trainable(jnp.asarray(base, params.w.dtype), params, controller.mask)
+    if grasp_holds:
+        plain = make_arm_controller(arm_circuit())
+        if base.shape == (count_trainable(plain.mask),):
+            src = unravel_trainable(jnp.asarray(base, params.w.dtype), plain.params, plain.mask)
+            return transfer_params(plain.circuit, src, controller.circuit, params)
+    raise ValueError(f"the base vector has shape {base.shape}, need ({total},)")
+
+
 def _ranges(workspace_m: float, split: str):
     base = TRAIN_RANGES if split == "train" else TEST_RANGES
     return dataclasses.replace(base, workspace_m=float(workspace_m))
@@ -154,25 +170,25 @@ class MjxArmTask:
         workspace_m: float = 0.1,
         weight_noise_std: float = 0.0,
         noise_draws: int = 1,
+        grasp_holds: bool = False,
     ) -> MjxArmTask:
         """The task of ``stage``; ``base``: a whole parameter vector to start from (default: the
         design's operator defaults); ``weight_noise_std`` / ``noise_draws``: the memetic stages'
-        cost over perturbed copies of the weights (:attr:`weight_noise`; drawn from ``seed``).
+        cost over perturbed copies of the weights (:attr:`weight_noise`; drawn from ``seed``);
+        ``grasp_holds``: the design with ``grasp`` holding the joints
+        (:func:`~wormjax.tasks.arm.controller.arm_circuit`), whose ``base`` may also be a vector of
+        the design without it (carried over, the added synapses at the operators' defaults).
 
         Raises:
             ValueError: an unknown stage, or a base vector of the wrong length.
         """
         if stage not in ARM_STAGES:
             raise ValueError(f"stage must be one of {', '.join(ARM_STAGES)}, got {stage!r}")
-        controller = make_arm_controller()
+        controller = make_arm_controller(arm_circuit(grasp_holds=grasp_holds))
         env = E.make_env(ranges=_ranges(workspace_m, "train"))
         params = controller.params
         if base is not None:
-            total = count_trainable(controller.mask)
-            base = np.asarray(base)
-            if base.shape != (total,):
-                raise ValueError(f"the base vector has shape {base.shape}, need ({total},)")
-            params = unravel_trainable(jnp.asarray(base, params.w.dtype), params, controller.mask)
+            params = _base_params(controller, np.asarray(base), grasp_holds)
         masks = {
             "motor": motor_mask,
             "triggers": trigger_mask,
