@@ -213,3 +213,18 @@ def test_the_surrogate_grasps_only_when_closing_on_the_cube():
     # vertically (GRASP_BELOW_M, GRASP_ABOVE_M): 6 mm below the centre grasps, 5 mm above does not
     assert close_at([0.0, 0.0, -0.006], OPEN_M)
     assert not close_at([0.0, 0.0, 0.005], OPEN_M)
+
+
+def test_grasp_holds_adds_the_hold_synapses_last():
+    from wormjax.tasks.arm.controller import HOLDS_STILL
+
+    plain, holds = arm_circuit(), arm_circuit(grasp_holds=True)
+    assert holds.synapses[: len(plain.synapses)] == plain.synapses
+    added = holds.synapses[len(plain.synapses) :]
+    names = [n.name for n in holds.neurons]
+    joints = {f"{j}{s}" for j in E.JOINTS for s in "+-"}
+    assert {(names[s.pre], names[s.post]) for s in added} == {
+        (p, m) for p in HOLDS_STILL for m in joints
+    }
+    assert all(s.kind == SynapseType.INHIBITORY and s.rule == 5 and s.origin for s in added)
+    assert all(s.trainable == frozenset({"w", "mu", "sigma"}) for s in added)

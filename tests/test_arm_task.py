@@ -199,3 +199,43 @@ def test_margin_error_is_zero_only_past_the_command_threshold_with_a_margin():
     assert float(margin_error(near_on, label)) == pytest.approx(0.5 * 1.05**2)
     near_off = jnp.where(label > 0.5, -20.0, -39.5)
     assert float(margin_error(near_off, label)) == pytest.approx(0.5 * 1.05**2)
+
+
+@pytest.fixture(scope="module")
+def shipped_vector():
+    return np.load(Path(__file__).parents[1] / "experiments/results/mjx_arm/stages/5-edge/best.npy")
+
+
+def test_grasp_holds_carries_a_plain_vector_over_and_holds_the_arm(shipped_vector):
+    """The design with ``grasp`` holding the joints takes a vector trained without it (every
+    shared entry kept, the added synapses at the operators' defaults), and while ``grasp`` alone
+    runs the shoulder and pitch joints are commanded exactly 0 rad/s, where the plain design's
+    motor pairs leak a velocity (docs/mjx_arm.md)."""
+    from wormjax.dynamics.maps import decode_motors
+
+    plain = MjxArmTask.build("kinematic", scenes=1, base=shipped_vector)
+    holds = MjxArmTask.build("kinematic", scenes=1, base=shipped_vector, grasp_holds=True)
+    full = holds.full_vector(holds.initial_vector())
+    assert full.shape == (shipped_vector.size + 3 * 14,)
+    np.testing.assert_array_equal(holds.carry_over(shipped_vector), full)
+    np.testing.assert_array_equal(holds.carry_over(full), full)
+    with pytest.raises(ValueError, match=r"need \("):
+        plain.carry_over(full)
+    n = len(plain.controller.circuit.synapses)
+    added = holds.controller.circuit.synapses[n:]
+    assert {s.w for s in added} == {1.0} and {s.mu_mv for s in added} == {-40.0}
+
+    def grasp_only_speeds(task):
+        scenes = task.test_scenes(3, 558)
+        _, rec = task.episodes(task.initial_vector(), scenes, "surrogate", record=True)
+        v = rec["v_mv"].reshape(-1, rec["v_mv"].shape[-1])
+        names = task.controller.structure.names
+        on = lambda p: v[:, names.index(p)] > -40.0  # noqa: E731
+        only = on("grasp") & ~on("reach_a") & ~on("lift")
+        assert only.sum() > 50
+        act = np.asarray(decode_motors(task.controller.motor_map, jnp.asarray(v.T))).T
+        joints = [E.JOINTS.index(j) for j in ("shoulder_roll", "shoulder_pitch", "elbow_pitch")]
+        return np.abs(act[only][:, joints])
+
+    assert grasp_only_speeds(holds).max() == 0.0
+    assert grasp_only_speeds(plain).max() > 1e-3

@@ -129,3 +129,28 @@ def test_shape_synapse_sets_one_sigmoid_and_names_a_missing_synapse():
     assert shaped.synapses[1] == c.synapses[1]
     with pytest.raises(KeyError, match="No inhibitory synapse a->b in 'two'"):
         c.shape_synapse("a", "b", SynapseType.INHIBITORY, -30.0, 0.2)
+
+
+def test_transfer_params_carries_a_trained_set_over_to_a_design_that_adds_to_it():
+    from wormjax.circuit.compiled import transfer_params
+
+    c = small_circuit()
+    _, p = compile_circuit(c)
+    mask = trainable_mask(c)
+    trained = unravel_trainable(ravel_trainable(p, mask) * 0.5 + 0.25, p, mask)
+    # a new synapse between old neurons, a new neuron, a synapse into it
+    bigger = c.add_synapse("a", "m", "excitatory", 0.9).add_neuron("n", Role.INTER)
+    bigger = bigger.add_synapse("b", "n", "inhibitory", 0.3)
+    _, q = compile_circuit(bigger)
+    out = transfer_params(c, trained, bigger, q)
+    # everything the small circuit has, from its trained set; the additions keep their values
+    np.testing.assert_allclose(np.asarray(out.w)[:3], np.asarray(trained.w))
+    np.testing.assert_allclose(np.asarray(out.w)[3:], [0.9, 0.3])
+    np.testing.assert_allclose(np.asarray(out.mu_mv)[:3], np.asarray(trained.mu_mv))
+    np.testing.assert_allclose(np.asarray(out.gap_w), np.asarray(trained.gap_w))
+    np.testing.assert_allclose(np.asarray(out.cm)[:5], np.asarray(trained.cm))
+    assert float(out.cm[5]) == float(q.cm[5])
+    # and back: what only the bigger design has is dropped
+    back = transfer_params(bigger, out, c, p)
+    for a, b in zip(jax.tree_util.tree_leaves(back), jax.tree_util.tree_leaves(trained)):
+        np.testing.assert_allclose(a, b)

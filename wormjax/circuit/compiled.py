@@ -288,24 +288,20 @@ def params_to_circuit(circuit: Circuit, params: CircuitParams) -> Circuit:
 
 
 def _synapse_keys(circuit: Circuit, positions: list[int]) -> list[tuple]:
-    """(pre name, post name, type, rank) of the synapses at ``positions``: the rank counts the
-    earlier synapses of the same pre, post and type (a pair may have several)."""
+    """(pre name, post name, type) of the synapses at ``positions`` (a circuit holds one synapse
+    of a type from one neuron to another)."""
     names = [n.name for n in circuit.neurons]
-    seen: dict[tuple, int] = {}
-    keys = []
-    for k in positions:
-        s = circuit.synapses[k]
-        base = (names[s.pre], names[s.post], s.kind)
-        keys.append((*base, seen.get(base, 0)))
-        seen[base] = seen.get(base, 0) + 1
-    return keys
+    return [
+        (names[circuit.synapses[k].pre], names[circuit.synapses[k].post], circuit.synapses[k].kind)
+        for k in positions
+    ]
 
 
 def transfer_params(
     src: Circuit, src_params: CircuitParams, dst: Circuit, dst_params: CircuitParams
 ) -> CircuitParams:
     """``dst_params`` with the values of everything ``src`` also has taken from ``src_params``:
-    neurons and clamp potentials by name, synapses by (pre, post, type, rank among equal ones).
+    neurons and clamp potentials by name, synapses by (pre, post, type).
     What only ``dst`` has keeps its value in ``dst_params``; what only ``src`` has is dropped. E.g.
     a trained parameter set carried over to a design that adds synapses (unbatched parameters).
     """

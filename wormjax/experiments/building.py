@@ -15,11 +15,19 @@ __all__ = ["build_task", "checked_stage_vector", "placed_rollout"]
 
 
 def checked_stage_vector(task, full: np.ndarray, source: str) -> jax.Array:
-    """The task's (stage's) vector from a whole trainable vector ``full`` read from ``source``.
+    """The task's (stage's) vector from a whole trainable vector ``full`` read from ``source``; a
+    task with a ``carry_over(full)`` method (e.g. the arm's, whose design may add synapses to the
+    one a vector was trained on) converts it first.
 
     Raises:
         ConfigError: naming ``source``, if ``full`` is not the controller's length.
     """
+    carry_over = getattr(task, "carry_over", None)
+    if carry_over is not None:
+        try:
+            full = carry_over(full)
+        except ValueError as exc:
+            raise ConfigError(f"{source}: {exc}") from None
     need = np.asarray(task.full_vector(task.initial_vector())).shape
     if full.shape != need:
         raise ConfigError(

@@ -150,6 +150,8 @@ class MjxArmTask:
         stage_mask: Which entries this stage trains.
         weight_noise: Perturbations of the stage vector (draws, dim) a cost averages over (the
             first row zeros), or None (:class:`~wormjax.tasks.arm.config.ArmTaskConfig`).
+        grasp_holds: Whether the design has ``grasp`` hold the joints
+            (:func:`~wormjax.tasks.arm.controller.arm_circuit`).
     """
 
     controller: CircuitController
@@ -159,6 +161,7 @@ class MjxArmTask:
     base: CircuitParams
     stage_mask: CircuitParams
     weight_noise: jax.Array | None = None
+    grasp_holds: bool = False
 
     @classmethod
     def build(
@@ -206,7 +209,7 @@ class MjxArmTask:
             key = jax.random.fold_in(scene_key(seed, "train"), 0x5EED)
             draws = jax.random.normal(key, (noise_draws - 1, count_trainable(mask)), params.w.dtype)
             noise = jnp.concatenate([jnp.zeros_like(draws[:1]), weight_noise_std * draws])
-        return cls(controller, stage, env, train, params, mask, noise)
+        return cls(controller, stage, env, train, params, mask, noise, grasp_holds)
 
     # ---- the optimiser's view (wormjax.tasks.base.Task) ----------------------------------------
     @property
@@ -229,6 +232,17 @@ class MjxArmTask:
     def full_vector(self, x: Any) -> np.ndarray:
         """The whole parameter vector with this stage's entries from ``x``."""
         return np.asarray(ravel_trainable(self.params_of(np.asarray(x)), self.controller.mask))
+
+    def carry_over(self, full: Any) -> np.ndarray:
+        """A whole vector of this design from ``full``: one of this design as it is, with
+        :attr:`grasp_holds` also one of the design without the hold synapses (carried over, the
+        added synapses at the operators' defaults).
+
+        Raises:
+            ValueError: ``full`` is neither.
+        """
+        params = _base_params(self.controller, np.asarray(full), self.grasp_holds)
+        return np.asarray(ravel_trainable(params, self.controller.mask))
 
     def stage_vector(self, full: Any) -> jax.Array:
         """This stage's entries of a whole parameter vector."""
