@@ -5,8 +5,10 @@ untrained design's lines to ``--untrained`` as well.
 
     python benchmarks/arm_results.py --run runs/arm --seed 20261220 --scenes mujoco=50 surrogate=200
 
-Stage vectors are read from ``RUN/<k>-<stage>/best.npy`` (every stage the run has); the untrained
-vector is the design's (:meth:`wormjax.tasks.arm.task.MjxArmTask.initial_vector`).
+Stage vectors are read from ``RUN/<k>-<stage>/best.npy`` (every stage the run has), each on the
+design its ``config.toml`` names (``task.grasp_holds``); the untrained vector is the design's
+(:meth:`wormjax.tasks.arm.task.MjxArmTask.initial_vector`; ``--grasp-holds``: the design with the
+hold synapses).
 """
 
 from __future__ import annotations
@@ -15,6 +17,7 @@ import argparse
 import json
 import sys
 import time
+import tomllib
 from pathlib import Path
 
 import numpy as np
@@ -35,6 +38,15 @@ def _counts(items: list[str]) -> list[tuple[str, int]]:
             raise SystemExit(f"--scenes {item!r}: want SIMULATOR=N, SIMULATOR one of {SIMULATORS}")
         out.append((name, int(n)))
     return out
+
+
+def _grasp_holds(stage: Path) -> bool:
+    """Whether a stage folder's ``config.toml`` trained the design with ``task.grasp_holds``."""
+    config = stage / "config.toml"
+    if not config.is_file():
+        return False
+    with config.open("rb") as f:
+        return bool(tomllib.load(f).get("task", {}).get("grasp_holds", False))
 
 
 def main(argv=None) -> list[dict]:
@@ -59,25 +71,31 @@ def main(argv=None) -> list[dict]:
         help="the synaptic weights w only, or every trained entry (w, mu mV, sigma /mV)",
     )
     p.add_argument("--noise-draws", type=int, default=1, help="perturbed copies of each vector")
+    p.add_argument(
+        "--grasp-holds",
+        action="store_true",
+        help="the untrained design with grasp holding the joints (task.grasp_holds)",
+    )
     p.add_argument("--out", default=str(OUT / "results.jsonl"))
     p.add_argument("--untrained", default=str(OUT / "untrained.json"))
     args = p.parse_args(argv)
     counts = _counts(args.scenes)
     if args.noise_std < 0 or args.noise_draws < 1:
         raise SystemExit("--noise-std must be >= 0 and --noise-draws >= 1")
-    task = MjxArmTask.build("motor", scenes=1)
-    vectors = [("untrained", task.full_vector(task.initial_vector()))]
-    ctl = task.controller  # 1 where an entry of a whole vector is a synaptic weight w, else 0
-    is_weight = np.asarray(ravel_trainable(weight_mask(ctl), ctl.mask), np.float32)
+    task = MjxArmTask.build("motor", scenes=1, grasp_holds=args.grasp_holds)
+    vectors = [("untrained", task.full_vector(task.initial_vector()), args.grasp_holds)]
     for stage in sorted(Path(args.run).glob("[0-9]-*")):
         if (stage / "best.npy").is_file():
-            vectors.append((stage.name, np.load(stage / "best.npy")))
+            vectors.append((stage.name, np.load(stage / "best.npy"), _grasp_holds(stage)))
     command = "python benchmarks/arm_results.py " + " ".join(argv or sys.argv[1:])
     if args.stages:
-        vectors = [(n, v) for n, v in vectors if n in args.stages]
+        vectors = [v for v in vectors if v[0] in args.stages]
     rows = []
     untrained = []
-    for name, full in vectors:
+    for name, full, holds in vectors:
+        ctl = MjxArmTask.build("motor", scenes=1, grasp_holds=holds).controller
+        # 1 where an entry of a whole vector is a synaptic weight w, else 0
+        is_weight = np.asarray(ravel_trainable(weight_mask(ctl), ctl.mask), np.float32)
         for simulator, n in counts:
             t0 = time.perf_counter()
             draws = []
@@ -85,7 +103,8 @@ def main(argv=None) -> list[dict]:
                 noise = np.random.default_rng(d).normal(0.0, args.noise_std, full.shape)
                 if args.noise_on == "weights":  # the w entries of the whole vector only
                     noise = noise * is_weight
-                t = MjxArmTask.build("motor", scenes=1, base=(full + noise).astype(full.dtype))
+                base = (full + noise).astype(full.dtype)
+                t = MjxArmTask.build("motor", scenes=1, base=base, grasp_holds=holds)
                 x = t.initial_vector()
                 draws.append(evaluate_arm(t, x, n, args.seed, simulator, args.workspace_m))
             r = {k: (float(np.mean([d[k] for d in draws])) if k.endswith(("rate", "_m")) and
@@ -93,6 +112,7 @@ def main(argv=None) -> list[dict]:
             row = {
                 "benchmark": "arm_results",
                 "vector": name,
+                "grasp_holds": holds,
                 **r,
                 "noise_std": args.noise_std,
                 "noise_on": args.noise_on,
