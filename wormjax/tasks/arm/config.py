@@ -12,7 +12,7 @@ __all__ = ["ArmTaskConfig"]
 
 @dataclass(frozen=True)
 class ArmTaskConfig(StagedTaskConfig):
-    """``stage``: ``motor``, ``triggers``, ``kinematic`` or ``mjx`` (the hierarchical training of
+    """``stage``: ``motor``, ``triggers``, ``kinematic``, ``hold`` or ``mjx`` (the hierarchical training of
     :mod:`wormjax.tasks.arm.task`); ``scenes``: training scenes drawn from the seed;
     ``action_mode``: what the motor neurons command, ``"joint"`` (the 7 joints' and the finger's
     velocities, the paper's interface; the only mode); ``workspace_m``: the side of the squares A
@@ -35,7 +35,7 @@ class ArmTaskConfig(StagedTaskConfig):
     noise_draws: int = 1
     grasp_holds: bool = False
 
-    STAGES: ClassVar[tuple[str, ...]] = ("motor", "triggers", "kinematic", "mjx")
+    STAGES: ClassVar[tuple[str, ...]] = ("motor", "triggers", "kinematic", "hold", "mjx")
     ACTION_MODES: ClassVar[tuple[str, ...]] = ("joint",)
     NOISY_STAGES: ClassVar[tuple[str, ...]] = ("kinematic", "mjx")
     """The stages ``weight_noise_std`` applies to (the memetic ones)."""

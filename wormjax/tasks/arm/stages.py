@@ -46,6 +46,7 @@ from wormjax.controllers.base import CircuitController, build_controller, circui
 from wormjax.tasks.arm import env as E
 from wormjax.tasks.arm.controller import (
     HOLD_JOINTS,
+    HOLDS_STILL,
     INPUT_ENCODING,
     MOTOR_RANGES,
     MOTORS,
@@ -65,6 +66,7 @@ __all__ = [
     "phase_goals",
     "forced_controller",
     "motor_mask",
+    "hold_mask",
     "stage_mask",
     "trigger_mask",
     "trigger_labels",
@@ -167,6 +169,23 @@ def motor_mask(controller: CircuitController) -> CircuitParams:
         *MOTORS,
     ]
     return stage_mask(controller, names)
+
+
+def hold_mask(controller: CircuitController) -> CircuitParams:
+    """The hold stage's trainable entries: the weights ``w`` of the synapses of the
+    :data:`~wormjax.tasks.arm.controller.HOLDS_STILL` commands onto the joint motor neurons (the
+    ``grasp_holds`` design's additions; none in the plain design), as the memetic stages train
+    weights only."""
+    c = controller.circuit
+    pres = {c.index(p) for p in HOLDS_STILL}
+    joints = {c.index(m) for m in MOTORS[: 2 * len(E.JOINTS)]}
+
+    def one(s):
+        keep = s.pre in pres and s.post in joints
+        return dataclasses.replace(s, trainable=s.trainable & {"w"} if keep else frozenset())
+
+    staged = c.with_synapses(one(s) for s in c.synapses)
+    return trainable_mask(staged)
 
 
 CLIP_NORM = 10.0

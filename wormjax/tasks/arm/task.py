@@ -15,6 +15,9 @@ stage's result through ``task.init_params``, or the design's operator defaults):
 * ``"triggers"``: the sensory-to-upper-interneuron circuit, "activate when the arm reaches the
   desired positions": the forced and the stacked loop on the surrogate,
   :func:`~wormjax.tasks.arm.stages.trigger_stage_loss`; the synapses into the triggers. Gradient too.
+* ``"hold"`` (the ``grasp_holds`` design): the same surrogate cost as ``"kinematic"``, the memetic
+  search on the hold synapses' weights alone (:func:`~wormjax.tasks.arm.stages.hold_mask`), the
+  rest as trained.
 * ``"kinematic"`` and ``"mjx"``: the stacked network, nothing forced, fine-tuned by the memetic
   search (Algorithm 2) on every synaptic weight (``w``; thresholds and slopes stay the supervised
   stages'), on the surrogate (a CPU's stage) or in MJX: the episode's trajectory cost
@@ -61,6 +64,7 @@ from wormjax.tasks.arm.scenes import TEST_RANGES, TRAIN_RANGES, ArmScene, draw_s
 from wormjax.tasks.arm.stages import (
     feasible,
     forced_controller,
+    hold_mask,
     motor_loss,
     motor_mask,
     trigger_mask,
@@ -80,7 +84,7 @@ __all__ = [
     "evaluate_arm",
 ]
 
-ARM_STAGES = ("motor", "triggers", "kinematic", "mjx")
+ARM_STAGES = ("motor", "triggers", "kinematic", "hold", "mjx")
 SIMULATORS = ("mujoco", "mjx", "surrogate")
 """``wormjax evaluate --simulator`` values: MuJoCo's C engine, MJX, the kinematic surrogate."""
 WORKSPACES = {"pick_and_place": None, "workspace_10cm": 0.1, "workspace_20cm": 0.2,
@@ -196,8 +200,11 @@ class MjxArmTask:
             "motor": motor_mask,
             "triggers": trigger_mask,
             "kinematic": weight_mask,
+            "hold": hold_mask,
             "mjx": weight_mask,
         }
+        if stage == "hold" and not grasp_holds:
+            raise ValueError("stage 'hold' trains the hold synapses: it needs grasp_holds")
         train = draw_scenes(scene_key(seed, "train"), scenes, env.ranges)
         mask = masks[stage](controller)
         noise = None
@@ -289,7 +296,7 @@ class MjxArmTask:
             per = jax.vmap(
                 lambda s: trigger_stage_loss(self.controller, self._forced, self.env, params, s)
             )(self.scenes)
-        elif self.stage == "kinematic":
+        elif self.stage in ("kinematic", "hold"):
 
             def one(scene):
                 out = self._surrogate_episode(params, scene)
