@@ -239,3 +239,15 @@ def test_grasp_holds_carries_a_plain_vector_over_and_holds_the_arm(shipped_vecto
 
     assert grasp_only_speeds(holds).max() == 0.0
     assert grasp_only_speeds(plain).max() > 1e-3
+
+
+def test_the_hold_stage_trains_the_hold_weights_alone(shipped_vector):
+    t = MjxArmTask.build("hold", scenes=1, base=shipped_vector, grasp_holds=True)
+    assert t.dim == 14
+    np.testing.assert_array_equal(np.asarray(t.initial_vector()), np.ones(14))
+    full = t.full_vector(np.full(14, 2.5))
+    carried = t.carry_over(shipped_vector)
+    changed = np.flatnonzero(full != carried)
+    assert changed.size == 14 and np.all(full[changed] == 2.5)
+    with pytest.raises(ValueError, match="needs grasp_holds"):
+        MjxArmTask.build("hold", scenes=1)
