@@ -10,8 +10,9 @@ import dataclasses
 import sys
 
 import numpy as np
+from dev_seeds import c_engine_rates
 
-from wormjax.tasks.arm.task import MjxArmTask, command_order_ok
+from wormjax.tasks.arm.task import MjxArmTask
 
 task = MjxArmTask.build(
     "kinematic",
@@ -26,10 +27,8 @@ for w in map(float, sys.argv[1:]):
     base = dataclasses.replace(task.base, w=task.base.w.at[-14:].set(w))  # chemical, added last
     t = dataclasses.replace(task, base=base)
     x = t.initial_vector()
-    for seed in (558, 559):
-        m, rec = t.episodes(x, t.test_scenes(200, seed), "mujoco", record=True)
-        order = np.mean([command_order_ok(t.controller, v) for v in rec["v_mv"]])
+    for seed, placed, order in c_engine_rates(t, x):
         print(
-            f"hold synapses' w {w}, seed {seed}: placed {m['success'].mean():.3f}, in order {order:.3f}",
+            f"hold synapses' w {w}, seed {seed}: placed {placed:.3f}, in order {order:.3f}",
             flush=True,
         )

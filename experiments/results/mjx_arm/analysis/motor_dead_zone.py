@@ -9,12 +9,13 @@ import dataclasses
 import sys
 
 import numpy as np
+from dev_seeds import c_engine_rates
 
 from wormjax.controllers.base import build_controller
 from wormjax.dynamics.ltc import Solver
 from wormjax.tasks.arm.controller import INPUT_ENCODING, MOTOR_RANGES, arm_circuit
 from wormjax.tasks.arm.env import ACTION_SIZE
-from wormjax.tasks.arm.task import MjxArmTask, command_order_ok
+from wormjax.tasks.arm.task import MjxArmTask
 
 task = MjxArmTask.build(
     "kinematic", scenes=1, base=np.load("experiments/results/mjx_arm/stages/5-edge/best.npy")
@@ -29,10 +30,8 @@ for low in map(float, sys.argv[1:]):
         arm_circuit(), INPUT_ENCODING, ranges, ACTION_SIZE, dt_s=0.01, solver=Solver()
     )
     t = dataclasses.replace(task, controller=ctrl)  # episodes run task.base with x, not ctrl.params
-    for seed in (558, 559):
-        m, rec = t.episodes(x, t.test_scenes(200, seed), "mujoco", record=True)
-        order = np.mean([command_order_ok(t.controller, v) for v in rec["v_mv"]])
+    for seed, placed, order in c_engine_rates(t, x):
         print(
-            f"joint motors' zero at {low} mV, seed {seed}: placed {m['success'].mean():.3f}, in order {order:.3f}",
+            f"joint motors' zero at {low} mV, seed {seed}: placed {placed:.3f}, in order {order:.3f}",
             flush=True,
         )
