@@ -1,6 +1,7 @@
 """How far off the cube the arm's gripper may close and still pick it up, on MuJoCo's C engine: the
 scripted pick-and-place (:mod:`wormjax.tasks.arm.scripted`) aimed at a point ``d`` from the cube's
-centre, along the fingers' closing axis and across it, or above or below it (``height``; the cube's frame: the scripted wrist roll
+centre, along the fingers' closing axis and across it, or above or below it (``height``), or set
+down at B that far above the table (``release``: a drop; the cube's frame: the scripted wrist roll
 turns the fingers to the cube's yaw), on training-distribution scenes of ``--seed`` sensed exactly
 (no bias or noise on the camera's readings, so the offset is the grip's from the true centre). A placement
 counts (the environment's ``success``). This measures the tolerance the kinematic surrogate's grasp
@@ -37,6 +38,8 @@ AXES = {"along": 0.0, "across": np.pi / 2, "diagonal": np.pi / 4}
 HEIGHT = "height"
 """The vertical axis: the grip point at A raised by the offset above the cube's centre (negative:
 below it)."""
+RELEASE = "release"
+"""The drop at B: the fingers open with the cube the offset above its resting height."""
 
 
 def aimed_off(policy: Policy, offset_m: float, angle_rad: float) -> Policy:
@@ -56,7 +59,9 @@ def main(argv=None) -> dict:
     p.add_argument("--scenes", type=positive_int, default=8)
     p.add_argument("--seed", type=int, default=3000, help="a training-stream key, not a test seed")
     p.add_argument("--offsets-mm", type=float, nargs="+", default=[0, 5, 8, 10, 12, 15, 20])
-    p.add_argument("--axes", nargs="+", choices=(*AXES, HEIGHT), default=["along", "across"])
+    p.add_argument(
+        "--axes", nargs="+", choices=(*AXES, HEIGHT, RELEASE), default=["along", "across"]
+    )
     p.add_argument("--out", default=str(OUT / "grasp_tolerance.jsonl"))
     args = p.parse_args(argv)
     exact = dataclasses.replace(
@@ -70,6 +75,8 @@ def main(argv=None) -> dict:
         for d in args.offsets_mm:
             if axis == HEIGHT:
                 policy = scripted_policy(env.config, grasp_height_m=d / 1000.0)
+            elif axis == RELEASE:
+                policy = scripted_policy(env.config, release_height_m=d / 1000.0)
             else:
                 policy = aimed_off(scripted_policy(env.config), d / 1000.0, AXES[axis])
             m, _ = run_episodes(env, policy, scenes, "mujoco")

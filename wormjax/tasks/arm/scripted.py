@@ -35,14 +35,20 @@ _AT_B = obs_index(("b_x", "b_y"))
 _AT_TIME = obs_index("time")
 
 
-def scripted_policy(config: ArmConfig | None = None, grasp_height_m: float | None = None) -> Policy:
+def scripted_policy(
+    config: ArmConfig | None = None,
+    grasp_height_m: float | None = None,
+    release_height_m: float = 0.0,
+) -> Policy:
     """The scripted manoeuvre (module docstring) as a :class:`~wormjax.rollout.Policy`; its state
     is ``(started, A (3,), yaw)``. ``grasp_height_m`` puts the grip point at A that far above the
     cube's centre (negative: below it) in place of the reference's ``-config.grasp_below_m``, m:
-    the grasp tolerance benchmark's vertical offset."""
+    the grasp tolerance benchmark's vertical offset; ``release_height_m`` sets the cube down at B
+    that much higher, m (the fingers open with the cube above the table: the release benchmark's
+    drop)."""
     cfg = ArmConfig() if config is None else config
     opening = jnp.array([p[3] for p in TIMELINE])
-    z = jnp.array([CUBE_HALF_M], jnp.float32)
+    z = jnp.array([CUBE_HALF_M + release_height_m], jnp.float32)
     lift = 0.0 if grasp_height_m is None else grasp_height_m + cfg.grasp_below_m
     z_a = jnp.array([CUBE_HALF_M + lift], jnp.float32)
 
