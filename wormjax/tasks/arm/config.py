@@ -24,7 +24,9 @@ class ArmTaskConfig(StagedTaskConfig):
     particle and round), so the search prefers weights that keep working when perturbed.
     ``grasp_holds``: the design with ``grasp`` inhibiting every joint motor neuron (the arm holds
     still while the fingers close, :func:`wormjax.tasks.arm.controller.arm_circuit`); its
-    ``init_params`` may be a vector of the design without (carried over)."""
+    ``init_params`` may be a vector of the design without (carried over). ``place_weight``: the
+    weight of the squared final place error (m^2) in the memetic stages' cost
+    (:data:`wormjax.tasks.arm.task.PLACE_WEIGHT`)."""
 
     kind: str = "mjx_arm"
     stage: str = "motor"
@@ -34,6 +36,7 @@ class ArmTaskConfig(StagedTaskConfig):
     weight_noise_std: float = 0.0
     noise_draws: int = 1
     grasp_holds: bool = False
+    place_weight: float = 1000.0
 
     STAGES: ClassVar[tuple[str, ...]] = ("motor", "triggers", "kinematic", "hold", "mjx")
     ACTION_MODES: ClassVar[tuple[str, ...]] = ("joint",)
@@ -58,6 +61,8 @@ class ArmTaskConfig(StagedTaskConfig):
             out.append(
                 ("weight_noise_std", f"applies to the kinematic and mjx stages, not {self.stage!r}")
             )
+        if not self.place_weight > 0.0:
+            out.append(("place_weight", f"must be > 0, got {self.place_weight}"))
         if not 0.0 < self.workspace_m <= 0.3:
             out.append(("workspace_m", f"must be in (0, 0.3] m, got {self.workspace_m}"))
         return out

@@ -28,6 +28,7 @@ def build(config: ArmTaskConfig, seed: int):
             weight_noise_std=config.weight_noise_std,
             noise_draws=config.noise_draws,
             grasp_holds=config.grasp_holds,
+            place_weight=config.place_weight,
         )
     except ValueError as exc:
         raise ValueError(f"task.init_params {config.init_params}: {exc}") from None

@@ -21,7 +21,7 @@ stage's result through ``task.init_params``, or the design's operator defaults):
 * ``"kinematic"`` and ``"mjx"``: the stacked network, nothing forced, fine-tuned by the memetic
   search (Algorithm 2) on every synaptic weight (``w``; thresholds and slopes stay the supervised
   stages'), on the surrogate (a CPU's stage) or in MJX: the episode's trajectory cost
-  (:mod:`wormjax.tasks.arm.env`) plus :data:`PLACE_WEIGHT` x the squared distance of the cube's
+  (:mod:`wormjax.tasks.arm.env`) plus ``task.place_weight`` (:data:`PLACE_WEIGHT`) x the squared distance of the cube's
   final resting place from B, averaged over the training scenes.
 
 The ``scenes`` training scenes are drawn from the experiment's seed on the ``train`` stream
@@ -156,6 +156,8 @@ class MjxArmTask:
             first row zeros), or None (:class:`~wormjax.tasks.arm.config.ArmTaskConfig`).
         grasp_holds: Whether the design has ``grasp`` hold the joints
             (:func:`~wormjax.tasks.arm.controller.arm_circuit`).
+        place_weight: Weight of the squared final place error (m^2) in the memetic stages' cost
+            (default :data:`PLACE_WEIGHT`).
     """
 
     controller: CircuitController
@@ -166,6 +168,7 @@ class MjxArmTask:
     stage_mask: CircuitParams
     weight_noise: jax.Array | None = None
     grasp_holds: bool = False
+    place_weight: float = PLACE_WEIGHT
 
     @classmethod
     def build(
@@ -178,13 +181,15 @@ class MjxArmTask:
         weight_noise_std: float = 0.0,
         noise_draws: int = 1,
         grasp_holds: bool = False,
+        place_weight: float = PLACE_WEIGHT,
     ) -> MjxArmTask:
         """The task of ``stage``; ``base``: a whole parameter vector to start from (default: the
         design's operator defaults); ``weight_noise_std`` / ``noise_draws``: the memetic stages'
         cost over perturbed copies of the weights (:attr:`weight_noise`; drawn from ``seed``);
         ``grasp_holds``: the design with ``grasp`` holding the joints
         (:func:`~wormjax.tasks.arm.controller.arm_circuit`), whose ``base`` may also be a vector of
-        the design without it (carried over, the added synapses at the operators' defaults).
+        the design without it (carried over, the added synapses at the operators' defaults);
+        ``place_weight``: :attr:`place_weight`.
 
         Raises:
             ValueError: an unknown stage, or a base vector of the wrong length.
@@ -216,7 +221,9 @@ class MjxArmTask:
             key = jax.random.fold_in(scene_key(seed, "train"), 0x5EED)
             draws = jax.random.normal(key, (noise_draws - 1, count_trainable(mask)), params.w.dtype)
             noise = jnp.concatenate([jnp.zeros_like(draws[:1]), weight_noise_std * draws])
-        return cls(controller, stage, env, train, params, mask, noise, grasp_holds)
+        return cls(
+            controller, stage, env, train, params, mask, noise, grasp_holds, float(place_weight)
+        )
 
     # ---- the optimiser's view (wormjax.tasks.base.Task) ----------------------------------------
     @property
@@ -264,7 +271,7 @@ class MjxArmTask:
             return forced_controller(self.controller, self.env.config)
 
     def _episode_cost(self, metrics: dict[str, jax.Array]) -> jax.Array:
-        return metrics["cost"] + PLACE_WEIGHT * metrics["place_error_m"] ** 2
+        return metrics["cost"] + self.place_weight * metrics["place_error_m"] ** 2
 
     def _surrogate_episode(self, params: CircuitParams, scene: ArmScene, record=None):
         return surrogate_episode(
