@@ -251,3 +251,13 @@ def test_the_hold_stage_trains_the_hold_weights_alone(shipped_vector):
     assert changed.size == 14 and np.all(full[changed] == 2.5)
     with pytest.raises(ValueError, match="needs grasp_holds"):
         MjxArmTask.build("hold", scenes=1)
+
+
+def test_the_place_weight_default_is_the_tasks_constant():
+    from wormjax.tasks.arm.config import ArmTaskConfig
+    from wormjax.tasks.arm.task import PLACE_WEIGHT
+
+    assert ArmTaskConfig().place_weight == PLACE_WEIGHT
+    assert MjxArmTask.build("kinematic", scenes=1).place_weight == PLACE_WEIGHT
+    problems = dict(ArmTaskConfig(place_weight=0.0).problems())
+    assert "must be > 0" in problems["place_weight"]
