@@ -12,8 +12,8 @@ __all__ = ["ArmTaskConfig"]
 
 @dataclass(frozen=True)
 class ArmTaskConfig(StagedTaskConfig):
-    """``stage``: ``motor``, ``triggers``, ``kinematic``, ``hold`` or ``mjx`` (the hierarchical training of
-    :mod:`wormjax.tasks.arm.task`); ``scenes``: training scenes drawn from the seed;
+    """``stage``: ``motor``, ``triggers``, ``kinematic``, ``hold`` or ``mjx`` (the hierarchical
+    training of :mod:`wormjax.tasks.arm.task`); ``scenes``: training scenes drawn from the seed;
     ``action_mode``: what the motor neurons command, ``"joint"`` (the 7 joints' and the finger's
     velocities, the paper's interface; the only mode); ``workspace_m``: the side of the squares A
     and B are drawn from, m (0.1 to 0.3). A stage starts from ``init_params`` (``init = "params"``:

@@ -38,7 +38,8 @@ Layers, input to output, and the rule that adds each part:
   fingers close. Without it the pair's two neurons rest a few tenths of a mV to 2.5 mV apart above
   -70 mV (the read-out's zero) while the servo is quiet, a net joint velocity that let the
   shoulder roll drift off the cube during the grasp (``docs/mjx_arm.md``); inhibited, both sit
-  below -70 mV, where each read-out is exactly 0.
+  below -70 mV, where each read-out is exactly 0 (at the default weight the shoulder and pitch
+  joints' pairs; the wrist roll's servo drive can still outweigh it).
 
 Every chemical synapse's ``w``, ``mu`` (threshold, mV) and ``sigma`` (slope, 1/mV) are trainable,
 gap junctions' ``w`` too. The slope matters: at the operators' 0.5 /mV a synapse's sigmoid spans

@@ -21,8 +21,8 @@ stage's result through ``task.init_params``, or the design's operator defaults):
 * ``"kinematic"`` and ``"mjx"``: the stacked network, nothing forced, fine-tuned by the memetic
   search (Algorithm 2) on every synaptic weight (``w``; thresholds and slopes stay the supervised
   stages'), on the surrogate (a CPU's stage) or in MJX: the episode's trajectory cost
-  (:mod:`wormjax.tasks.arm.env`) plus ``task.place_weight`` (:data:`PLACE_WEIGHT`) x the squared distance of the cube's
-  final resting place from B, averaged over the training scenes.
+  (:mod:`wormjax.tasks.arm.env`) plus ``task.place_weight`` (:data:`PLACE_WEIGHT`) x the squared
+  distance of the cube's final resting place from B, averaged over the training scenes.
 
 The ``scenes`` training scenes are drawn from the experiment's seed on the ``train`` stream
 (:func:`wormjax.tasks.scenes.scene_key`) with ``workspace_m`` squares; ``wormjax evaluate`` draws
