@@ -16,3 +16,25 @@ def c_engine_rates(task, x, scenes: int = 200):
         m, rec = task.episodes(x, task.test_scenes(scenes, seed), "mujoco", record=True)
         order = np.mean([command_order_ok(task.controller, v) for v in rec["v_mv"]])
         yield seed, float(np.mean(m["success"])), float(order)
+
+
+EDGE_VECTOR = "experiments/results/mjx_arm/stages/5-edge/best.npy"
+"""The shipped edge stage's whole vector (plain design), relative to the repository root."""
+
+
+def hold_task(hold_w: float | None = None):
+    """The edge vector carried over to the ``grasp_holds`` design (a kinematic-stage task on one
+    training scene; its stage vector is every weight), the 14 hold synapses (the last chemical
+    synapses) at ``hold_w`` (None: the operators' default, 1)."""
+    import dataclasses
+
+    from wormjax.tasks.arm.task import MjxArmTask
+
+    task = MjxArmTask.build("kinematic", scenes=1, base=np.load(EDGE_VECTOR), grasp_holds=True)
+    synapses = task.controller.circuit.synapses
+    assert all(task.controller.circuit.neurons[s.pre].name == "grasp" for s in synapses[-14:])
+    if hold_w is None:
+        return task
+    return dataclasses.replace(
+        task, base=dataclasses.replace(task.base, w=task.base.w.at[-14:].set(hold_w))
+    )

@@ -6,26 +6,12 @@ of development seeds 558 and 559. Usage: python
 experiments/results/mjx_arm/analysis/grasp_hold.py W... ; its output for 0 1 2 4 is
 grasp_hold.txt."""
 
-import dataclasses
 import sys
 
-import numpy as np
-from dev_seeds import c_engine_rates
+from dev_seeds import c_engine_rates, hold_task
 
-from wormjax.tasks.arm.task import MjxArmTask
-
-task = MjxArmTask.build(
-    "kinematic",
-    scenes=1,
-    base=np.load("experiments/results/mjx_arm/stages/5-edge/best.npy"),
-    grasp_holds=True,
-)
-added = len(task.controller.circuit.synapses) - 14  # the hold synapses come last
-assert all(task.controller.circuit.neurons[s.pre].name == "grasp"
-           for s in task.controller.circuit.synapses[added:])  # fmt: skip
 for w in map(float, sys.argv[1:]):
-    base = dataclasses.replace(task.base, w=task.base.w.at[-14:].set(w))  # chemical, added last
-    t = dataclasses.replace(task, base=base)
+    t = hold_task(w)
     x = t.initial_vector()
     for seed, placed, order in c_engine_rates(t, x):
         print(

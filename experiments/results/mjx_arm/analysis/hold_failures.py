@@ -5,22 +5,15 @@ of order or cube not placed): A's range (m) and bearing (rad) about the base's o
 first tick each command neuron was active (None: never). Usage: python
 experiments/results/mjx_arm/analysis/hold_failures.py W ; its output for 1 is hold_failures.txt."""
 
-import dataclasses
 import sys
 
 import numpy as np
+from dev_seeds import hold_task
 
 from wormjax.tasks.arm.controller import PRIMITIVES
-from wormjax.tasks.arm.task import MjxArmTask, command_order_ok
+from wormjax.tasks.arm.task import command_order_ok
 
-task = MjxArmTask.build(
-    "kinematic",
-    scenes=1,
-    base=np.load("experiments/results/mjx_arm/stages/5-edge/best.npy"),
-    grasp_holds=True,
-)
-w = float(sys.argv[1])
-task = dataclasses.replace(task, base=dataclasses.replace(task.base, w=task.base.w.at[-14:].set(w)))
+task = hold_task(float(sys.argv[1]))
 x = task.initial_vector()
 names = task.controller.structure.names
 

@@ -7,15 +7,9 @@ Usage: python experiments/results/mjx_arm/analysis/release_point.py ; its output
 release_point.txt."""
 
 import numpy as np
+from dev_seeds import hold_task
 
-from wormjax.tasks.arm.task import MjxArmTask
-
-task = MjxArmTask.build(
-    "kinematic",
-    scenes=1,
-    base=np.load("experiments/results/mjx_arm/stages/5-edge/best.npy"),
-    grasp_holds=True,
-)
+task = hold_task()
 x = task.initial_vector()
 release = task.controller.structure.names.index("release")
 scenes = task.test_scenes(200, 558)
