@@ -17,13 +17,13 @@ import argparse
 import json
 import sys
 import time
-import tomllib
 from pathlib import Path
 
 import numpy as np
 from records import append_record
 
 from wormjax.circuit.compiled import ravel_trainable
+from wormjax.io.toml_file import read_toml
 from wormjax.tasks.arm.task import SIMULATORS, MjxArmTask, evaluate_arm, weight_mask
 from wormjax.tasks.evaluation import run_record
 
@@ -45,8 +45,7 @@ def _grasp_holds(stage: Path) -> bool:
     config = stage / "config.toml"
     if not config.is_file():
         return False
-    with config.open("rb") as f:
-        return bool(tomllib.load(f).get("task", {}).get("grasp_holds", False))
+    return bool(read_toml(config, SystemExit, "config").get("task", {}).get("grasp_holds", False))
 
 
 def main(argv=None) -> list[dict]:

@@ -66,6 +66,7 @@ __all__ = [
     "SERVO_JOINTS",
     "HOLD_JOINTS",
     "HOLDS_STILL",
+    "JOINT_MOTORS",
     "MOTORS",
     "INPUT_ENCODING",
     "MOTOR_RANGES",
@@ -94,7 +95,9 @@ SENSORS = (
     "b_range",
     "b_bearing",
 )
-MOTORS = (*(f"{j}{s}" for j in JOINTS for s in "+-"), "open", "close")
+JOINT_MOTORS = tuple(f"{j}{s}" for j in JOINTS for s in "+-")
+"""The joints' antagonistic motor pairs (the gripper's ``open`` / ``close`` follow in :data:`MOTORS`)."""
+MOTORS = (*JOINT_MOTORS, "open", "close")
 
 # Sensor ranges mapped linearly onto [-70, -20] mV (clipped): the joints' working ranges (rad), the
 # finger travel (m), the flag, the table region the camera and the marker report (m), the yaw (rad).
@@ -303,7 +306,7 @@ def arm_circuit(
             c = excitation(c, p, m, w, rule=5, reason=f"{p!r} synapses onto the gripper motors")
     if grasp_holds:
         for p in HOLDS_STILL:
-            for m in MOTORS[: 2 * len(JOINTS)]:
+            for m in JOINT_MOTORS:
                 why = f"the arm holds still while {p!r} runs"
                 c = inhibition(c, p, m, rule=5, reason=why)
     return _trainable(c)

@@ -48,6 +48,7 @@ from wormjax.tasks.arm.controller import (
     HOLD_JOINTS,
     HOLDS_STILL,
     INPUT_ENCODING,
+    JOINT_MOTORS,
     MOTOR_RANGES,
     MOTORS,
     PRIMITIVES,
@@ -178,7 +179,7 @@ def hold_mask(controller: CircuitController) -> CircuitParams:
     weights only."""
     c = controller.circuit
     pres = {c.index(p) for p in HOLDS_STILL}
-    joints = {c.index(m) for m in MOTORS[: 2 * len(E.JOINTS)]}
+    joints = {c.index(m) for m in JOINT_MOTORS}
 
     def one(s):
         keep = s.pre in pres and s.post in joints
