@@ -37,7 +37,24 @@ from timing import best_of
 from wormjax.envs.mjcf import robots_dir
 
 MODELS = {"box_contacts": "arm_box_contacts.xml", "pads": "arm.xml"}
+# Candidate solver settings of the pads model (``--models``), each overriding ``MjModel.opt`` fields
+# of arm.xml, the control period unchanged (10 ms): fewer line-search / Newton iterations, or one
+# 10 ms physics step a tick (contact solref 10 ms is then raised to 2 timesteps by MuJoCo's refsafe).
+VARIANTS = {
+    "pads_ls4": ("pads", {"ls_iterations": 4}),
+    "pads_it2_ls4": ("pads", {"iterations": 2, "ls_iterations": 4}),
+    "pads_dt10": ("pads", {"timestep": 0.01}),
+}
 CTRL_DT_S = 0.01
+
+
+def load(name: str) -> mujoco.MjModel:
+    """The model ``name`` (a key of ``MODELS`` or ``VARIANTS``) as an ``MjModel``."""
+    base, overrides = VARIANTS.get(name, (name, {}))
+    m = mujoco.MjModel.from_xml_path(str(robots_dir() / "cyton_arm" / MODELS[base]))
+    for field, value in overrides.items():
+        setattr(m.opt, field, value)
+    return m
 
 
 def _start(m: mujoco.MjModel) -> mujoco.MjData:
@@ -95,6 +112,13 @@ def main() -> None:
     parser.add_argument("--impl", choices=("vmap", "map", "both"), default="vmap")
     parser.add_argument("--c-engine", action="store_true", help="also time MuJoCo's C engine")
     parser.add_argument("--threads", type=int, default=0, help="C engine threads (0: one)")
+    parser.add_argument(
+        "--models",
+        nargs="+",
+        choices=(*MODELS, *VARIANTS),
+        default=list(MODELS),
+        help="models to time (box_contacts first, for the ratios)",
+    )
     parser.add_argument("--out", default="benchmarks/results.jsonl")
     args = parser.parse_args()
     device = jax.devices()[0]
@@ -108,12 +132,12 @@ def main() -> None:
         "date": time.strftime("%Y-%m-%d"),
     }
     for batch in args.batch:
-        runs = [(impl, name) for impl in impls for name in MODELS]
+        runs = [(impl, name) for impl in impls for name in args.models]
         if args.c_engine:
-            runs += [("c_engine", name) for name in MODELS]
+            runs += [("c_engine", name) for name in args.models]
         rows = {}
         for impl, name in runs:
-            m = mujoco.MjModel.from_xml_path(str(robots_dir() / "cyton_arm" / MODELS[name]))
+            m = load(name)
             if impl == "c_engine":
                 run, substeps = _c_run(m, batch, args.ticks, args.threads)
             else:
@@ -127,13 +151,15 @@ def main() -> None:
                 "batch": batch,
                 "substeps": substeps,
                 "iterations": int(m.opt.iterations),
+                "ls_iterations": int(m.opt.ls_iterations),
+                "timestep_s": float(m.opt.timestep),
                 "seconds": best,
                 "first_call_s": first_s,
                 "sim_s_per_wall_s": sim_s / best,
                 "physics_steps_per_s": batch * args.ticks * substeps / best,
             }
             rows[(impl, name)] = row
-            if name == "pads" and (impl, "box_contacts") in rows:
+            if name != "box_contacts" and (impl, "box_contacts") in rows:
                 row["ratio_to_box_contacts"] = (
                     row["sim_s_per_wall_s"] / rows[(impl, "box_contacts")]["sim_s_per_wall_s"]
                 )
