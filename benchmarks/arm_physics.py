@@ -38,11 +38,12 @@ from wormjax.envs.mjcf import robots_dir
 
 MODELS = {"box_contacts": "arm_box_contacts.xml", "pads": "arm.xml"}
 # Candidate solver settings of the pads model (``--models``), each overriding ``MjModel.opt`` fields
-# of arm.xml, the control period unchanged (10 ms): fewer line-search / Newton iterations, or one
-# 10 ms physics step a tick (contact solref 10 ms is then raised to 2 timesteps by MuJoCo's refsafe).
+# of arm.xml, the control period unchanged (10 ms): the line-search iterations arm.xml had until
+# 2026-12-24 (8), 2 Newton iterations, or one 10 ms physics step a tick (the contacts' 10 ms solref is
+# then raised to 2 timesteps by MuJoCo's refsafe).
 VARIANTS = {
-    "pads_ls4": ("pads", {"ls_iterations": 4}),
-    "pads_it2_ls4": ("pads", {"iterations": 2, "ls_iterations": 4}),
+    "pads_ls8": ("pads", {"ls_iterations": 8}),
+    "pads_it2": ("pads", {"iterations": 2}),
     "pads_dt10": ("pads", {"timestep": 0.01}),
 }
 CTRL_DT_S = 0.01

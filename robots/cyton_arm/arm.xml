@@ -21,8 +21,10 @@
   * the links pass through each other and the table (contype/conaffinity 0).
   Collision bits (contype / conaffinity): pads 1 / 2|4, table 2 / 0, cube box 4 / 0, cube corners 8 / 2,
   so the pairs are pad-cube (4), pad-table (4) and corner-table (8): 16 candidate contacts, condim 3.
-  Solver: Newton, 4 iterations, 8 line-search iterations (the same in MJX and the C engine); a 5 ms
-  timestep, two a 10 ms control tick. The C engine's per-scene models (wormjax/tasks/arm/env.py,
+  Solver: Newton, 4 iterations, 4 line-search iterations (the same in MJX and the C engine; 8 until
+  2026-12-24: 4 is 1.2x faster in bare MJX at batch 4096, and the shipped controller places as
+  before on the development seeds, benchmarks/arm_physics.py --models); a 5 ms timestep, two a
+  10 ms control tick. The C engine's per-scene models (wormjax/tasks/arm/env.py,
   scene_models) rerun mj_setConst after scaling the cube's mass: with a stale body_subtreemass,
   implicitfast's free-body terms blew a tumbling released cube up in about one episode in ten
   (benchmarks/arm_contact_stability.py). Contact solref 10 ms (at least two timesteps); the pads'
@@ -35,7 +37,7 @@
 <mujoco model="cyton_arm">
   <compiler angle="radian"/>
   <option timestep="0.005" integrator="implicitfast" cone="pyramidal" iterations="4"
-          ls_iterations="8"/>
+          ls_iterations="4"/>
   <default>
     <joint damping="0.5" armature="0.01"/>
     <geom contype="0" conaffinity="0" material="link"/>
