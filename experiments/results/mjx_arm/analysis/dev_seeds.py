@@ -22,15 +22,15 @@ EDGE_VECTOR = "experiments/results/mjx_arm/stages/5-edge/best.npy"
 """The shipped edge stage's whole vector (plain design), relative to the repository root."""
 
 
-def hold_task(hold_w: float | None = None):
-    """The edge vector carried over to the ``grasp_holds`` design (a kinematic-stage task on one
+def hold_task(hold_w: float | None = None, vector: str = EDGE_VECTOR):
+    """The edge vector (or the plain-design ``vector``, a path from the repository root) carried over to the ``grasp_holds`` design (a kinematic-stage task on one
     training scene; its stage vector is every weight), the 14 hold synapses (the last chemical
     synapses) at ``hold_w`` (None: the operators' default, 1)."""
     import dataclasses
 
     from wormjax.tasks.arm.task import MjxArmTask
 
-    task = MjxArmTask.build("kinematic", scenes=1, base=np.load(EDGE_VECTOR), grasp_holds=True)
+    task = MjxArmTask.build("kinematic", scenes=1, base=np.load(vector), grasp_holds=True)
     synapses = task.controller.circuit.synapses
     assert all(task.controller.circuit.neurons[s.pre].name == "grasp" for s in synapses[-14:])
     if hold_w is None:
