@@ -1,0 +1,55 @@
+"""Does a stricter ``t_at_b`` let go nearer B? (docs/mjx_arm.md, "On a GPU" and "release
+point"): the shipped 5-edge vector carried over to the grasp_holds design (hold synapses' w
+``--hold-w``, default the operators' 1), with the w of the ten inhibitory synapses from B's servo
+neurons to ``t_at_b`` (an error to B means not arrived) scaled by each K, on 200 C-engine scenes
+of the **training** stream of seed ``--train-seed`` (default 7; K is chosen there), and with
+``--dev`` on development seeds 558 and 559 too. Prints placed and in-order rates per K.
+
+    python experiments/results/mjx_arm/analysis/release_gain.py --hold-w 4 1 1.5 2 3 [--dev]
+
+Its output is release_gain.txt."""
+
+import argparse
+import dataclasses
+
+import numpy as np
+from dev_seeds import c_engine_rates, hold_task
+
+from wormjax.tasks.arm.scenes import draw_scenes, scene_key
+from wormjax.tasks.arm.task import _ranges, command_order_ok
+
+p = argparse.ArgumentParser()
+p.add_argument("gains", nargs="+", type=float)
+p.add_argument("--hold-w", type=float, default=1.0)
+p.add_argument("--train-seed", type=int, default=7)
+p.add_argument("--scenes", type=int, default=200)
+p.add_argument("--dev", action="store_true")
+args = p.parse_args()
+
+base = hold_task(args.hold_w)
+st = base.controller.structure
+names = st.names
+idx = [
+    i
+    for i, (a, b) in enumerate(zip(st.syn_pre, st.syn_post))
+    if names[b] == "t_at_b" and names[a].startswith("b_") and float(base.base.erev_mv[i]) < -60
+]
+assert len(idx) == 10, [names[st.syn_pre[i]] for i in idx]
+train = draw_scenes(
+    scene_key(args.train_seed, "train"), args.scenes, _ranges(base.env.ranges.workspace_m, "train")
+)
+for k in args.gains:
+    w = base.base.w.at[np.array(idx)].multiply(k)
+    task = dataclasses.replace(base, base=dataclasses.replace(base.base, w=w))
+    x = task.initial_vector()
+    m, rec = task.episodes(x, train, "mujoco", record=True)
+    order = np.mean([command_order_ok(task.controller, v) for v in rec["v_mv"]])
+    print(
+        f"hold w {args.hold_w}, t_at_b gain {k}: training seed {args.train_seed}: placed "
+        f"{np.mean(m['success']):.3f}, in order {order:.3f}, mean place error "
+        f"{np.mean(m['place_error_m']) * 1000:.1f} mm",
+        flush=True,
+    )
+    if args.dev:
+        for seed, placed, order in c_engine_rates(task, x):
+            print(f"    development seed {seed}: placed {placed:.3f}, in order {order:.3f}", flush=True)
