@@ -82,4 +82,7 @@ for k, (label, params) in (
     )
     if args.dev:
         for seed, placed, order in c_engine_rates(task, x):
-            print(f"    development seed {seed}: placed {placed:.3f}, in order {order:.3f}", flush=True)
+            print(
+                f"    development seed {seed}: placed {placed:.3f}, in order {order:.3f}",
+                flush=True,
+            )
