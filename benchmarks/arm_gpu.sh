@@ -11,9 +11,10 @@ set -uo pipefail
 RUN=${RUN:-runs/arm_mjx}
 SEED=${SEED:?the test seed of the 200 evaluation scenes}
 TRAIN_S=${TRAIN_S:-240}
-timeout 100 python3 -u benchmarks/arm_physics.py --batch 4096 --ticks 50 --repeats 2 \
+timeout 150 python3 -u benchmarks/arm_physics.py --batch 4096 --ticks 50 --repeats 2 \
   --out "$OUT/arm_physics.jsonl" 2>&1 | grep -v warp | tail -3
-timeout 100 python3 -u benchmarks/mjx_closed_loop.py --robot arm --batch 4096 --ticks 100 \
+# four compiles of 21-34 s each on an H100 (2026-12-24: a 100 s limit cut it off before its first line)
+timeout 240 python3 -u benchmarks/mjx_closed_loop.py --robot arm --batch 4096 --ticks 100 \
   --repeats 2 --out "$OUT/speed.jsonl" 2>&1 | grep -v warp | tail -3
 # the shipped controller (the CPU stages' last, experiments/results/mjx_arm) on this card
 timeout 120 python3 -u -m wormjax evaluate experiments/mjx_arm.toml --params experiments/results/mjx_arm \
@@ -25,9 +26,14 @@ cut -c1-400 "$OUT/eval_mjx_gpu.json"
 # seconds of search (the run's whole search time: raise TRAIN_S by what earlier calls spent); a
 # carried RUN (untar a previous call's run.tgz) resumes; a SIGTERM from the timeout checkpoints the
 # round in flight. SETS: extra "--set key=value" arguments of a fresh run (e.g. a smaller population)
+# The search stops by CALL_S s into the script (default 560), so that best.npy and run.tgz are written
+# inside the device call's 600 s (2026-12-24: a resume that ran to the call's limit lost its rounds).
+LIMIT=$((TRAIN_S + 90))
+LEFT=$((${CALL_S:-560} - SECONDS))
+[ "$LEFT" -lt "$LIMIT" ] && LIMIT=$LEFT
 if [ -d "$RUN"/checkpoints ]; then
   sed -i "s/^max_seconds = .*/max_seconds = ${TRAIN_S}.0/" "$RUN"/config.toml
-  timeout "$((TRAIN_S + 90))" python3 -u -m wormjax run --resume "$RUN" 2>&1 | grep -v warp | tail -8
+  timeout "$LIMIT" python3 -u -m wormjax run --resume "$RUN" 2>&1 | grep -v warp | tail -8
 else
   STAGE=$(mktemp --suffix=.toml)
   python3 -c "import sys
@@ -36,7 +42,7 @@ from wormjax.experiments.schedule import stage_configs
 _, cfg = stage_configs('experiments/mjx_arm.toml', run_dir='experiments/results/mjx_arm/stages')[-1]
 open(sys.argv[1], 'w').write(config_to_toml(cfg))" "$STAGE"
   # shellcheck disable=SC2086
-  timeout "$((TRAIN_S + 90))" python3 -u -m wormjax run "$STAGE" --set experiment.max_seconds=${TRAIN_S} \
+  timeout "$LIMIT" python3 -u -m wormjax run "$STAGE" --set experiment.max_seconds=${TRAIN_S} \
     --set output.progress=false --out "$RUN" ${SETS:-} 2>&1 | grep -v warp | tail -8
 fi
 [ -f "$RUN"/best.npy ] || python3 benchmarks/best_from_checkpoint.py "$RUN"
