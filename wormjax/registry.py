@@ -30,6 +30,7 @@ TASKS: Mapping[str, TaskSpec] = MappingProxyType(
             _legacy_parking.SPEC,
             _rover.SPEC,
             _arm.SPEC,
+            _arm.CALIBRATION_SPEC,
             _rnn_baselines.SPEC,
             _cartpole.SPEC,
         )

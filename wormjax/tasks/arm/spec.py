@@ -1,11 +1,16 @@
-"""The MJX arm task's registry entry (its config: :mod:`wormjax.tasks.arm.config`)."""
+"""The MJX arm task's registry entries: ``mjx_arm`` (its config: :mod:`wormjax.tasks.arm.config`)
+and its calibration stage, ``mjx_arm_calibration`` (:mod:`wormjax.tasks.arm.calibration`)."""
 
 from __future__ import annotations
 
+from typing import Any
+
+from wormjax.tasks.arm.calibration import ArmCalibrationConfig
+from wormjax.tasks.arm.calibration import report as calibration_report
 from wormjax.tasks.arm.config import ArmTaskConfig
 from wormjax.tasks.base import TaskSpec, load_params_vector
 
-__all__ = ["SPEC"]
+__all__ = ["SPEC", "CALIBRATION_SPEC"]
 
 
 def build(config: ArmTaskConfig, seed: int):
@@ -41,4 +46,20 @@ SPEC = TaskSpec(
     build=build,
     evaluates=True,
     differentiable=True,  # the surrogate stages' costs (the gradient optimiser's stages)
+)
+
+
+def calibrate(config: Any, run_dir, resume: bool) -> dict[str, Any]:
+    """:func:`wormjax.tasks.arm.calibration.run_calibration`."""
+    from wormjax.tasks.arm.calibration import run_calibration
+
+    return run_calibration(config, run_dir, resume=resume)
+
+
+CALIBRATION_SPEC = TaskSpec(
+    name="mjx_arm_calibration",
+    summary="the arm's calibration stage: the hold weight and t_at_b's gain on a C-engine grid",
+    config=ArmCalibrationConfig,
+    run=calibrate,
+    report=calibration_report,
 )
