@@ -80,7 +80,8 @@ def test_a_grid_run_keeps_the_cheapest_point_and_resumes(tmp_path, monkeypatch):
         assert r["cost"] == pytest.approx(10.0 * (1 - r["in_order"]) + (1 - r["placed"]))
     best = min(rows, key=lambda r: r["cost"])
     assert (summary["hold_w"], summary["best_cost"]) == (best["hold_w"], best["cost"])
-    assert json.loads((tmp_path / "summary.json").read_text())["hold_w"] == best["hold_w"]
+    saved = json.loads((tmp_path / "summary.json").read_text())
+    assert saved["hold_w"] == best["hold_w"] and saved["total_s"] > 0
     vector = np.load(tmp_path / "best.npy")
     task = MjxArmTask.build("kinematic", scenes=1, base=vector, grasp_holds=True)
     assert vector.shape == (850,)  # the hold design's whole vector

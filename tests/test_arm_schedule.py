@@ -38,12 +38,13 @@ def test_schedule_runs_stages_in_sequence_and_resumes(tmp_path):
         "3-wide",
         "4-wider",
         "5-edge",
-        "6-mjx",
+        "6-calibrate",
+        "7-mjx",
     ]
     assert all(c.task.action_mode == "joint" for _, c in stages)
     edge = dict(stages)["5-edge"]  # its own training scenes, from wider squares
     assert (edge.task.workspace_m, edge.task.scenes, edge.experiment.seed) == (0.14, 128, 1)
-    assert dict(stages)["6-mjx"].task.workspace_m == 0.1
+    assert dict(stages)["7-mjx"].task.workspace_m == 0.1
     text = CONFIG.read_text().split("[[schedule]]")[0]
     two = tmp_path / "two.toml"
     two.write_text(
@@ -111,10 +112,10 @@ def test_evaluate_cli_tries_the_whole_trained_vector(tmp_path):
     half the cubes on the C engine placed none through the CLI)."""
     from wormjax.cli.run import _task_and_vector
 
-    design = MjxArmTask.build("motor", scenes=1)
+    design = MjxArmTask.build("motor", scenes=1, grasp_holds=True)  # the mjx stage's design
     raw = design.full_vector(design.initial_vector())
     raw = raw + np.random.default_rng(0).uniform(0.0, 0.3, raw.shape).astype(raw.dtype)
-    moved = MjxArmTask.build("motor", scenes=1, base=raw)
+    moved = MjxArmTask.build("motor", scenes=1, base=raw, grasp_holds=True)
     full = moved.full_vector(moved.initial_vector())  # made feasible, as every stage leaves it
     np.save(tmp_path / "best.npy", full)
     _, task, x = _task_and_vector(CONFIG, str(tmp_path))

@@ -152,7 +152,8 @@ def run_calibration(config: Any, run_dir: Path, resume: bool = False) -> dict[st
     """The calibration stage of ``config`` (an experiment config whose ``task`` is an
     :class:`ArmCalibrationConfig`) in ``run_dir``: every grid point's rates (``metrics.jsonl``,
     one line a point, kept on ``resume``), the best point's whole vector (``best.npy``) and the
-    summary (``summary.json``: ``best_cost``, ``hold_w``, ``release_gain``, the rates)."""
+    summary (``summary.json``: ``best_cost``, ``hold_w``, ``release_gain``, the rates,
+    ``total_s`` over this run and the runs it resumes)."""
     from wormjax.tasks.arm.scenes import draw_scenes, scene_key
     from wormjax.tasks.arm.task import MjxArmTask
     from wormjax.tasks.base import load_params_vector
@@ -172,6 +173,8 @@ def run_calibration(config: Any, run_dir: Path, resume: bool = False) -> dict[st
     done = _done_rows(metrics_path) if resume else {}
     if not resume:
         metrics_path.unlink(missing_ok=True)
+    # seconds spent by earlier runs of this stage (a resumed run adds to them)
+    offset = max((row["elapsed_s"] for row in done.values()), default=0.0)
     points = list(itertools.product(map(float, t.hold_weights), map(float, t.release_gains)))
     rows = []
     with open(metrics_path, "a", encoding="utf-8") as out:
@@ -193,7 +196,7 @@ def run_calibration(config: Any, run_dir: Path, resume: bool = False) -> dict[st
                 "in_order": order,
                 "per_seed": {str(s): {"placed": p, "in_order": o} for s, (p, o) in per.items()},
                 "cost": t.order_weight * (1.0 - order) + (1.0 - placed),
-                "elapsed_s": time.perf_counter() - started,
+                "elapsed_s": offset + time.perf_counter() - started,
             }
             out.write(json.dumps(row) + "\n")
             out.flush()
@@ -220,7 +223,7 @@ def run_calibration(config: Any, run_dir: Path, resume: bool = False) -> dict[st
         "points": len(points),
         "scenes_per_seed": t.scenes,
         "calibration_seeds": list(seeds),
-        "wall_s": time.perf_counter() - started,
+        "total_s": offset + time.perf_counter() - started,
     }
     (run_dir / "summary.json").write_text(json.dumps(summary, indent=1) + "\n", encoding="utf-8")
     return summary
