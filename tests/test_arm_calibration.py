@@ -88,6 +88,14 @@ def test_a_grid_run_keeps_the_cheapest_point_and_resumes(tmp_path, monkeypatch):
     np.testing.assert_array_equal(
         np.asarray(task.base.w)[C.hold_synapses(task.controller)], best["hold_w"]
     )
+    # evaluate / render try a calibration run's vector on the arm task's hold design
+    from wormjax.cli.run import _task_and_vector
+    from wormjax.experiments.config import config_to_toml
+
+    (tmp_path / "config.toml").write_text(config_to_toml(config))
+    _, arm, x = _task_and_vector(tmp_path / "config.toml", tmp_path)
+    assert (arm.stage, arm.grasp_holds) == ("mjx", True)
+    np.testing.assert_allclose(arm.full_vector(x), vector, rtol=0, atol=1e-6)
     # a resumed run reads its points back and evaluates nothing again
     monkeypatch.setattr(C, "_rates", lambda *a: pytest.fail("a finished point ran again"))
     again = C.run_calibration(config, tmp_path, resume=True)

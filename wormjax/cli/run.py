@@ -200,6 +200,11 @@ def _task_and_vector(config_path, params):
             config = stage_configs(config_path)[-1][1]
         else:
             config = load_config(config_path)
+        evaluated = getattr(config.task, "evaluated_task", None)
+        if (
+            evaluated is not None
+        ):  # a stage whose vectors another task tries (the arm's calibration)
+            config = dataclasses.replace(config, task=evaluated())
         spec = registry.get(config.task.kind)
         if not spec.evaluates:
             able = [name for name, s in registry.TASKS.items() if s.evaluates]

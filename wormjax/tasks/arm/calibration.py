@@ -66,6 +66,14 @@ class ArmCalibrationConfig(ArmTaskConfig):
 
     STAGES: ClassVar[tuple[str, ...]] = ("calibrate",)
 
+    def evaluated_task(self) -> ArmTaskConfig:
+        """The ``mjx_arm`` config that tries this stage's vectors on scenes (``wormjax evaluate``
+        and ``render`` of a calibration run): the same keys, the hold design, the ``mjx``
+        stage's entries."""
+        keep = {f.name for f in dataclasses.fields(ArmTaskConfig)}
+        values = {k: v for k, v in dataclasses.asdict(self).items() if k in keep}
+        return ArmTaskConfig(**{**values, "kind": "mjx_arm", "stage": "mjx"})
+
     def problems(self) -> list[tuple[str, str]]:
         out = super().problems()
         if not self.grasp_holds:
