@@ -30,7 +30,7 @@ from records import append_record, positive_int
 import wormjax.tasks.arm.env as E
 from wormjax.controllers.base import circuit_policy
 from wormjax.tasks.arm.episodes import run_episodes
-from wormjax.tasks.arm.task import MjxArmTask
+from wormjax.tasks.arm.task import MjxArmTask, holds_design
 from wormjax.tasks.evaluation import run_record
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -100,7 +100,7 @@ def main(argv=None) -> None:
     p.add_argument("--out", default=str(OUT))
     args = p.parse_args(argv)
     full = np.load(args.params)
-    task = MjxArmTask.build("kinematic", scenes=1, base=full)
+    task = MjxArmTask.build("kinematic", scenes=1, base=full, grasp_holds=holds_design(full))
     policy = circuit_policy(task.controller, task.params_of(task.initial_vector()))
     command = "python benchmarks/arm_contact_stability.py " + " ".join(argv or sys.argv[1:])
     for seed in args.seeds:

@@ -101,3 +101,12 @@ def test_a_grid_run_keeps_the_cheapest_point_and_resumes(tmp_path, monkeypatch):
     again = C.run_calibration(config, tmp_path, resume=True)
     assert again["best_cost"] == summary["best_cost"]
     np.testing.assert_array_equal(np.load(tmp_path / "best.npy"), vector)
+
+
+def test_the_shipped_vector_is_of_the_hold_design():
+    from wormjax.tasks.arm.task import holds_design
+
+    assert holds_design(np.load(ROOT / "experiments/results/mjx_arm/best.npy"))
+    assert not holds_design(np.load(EDGE / "best.npy"))
+    with pytest.raises(ValueError, match="808, 850"):
+        holds_design(np.zeros(5))

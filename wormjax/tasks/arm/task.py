@@ -81,6 +81,7 @@ __all__ = [
     "MjxArmTask",
     "weight_mask",
     "command_order_ok",
+    "holds_design",
     "evaluate_arm",
 ]
 
@@ -119,6 +120,26 @@ def command_order_ok(controller: CircuitController, v_mv: np.ndarray, threshold_
             return False
         firsts.append(int(active[0]))
     return all(a < b for a, b in zip(firsts, firsts[1:]))
+
+
+def holds_design(full: Any) -> bool:
+    """Whether the whole vector ``full`` is of the design with ``grasp_holds`` (850 entries, the
+    shipped controller's since the calibration stage) rather than the plain one (808), by its
+    length.
+
+    Raises:
+        ValueError: ``full`` is of neither design's length.
+    """
+    size = np.asarray(full).size
+    sizes = {
+        g: count_trainable(make_arm_controller(arm_circuit(grasp_holds=g)).mask)
+        for g in (False, True)
+    }
+    if size not in sizes.values():
+        raise ValueError(
+            f"a vector of {size} entries: the arm's designs have {sorted(sizes.values())}"
+        )
+    return size == sizes[True]
 
 
 def _base_params(controller: CircuitController, base: np.ndarray, grasp_holds: bool):
