@@ -110,3 +110,23 @@ def test_the_shipped_vector_is_of_the_hold_design():
     assert not holds_design(np.load(EDGE / "best.npy"))
     with pytest.raises(ValueError, match="808, 850"):
         holds_design(np.zeros(5))
+
+
+def test_noisy_copies_average_into_a_point(tmp_path, monkeypatch):
+    """With weight noise each point's rates are the mean over its perturbed copies: the first
+    unperturbed, the others different from it and from each other."""
+    seen = []
+
+    def rates(task, scenes, x):
+        seen.append(np.asarray(x))
+        return (len(seen) % 2, 1.0)  # placed 1, 0, 1 ... by copy
+
+    monkeypatch.setattr(C, "_rates", rates)
+    config = _config(hold_weights=[4.0], weight_noise_std=0.02, noise_draws=3)
+    summary = C.run_calibration(config, tmp_path)
+    assert len(seen) == 3
+    np.testing.assert_allclose(np.std(seen[1] - seen[0]), 0.02, rtol=0.2)
+    assert not np.array_equal(seen[1], seen[2])
+    assert summary["placed"] == pytest.approx(2 / 3)
+    row = json.loads((tmp_path / "metrics.jsonl").read_text())
+    assert (row["weight_copies"], row["weight_noise_std"]) == (3, 0.02)

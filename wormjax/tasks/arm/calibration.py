@@ -13,7 +13,11 @@ B's servo neurons still report an error the arm then goes on to close. The stage
 over the grid ``hold_weights`` x ``release_gains``. Each point runs the whole controller, nothing
 forced, in ``scenes`` scenes of the training stream of each of ``calibration_seeds`` on the C
 engine; its cost is ``order_weight * (1 - in-order rate) + (1 - placed rate)``, the mean over the
-seeds (the command order, the issue's binding goal, first). The best point's whole vector is the
+seeds (the command order, the issue's binding goal, first). With ``weight_noise_std`` and
+``noise_draws`` > 1 the rates are the mean over ``noise_draws`` copies of the point's synaptic
+weights, the first as they are, the others with Gaussian noise of that standard deviation (fixed
+draws from the experiment seed, the same for every point), so the grid prefers a point that keeps
+working when its weights are perturbed. The best point's whole vector is the
 stage's ``best.npy``; every point is a line of ``metrics.jsonl``.
 
 Why a grid on the C engine and not an optimiser's jitted cost: the kinematic surrogate hardly
@@ -65,6 +69,7 @@ class ArmCalibrationConfig(ArmTaskConfig):
     order_weight: float = 10.0
 
     STAGES: ClassVar[tuple[str, ...]] = ("calibrate",)
+    NOISY_STAGES: ClassVar[tuple[str, ...]] = ("calibrate",)
 
     def evaluated_task(self) -> ArmTaskConfig:
         """The ``mjx_arm`` config that tries this stage's vectors on scenes (``wormjax evaluate``
@@ -139,10 +144,11 @@ def calibrated_params(controller, params, hold_w: float, gain: float):
     return dataclasses.replace(params, w=w)
 
 
-def _rates(task, scenes) -> tuple[float, float]:
+def _rates(task, scenes, x) -> tuple[float, float]:
+    """``(placed, in order)`` rates of ``task``'s stage vector ``x`` in ``scenes`` (C engine)."""
     from wormjax.tasks.arm.task import command_order_ok
 
-    m, rec = task.episodes(task.initial_vector(), scenes, "mujoco", record=True)
+    m, rec = task.episodes(x, scenes, "mujoco", record=True)
     order = [command_order_ok(task.controller, v) for v in rec["v_mv"]]
     return float(np.mean(m["success"])), float(np.mean(order))
 
@@ -176,6 +182,13 @@ def run_calibration(config: Any, run_dir: Path, resume: bool = False) -> dict[st
     except ValueError as exc:
         raise ValueError(f"task.init_params {t.init_params}: {exc}") from None
     seeds = tuple(int(s) for s in t.calibration_seeds)
+    # the weights' perturbations (the stage vector of the kinematic task is every synaptic weight)
+    rng = np.random.default_rng(config.experiment.seed)
+    dim = int(task.initial_vector().size)
+    noise = [np.zeros(dim, np.float32)] + [
+        (t.weight_noise_std * rng.standard_normal(dim)).astype(np.float32)
+        for _ in range(max(t.noise_draws, 1) - 1)
+    ]
     scenes = {s: draw_scenes(scene_key(s, "train"), t.scenes, task.env.ranges) for s in seeds}
     metrics_path = run_dir / "metrics.jsonl"
     done = _done_rows(metrics_path) if resume else {}
@@ -192,7 +205,11 @@ def run_calibration(config: Any, run_dir: Path, resume: bool = False) -> dict[st
                 continue
             params = calibrated_params(task.controller, task.base, hold_w, gain)
             point = dataclasses.replace(task, base=params)
-            per = {s: _rates(point, scenes[s]) for s in seeds}
+            x = np.asarray(point.initial_vector())
+            per = {
+                s: np.mean([_rates(point, scenes[s], x + n) for n in noise], axis=0).tolist()
+                for s in seeds
+            }
             placed = float(np.mean([p for p, _ in per.values()]))
             order = float(np.mean([o for _, o in per.values()]))
             row = {
@@ -203,6 +220,8 @@ def run_calibration(config: Any, run_dir: Path, resume: bool = False) -> dict[st
                 "placed": placed,
                 "in_order": order,
                 "per_seed": {str(s): {"placed": p, "in_order": o} for s, (p, o) in per.items()},
+                "weight_copies": len(noise),
+                "weight_noise_std": t.weight_noise_std if len(noise) > 1 else 0.0,
                 "cost": t.order_weight * (1.0 - order) + (1.0 - placed),
                 "elapsed_s": offset + time.perf_counter() - started,
             }
