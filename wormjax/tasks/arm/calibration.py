@@ -57,7 +57,9 @@ class ArmCalibrationConfig(ArmTaskConfig):
     names the vector to calibrate; ``scenes``: training scenes a seed; ``grasp_holds`` must be
     true) and the grid: ``hold_weights`` (W, the hold synapses' weight), ``release_gains`` (K, the
     gain on ``t_at_b``'s ten servo-error inhibitions), ``calibration_seeds`` (training streams),
-    ``order_weight`` (the cost's weight on the out-of-order rate)."""
+    ``order_weight`` (the cost's weight on the out-of-order rate); ``weight_noise_std`` and
+    ``noise_draws``: each point's rates averaged over perturbed copies of its weights (module
+    docstring)."""
 
     kind: str = "mjx_arm_calibration"
     stage: str = "calibrate"
