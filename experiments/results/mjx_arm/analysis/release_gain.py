@@ -20,6 +20,7 @@ import jax.numpy as jnp
 import numpy as np
 from dev_seeds import c_engine_rates, hold_task
 
+from wormjax.tasks.arm.calibration import release_synapses
 from wormjax.tasks.arm.scenes import draw_scenes, scene_key
 from wormjax.tasks.arm.task import _ranges, command_order_ok
 
@@ -35,14 +36,7 @@ p.add_argument("--noise-seed", type=int, default=0)
 args = p.parse_args()
 
 base = hold_task(args.hold_w)
-st = base.controller.structure
-names = st.names
-idx = [
-    i
-    for i, (a, b) in enumerate(zip(st.syn_pre, st.syn_post))
-    if names[b] == "t_at_b" and names[a].startswith("b_") and float(base.base.erev_mv[i]) < -60
-]
-assert len(idx) == 10, [names[st.syn_pre[i]] for i in idx]
+idx = release_synapses(base.controller)  # the ten b_<joint><sign> -| t_at_b synapses
 train = draw_scenes(
     scene_key(args.train_seed, "train"), args.scenes, _ranges(base.env.ranges.workspace_m, "train")
 )
@@ -68,7 +62,7 @@ def variants(params):
 for k, (label, params) in (
     (k, v)
     for k in args.gains
-    for v in variants(dataclasses.replace(base.base, w=base.base.w.at[np.array(idx)].multiply(k)))
+    for v in variants(dataclasses.replace(base.base, w=base.base.w.at[idx].multiply(k)))
 ):
     task = dataclasses.replace(base, base=jax.tree.map(jnp.asarray, params))
     x = task.initial_vector()
