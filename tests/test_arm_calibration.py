@@ -98,7 +98,10 @@ def test_a_grid_run_keeps_the_cheapest_point_and_resumes(tmp_path, monkeypatch):
     np.testing.assert_allclose(arm.full_vector(x), vector, rtol=0, atol=1e-6)
     # a resumed run reads its points back and evaluates nothing again
     monkeypatch.setattr(C, "_rates", lambda *a: pytest.fail("a finished point ran again"))
+    with open(tmp_path / "metrics.jsonl", "a") as f:  # a line a crash cut short: skipped
+        f.write('{"phase": "calib')
     again = C.run_calibration(config, tmp_path, resume=True)
+    assert len((tmp_path / "metrics.jsonl").read_text().splitlines()) == 2
     assert again["best_cost"] == summary["best_cost"]
     np.testing.assert_array_equal(np.load(tmp_path / "best.npy"), vector)
 

@@ -156,12 +156,21 @@ def _rates(task, scenes, x) -> tuple[float, float]:
 
 
 def _done_rows(path: Path) -> dict[tuple[float, float], dict[str, Any]]:
+    """The finished points of an earlier run, by ``(hold_w, release_gain)``; a line cut short
+    by a crash is skipped (its point runs again)."""
     rows = {}
     if path.is_file():
         for line in path.read_text(encoding="utf-8").splitlines():
-            row = json.loads(line)
+            try:
+                row = json.loads(line)
+            except json.JSONDecodeError:
+                continue
             rows[(row["hold_w"], row["release_gain"])] = row
     return rows
+
+
+def _lines(path: Path):
+    return path.read_text(encoding="utf-8").splitlines() if path.is_file() else []
 
 
 def run_calibration(config: Any, run_dir: Path, resume: bool = False) -> dict[str, Any]:
@@ -194,8 +203,9 @@ def run_calibration(config: Any, run_dir: Path, resume: bool = False) -> dict[st
     scenes = {s: draw_scenes(scene_key(s, "train"), t.scenes, task.env.ranges) for s in seeds}
     metrics_path = run_dir / "metrics.jsonl"
     done = _done_rows(metrics_path) if resume else {}
-    if not resume:
-        metrics_path.unlink(missing_ok=True)
+    if not resume or len(done) < sum(1 for _ in _lines(metrics_path)):
+        # a fresh run, or a line cut short: rewrite the file with the finished points only
+        metrics_path.write_text("".join(json.dumps(r) + "\n" for r in done.values()))
     # seconds spent by earlier runs of this stage (a resumed run adds to them)
     offset = max((row["elapsed_s"] for row in done.values()), default=0.0)
     points = list(itertools.product(map(float, t.hold_weights), map(float, t.release_gains)))
