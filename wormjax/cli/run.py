@@ -200,10 +200,9 @@ def _task_and_vector(config_path, params):
             config = stage_configs(config_path)[-1][1]
         else:
             config = load_config(config_path)
+        # a stage whose vectors another task tries on scenes (the arm's calibration)
         evaluated = getattr(config.task, "evaluated_task", None)
-        if (
-            evaluated is not None
-        ):  # a stage whose vectors another task tries (the arm's calibration)
+        if evaluated is not None:
             config = dataclasses.replace(config, task=evaluated())
         spec = registry.get(config.task.kind)
         if not spec.evaluates:

@@ -112,11 +112,11 @@ def _chemical(controller, keep) -> np.ndarray:
 
 def hold_synapses(controller) -> np.ndarray:
     """Indices (into ``params.w``) of the hold synapses: ``grasp`` onto every joint motor neuron
-    (14 with ``grasp_holds``; none without)."""
-    from wormjax.tasks.arm.controller import JOINT_MOTORS
+    (14 with ``grasp_holds``; none without), the entries of the hold stage's mask
+    (:func:`wormjax.tasks.arm.stages.hold_mask`)."""
+    from wormjax.tasks.arm.stages import hold_mask
 
-    motors = set(JOINT_MOTORS)
-    return _chemical(controller, lambda pre, post, erev: pre == "grasp" and post in motors)
+    return np.flatnonzero(np.asarray(hold_mask(controller).w))
 
 
 def release_synapses(controller) -> np.ndarray:
@@ -148,11 +148,10 @@ def calibrated_params(controller, params, hold_w: float, gain: float):
 
 def _rates(task, scenes, x) -> tuple[float, float]:
     """``(placed, in order)`` rates of ``task``'s stage vector ``x`` in ``scenes`` (C engine)."""
-    from wormjax.tasks.arm.task import command_order_ok
+    from wormjax.tasks.arm.task import episode_outcomes
 
-    m, rec = task.episodes(x, scenes, "mujoco", record=True)
-    order = [command_order_ok(task.controller, v) for v in rec["v_mv"]]
-    return float(np.mean(m["success"])), float(np.mean(order))
+    metrics, order = episode_outcomes(task, x, scenes, "mujoco")
+    return float(np.mean(metrics["success"])), float(np.mean(order))
 
 
 def _done_rows(path: Path) -> dict[tuple[float, float], dict[str, Any]]:
@@ -167,10 +166,6 @@ def _done_rows(path: Path) -> dict[tuple[float, float], dict[str, Any]]:
                 continue
             rows[(row["hold_w"], row["release_gain"])] = row
     return rows
-
-
-def _lines(path: Path):
-    return path.read_text(encoding="utf-8").splitlines() if path.is_file() else []
 
 
 def run_calibration(config: Any, run_dir: Path, resume: bool = False) -> dict[str, Any]:
@@ -203,9 +198,8 @@ def run_calibration(config: Any, run_dir: Path, resume: bool = False) -> dict[st
     scenes = {s: draw_scenes(scene_key(s, "train"), t.scenes, task.env.ranges) for s in seeds}
     metrics_path = run_dir / "metrics.jsonl"
     done = _done_rows(metrics_path) if resume else {}
-    if not resume or len(done) < sum(1 for _ in _lines(metrics_path)):
-        # a fresh run, or a line cut short: rewrite the file with the finished points only
-        metrics_path.write_text("".join(json.dumps(r) + "\n" for r in done.values()))
+    # the finished points only (none for a fresh run; a line a crash cut short is dropped)
+    metrics_path.write_text("".join(json.dumps(r) + "\n" for r in done.values()))
     # seconds spent by earlier runs of this stage (a resumed run adds to them)
     offset = max((row["elapsed_s"] for row in done.values()), default=0.0)
     points = list(itertools.product(map(float, t.hold_weights), map(float, t.release_gains)))

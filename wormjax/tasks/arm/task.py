@@ -81,6 +81,7 @@ __all__ = [
     "MjxArmTask",
     "weight_mask",
     "command_order_ok",
+    "episode_outcomes",
     "holds_design",
     "evaluate_arm",
 ]
@@ -120,6 +121,14 @@ def command_order_ok(controller: CircuitController, v_mv: np.ndarray, threshold_
             return False
         firsts.append(int(active[0]))
     return all(a < b for a, b in zip(firsts, firsts[1:]))
+
+
+def episode_outcomes(task: MjxArmTask, x: Any, scenes: ArmScene, simulator: str = "mujoco"):
+    """``(metrics, order)``: the per-scene metrics of ``task``'s stage vector ``x`` in ``scenes``
+    on ``simulator`` (:meth:`MjxArmTask.episodes`) and whether each episode's command neurons
+    activated in the designed order (:func:`command_order_ok`, a bool array)."""
+    metrics, rec = task.episodes(x, scenes, simulator, record=True)
+    return metrics, np.array([command_order_ok(task.controller, v) for v in rec["v_mv"]], bool)
 
 
 def holds_design(full: Any) -> bool:
@@ -436,8 +445,7 @@ def evaluate_arm(
     command neurons activated in the designed order), ``mean_place_error_m``; with ``per_scene``
     one JSON line a scene (A, B, success, place error, order) in that file."""
     test = task.test_scenes(scenes, seed, workspace_m)
-    metrics, rec = task.episodes(x, test, simulator, record=True)
-    order = np.array([command_order_ok(task.controller, v) for v in rec["v_mv"]])
+    metrics, order = episode_outcomes(task, x, test, simulator)
     success = np.asarray(metrics["success"], bool)
     if per_scene:
         with open(per_scene, "w") as f:

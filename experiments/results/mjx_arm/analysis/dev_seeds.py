@@ -2,7 +2,7 @@
 
 import numpy as np
 
-from wormjax.tasks.arm.task import command_order_ok
+from wormjax.tasks.arm.task import episode_outcomes
 
 DEV_SEEDS = (558, 559)
 """The development seeds: chosen on, never reported as held out."""
@@ -13,9 +13,8 @@ def c_engine_rates(task, x, scenes: int = 200):
     C-engine test-stream scenes where ``task``'s vector ``x`` placed the cube and ran its commands
     in the designed order."""
     for seed in DEV_SEEDS:
-        m, rec = task.episodes(x, task.test_scenes(scenes, seed), "mujoco", record=True)
-        order = np.mean([command_order_ok(task.controller, v) for v in rec["v_mv"]])
-        yield seed, float(np.mean(m["success"])), float(order)
+        m, order = episode_outcomes(task, x, task.test_scenes(scenes, seed), "mujoco")
+        yield seed, float(np.mean(m["success"])), float(np.mean(order))
 
 
 EDGE_VECTOR = "experiments/results/mjx_arm/stages/5-edge/best.npy"
@@ -23,9 +22,10 @@ EDGE_VECTOR = "experiments/results/mjx_arm/stages/5-edge/best.npy"
 
 
 def hold_task(hold_w: float | None = None, vector: str = EDGE_VECTOR):
-    """The edge vector (or the plain-design ``vector``, a path from the repository root) carried over to the ``grasp_holds`` design (a kinematic-stage task on one
-    training scene; its stage vector is every weight), the 14 hold synapses (the last chemical
-    synapses) at ``hold_w`` (None: the operators' default, 1)."""
+    """The edge vector (or the plain-design ``vector``, a path from the repository root) carried
+    over to the ``grasp_holds`` design (a kinematic-stage task on one training scene; its stage
+    vector is every weight), the 14 hold synapses (the last chemical synapses) at ``hold_w``
+    (None: the operators' default, 1)."""
     import dataclasses
 
     from wormjax.tasks.arm.task import MjxArmTask

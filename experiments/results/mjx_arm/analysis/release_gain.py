@@ -22,7 +22,7 @@ from dev_seeds import c_engine_rates, hold_task
 
 from wormjax.tasks.arm.calibration import release_synapses
 from wormjax.tasks.arm.scenes import draw_scenes, scene_key
-from wormjax.tasks.arm.task import _ranges, command_order_ok
+from wormjax.tasks.arm.task import _ranges, episode_outcomes
 
 p = argparse.ArgumentParser()
 p.add_argument("gains", nargs="+", type=float)
@@ -66,8 +66,8 @@ for k, (label, params) in (
 ):
     task = dataclasses.replace(base, base=jax.tree.map(jnp.asarray, params))
     x = task.initial_vector()
-    m, rec = task.episodes(x, train, "mujoco", record=True)
-    order = np.mean([command_order_ok(task.controller, v) for v in rec["v_mv"]])
+    m, ok = episode_outcomes(task, x, train, "mujoco")
+    order = np.mean(ok)
     print(
         f"hold w {args.hold_w}, t_at_b gain {k}{label}: training seed {args.train_seed}: placed "
         f"{np.mean(m['success']):.3f}, in order {order:.3f}, mean place error "
